@@ -1,0 +1,17 @@
+"""stariss-jax: a differentiable JAX simulator of space stations with controllable flexible solar arrays.
+
+A revival of STRISS (NASA CR-112145, Fairchild / Wolf R&D, 1972). Importing the package turns on float64
+(``jax_enable_x64``) and keeps JAX on the CPU unless the user has chosen a platform through ``JAX_PLATFORMS``.
+"""
+
+import os as _os
+
+_os.environ.setdefault("JAX_PLATFORMS", "cpu")
+
+import jax as _jax  # noqa: E402
+
+_jax.config.update("jax_enable_x64", True)
+
+__version__ = "0.1.0"
+
+from stariss_jax import paths  # noqa: E402,F401

@@ -1,0 +1,99 @@
+"""Registry of verification cases used by ``stariss-jax verify`` and by the tests."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import math
+import pkgutil
+from typing import Callable
+
+_CASES: dict[str, tuple[Callable[[], list["Row"]], str]] = {}
+
+
+@dataclasses.dataclass(frozen=True)
+class Row:
+    """One compared quantity of a verification case.
+
+    Attributes:
+        id: case identifier, e.g. ``"table-6-1"``.
+        quantity: what is compared, with its unit, e.g. ``"mode 2 frequency ratio [-]"``.
+        ours: value computed by stariss-jax.
+        reference: independent value (report table, closed form, scipy, NumPy reference).
+        tol: tolerance on ``rel_err``.
+        rel_err: ``|ours - reference| / max(|reference|, scale)``; computed when not given.
+        scale: absolute floor of the denominator (use it when the reference is ~0).
+    """
+
+    id: str
+    quantity: str
+    ours: float
+    reference: float
+    tol: float
+    rel_err: float | None = None
+    scale: float = 0.0
+
+    def __post_init__(self):
+        if self.rel_err is None:
+            denom = max(abs(float(self.reference)), float(self.scale))
+            err = abs(float(self.ours) - float(self.reference))
+            object.__setattr__(self, "rel_err", err / denom if denom > 0 else err)
+
+    @property
+    def passed(self) -> bool:
+        return bool(math.isfinite(self.rel_err) and self.rel_err <= self.tol)
+
+    def as_dict(self) -> dict:
+        return {
+            "id": self.id,
+            "quantity": self.quantity,
+            "ours": float(self.ours),
+            "reference": float(self.reference),
+            "rel_err": float(self.rel_err),
+            "tol": float(self.tol),
+            "pass": self.passed,
+        }
+
+
+def register(case_id: str, description: str = ""):
+    """Decorator: register ``fn() -> list[Row]`` as verification case ``case_id``."""
+
+    def deco(fn):
+        if case_id in _CASES:
+            raise ValueError(f"verification case {case_id!r} registered twice")
+        doc_lines = (fn.__doc__ or "").strip().splitlines()
+        _CASES[case_id] = (fn, description or (doc_lines[0] if doc_lines else ""))
+        return fn
+
+    return deco
+
+
+def _discover() -> None:
+    import stariss_jax.verify as pkg
+
+    for mod in pkgutil.iter_modules(pkg.__path__):
+        if mod.name.startswith("cases_"):
+            importlib.import_module(f"stariss_jax.verify.{mod.name}")
+
+
+def all_cases() -> dict[str, str]:
+    """Map of case id to one-line description, in registration order."""
+    _discover()
+    return {k: v[1] for k, v in _CASES.items()}
+
+
+def run_cases(ids: list[str] | None = None) -> list[Row]:
+    """Run the named cases (all when ``ids`` is empty) and return their rows.
+
+    Raises:
+        KeyError: naming an unknown case id.
+    """
+    _discover()
+    ids = list(ids) if ids else list(_CASES)
+    unknown = [i for i in ids if i not in _CASES]
+    if unknown:
+        raise KeyError(f"unknown verification case(s) {unknown}; known: {sorted(_CASES)}")
+    rows: list[Row] = []
+    for i in ids:
+        rows.extend(_CASES[i][0]())
+    return rows
