@@ -78,7 +78,7 @@ def parse_unit(expr: str, field: str = "?") -> tuple[float, tuple[int, ...]]:
     for k, part in enumerate(parts):
         sign = 1 if k == 0 else -1
         for tok in re.split(r"\*|·|(?<!\^)-", part):
-            if not tok:
+            if not tok or tok == "1":
                 continue
             m = re.fullmatch(r"([A-Za-z]+)(?:\^?(-?\d+))?", tok)
             if m is None or m.group(1) not in UNITS:

@@ -1,0 +1,53 @@
+"""Simplified CMG of Fig 3-2 (section 3.1.1): lead-lag compensator, gain times station inertia, torque limiter.
+
+The figure is missing; the text (lines 260-262) names its three parts. We realise it per station axis as
+
+    T_k = sat_L( I_kk * C(s) * phi_eps_k ),   C(s) = (k_attitude + k_rate s) / (1 + tau_lag s)
+
+i.e. a lead-lag with zero at ``k_attitude / k_rate`` and pole at ``1 / tau_lag``, driven by the attitude error
+alone (the "commanded position angle" and "actual angle" of the text). The state is the lagged error
+``y``: ``y' = (phi_eps - y) / tau_lag`` and ``C(s) phi_eps = k_attitude y + k_rate y'``. On a rigid
+double integrator ``I theta'' = T`` with ``tau_lag -> 0`` the loop has ``omega_n^2 = k_attitude`` and
+``2 zeta omega_n = k_rate``.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from stariss_jax.control.smooth_basic import saturate
+
+
+class AcsParams(eqx.Module):
+    """Station attitude-control parameters (shared by the simplified CMG and the proportional RCS).
+
+    Attributes:
+        k_attitude: attitude gain [1/s^2] (torque = I * k * error).
+        k_rate: rate gain [1/s].
+        tau_lag: lag time constant of the lead-lag compensator [s] (simplified CMG only).
+        torque_limit: output torque limit per station axis [N m] (simplified CMG only).
+    """
+
+    k_attitude: jax.Array
+    k_rate: jax.Array
+    tau_lag: jax.Array
+    torque_limit: jax.Array
+
+
+def simple_cmg(phi_eps, y, inertia_diag, p: AcsParams, sharpness=None):
+    """Torque on the station and the compensator state rate.
+
+    Args:
+        phi_eps: attitude error (3,) [rad], station axes.
+        y: lagged error state (3,) [rad].
+        inertia_diag: station inertia diagonal (3,) [kg m^2].
+        sharpness: ``None`` for the exact limiter, a float for its smooth form.
+
+    Returns:
+        ``(torque_s (3,) [N m], y_dot (3,) [rad/s])``.
+    """
+    y_dot = (phi_eps - y) / p.tau_lag
+    t_unsat = inertia_diag * (p.k_attitude * y + p.k_rate * y_dot)
+    return saturate(t_unsat, p.torque_limit, sharpness), y_dot

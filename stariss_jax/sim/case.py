@@ -1,0 +1,289 @@
+"""Case files (TOML) -> ``(Params, Config)``, with units converted once to SI and every error naming its field.
+
+A case has the sections ``[case]``, ``[config]``, ``[station]``, ``[drivers]``, ``[arrays]``, ``[acs]``, ``[ocs]``,
+``[orbit]``, ``[sun]``, ``[guidance]``, ``[initial]``. Quantities carry units: ``"200 s"`` or
+``{ value = [..], unit = "slug*ft^2" }`` (see :mod:`stariss_jax.sim.units`). Per-driver quantities are lists of
+two. Built-in cases live in ``data/cases/NAME.toml``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from stariss_jax.bodies.rigid import DriverParams, RigidArrayParams, StationParams
+from stariss_jax.control.ocs_continuous import OcsParams
+from stariss_jax.control.simple_cmg import AcsParams
+from stariss_jax.paths import cases_dir
+from stariss_jax.sim.model import Config, GuidanceParams, InitialParams, OrbitParams, Params, SunParams, get_path, set_path
+from stariss_jax.sim.units import UnitError, quantity_to_si
+
+
+class CaseError(ValueError):
+    """A malformed or physically inconsistent case file; the message names the field."""
+
+
+#: SI unit, expected shape and whether the value must be > 0, for every parameter path.
+PARAM_SCHEMA: dict[str, tuple[str, tuple[int, ...], bool]] = {
+    "station.mass": ("kg", (), True),
+    "station.inertia": ("kg*m^2", (3, 3), False),
+    "station.cg": ("m", (3,), False),
+    "drivers.mass": ("kg", (2,), True),
+    "drivers.inertia": ("kg*m^2", (2, 3, 3), False),
+    "drivers.hinge": ("m", (2, 3), False),
+    "drivers.cg": ("m", (2, 3), False),
+    "drivers.root": ("m", (2, 3), False),
+    "drivers.gear_ratio": ("1", (2,), True),
+    "arrays.mass": ("kg", (2,), True),
+    "arrays.inertia": ("kg*m^2", (2, 3, 3), False),
+    "arrays.cg": ("m", (2, 3), False),
+    "acs.k_attitude": ("1/s^2", (), False),
+    "acs.k_rate": ("1/s", (), False),
+    "acs.tau_lag": ("s", (), True),
+    "acs.torque_limit": ("N*m", (), True),
+    "ocs.k_angle": ("1/s^2", (), False),
+    "ocs.k_rate": ("1/s", (), False),
+    "ocs.tau_error": ("s", (), True),
+    "ocs.tau_rate": ("s", (), True),
+    "ocs.tau_torque": ("s", (), True),
+    "orbit.altitude": ("m", (), True),
+    "orbit.inclination": ("rad", (), False),
+    "orbit.raan": ("rad", (), False),
+    "orbit.u0": ("rad", (), False),
+    "sun.gamma": ("rad", (), False),
+    "sun.delta": ("rad", (), False),
+    "guidance.alpha_c": ("rad", (), False),
+    "guidance.beta_c": ("rad", (), False),
+    "guidance.gamma_c": ("rad", (), False),
+    "initial.attitude": ("rad", (3,), False),
+    "initial.rate_offset": ("rad/s", (3,), False),
+    "initial.driver_angles": ("rad", (2, 2), False),
+    "initial.driver_rates": ("rad/s", (2, 2), False),
+}
+
+_CONFIG_TIME = {"dt", "t_end", "t_acquire"}
+_CONFIG_KEYS = {f.name for f in dataclasses.fields(Config)}
+_CONFIG_CHOICES = {
+    "controller": ("simple_cmg", "rcs_proportional", "none"),
+    "ocs": ("continuous", "none"),
+    "solver": ("rk4", "tsit5", "dopri8", "kvaerno5"),
+}
+
+
+def builtin_cases() -> dict[str, Path]:
+    """Built-in case names -> files (``data/cases/*.toml``)."""
+    return {p.stem: p for p in sorted(cases_dir().glob("*.toml"))}
+
+
+def resolve_case(name_or_path: str) -> Path:
+    """Path of a built-in case name or of a case file; raises ``FileNotFoundError`` listing built-ins."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" and p.is_file():
+        return p
+    cases = builtin_cases()
+    if name_or_path in cases:
+        return cases[name_or_path]
+    raise FileNotFoundError(f"case '{name_or_path}' is neither a file nor a built-in case ({', '.join(cases)})")
+
+
+def _convert(path: str, value) -> np.ndarray:
+    unit, shape, positive = PARAM_SCHEMA[path]
+    expect = None if unit == "1" else unit
+    try:
+        arr = quantity_to_si(value, path, expect)
+    except UnitError as exc:
+        raise CaseError(str(exc)) from exc
+    if arr.shape != shape:
+        raise CaseError(f"field '{path}': expected shape {shape}, got {arr.shape}")
+    if positive and np.any(arr <= 0):
+        raise CaseError(f"field '{path}': must be positive, got {arr.tolist()}")
+    return arr
+
+
+def _check_inertia(path: str, I: np.ndarray) -> None:
+    mats = I.reshape(-1, 3, 3)
+    for k, m in enumerate(mats):
+        where = f"{path}[{k}]" if I.ndim == 3 else path
+        if not np.allclose(m, m.T, rtol=1e-10, atol=1e-9 * max(1.0, np.abs(m).max())):
+            raise CaseError(f"field '{where}': inertia matrix is not symmetric")
+        ev = np.linalg.eigvalsh(m)
+        if ev.min() <= 0:
+            raise CaseError(f"field '{where}': inertia matrix is not positive definite (eigenvalues {ev.tolist()})")
+        # triangle inequality of principal moments (a physical body)
+        if ev[0] + ev[1] < ev[2] * (1 - 1e-9):
+            raise CaseError(f"field '{where}': principal moments {ev.tolist()} violate the triangle inequality")
+
+
+def _config_from(table: dict, base: Config | None = None) -> Config:
+    kw = {}
+    for key, val in table.items():
+        if key not in _CONFIG_KEYS:
+            raise CaseError(f"field 'config.{key}': unknown key (known: {sorted(_CONFIG_KEYS)})")
+        if key in _CONFIG_TIME:
+            try:
+                kw[key] = float(quantity_to_si(val, f"config.{key}", "s"))
+            except UnitError as exc:
+                raise CaseError(str(exc)) from exc
+        elif key == "locks":
+            arr = np.asarray(val)
+            if arr.shape != (2, 2) or arr.dtype != bool:
+                raise CaseError("field 'config.locks': expected [[bool, bool], [bool, bool]] (driver x (roll, vane))")
+            kw[key] = tuple(tuple(bool(x) for x in row) for row in arr)
+        elif key in _CONFIG_CHOICES:
+            if val not in _CONFIG_CHOICES[key]:
+                raise CaseError(f"field 'config.{key}': '{val}' not one of {_CONFIG_CHOICES[key]}")
+            kw[key] = val
+        elif key == "save_every" or key == "max_steps":
+            if not isinstance(val, int) or val < 1:
+                raise CaseError(f"field 'config.{key}': expected a positive integer, got {val!r}")
+            kw[key] = val
+        elif key == "drivers_start_on_sun":
+            if not isinstance(val, bool):
+                raise CaseError(f"field 'config.{key}': expected true/false")
+            kw[key] = val
+        else:  # rtol, atol, limiter_sharpness
+            if not isinstance(val, (int, float)) or isinstance(val, bool):
+                raise CaseError(f"field 'config.{key}': expected a number, got {val!r}")
+            kw[key] = float(val)
+    cfg = dataclasses.replace(base or Config(), **kw)
+    _validate_config(cfg)
+    return cfg
+
+
+def _validate_config(cfg: Config) -> None:
+    if cfg.dt <= 0:
+        raise CaseError("field 'config.dt': must be positive")
+    if cfg.t_end <= 0:
+        raise CaseError("field 'config.t_end': must be positive")
+    if cfg.t_end < cfg.dt * cfg.save_every:
+        raise CaseError("field 'config.t_end': shorter than one output interval (dt * save_every)")
+
+
+def _group(doc: dict, name: str) -> dict:
+    if name not in doc:
+        raise CaseError(f"section '[{name}]' is missing")
+    if not isinstance(doc[name], dict):
+        raise CaseError(f"field '{name}': expected a table")
+    return doc[name]
+
+
+def params_from_dict(doc: dict) -> Params:
+    """Build ``Params`` from a parsed case document (every field required, unknown fields rejected)."""
+    groups = sorted({p.split(".")[0] for p in PARAM_SCHEMA})
+    values: dict[str, np.ndarray] = {}
+    for g in groups:
+        table = _group(doc, g)
+        wanted = {p.split(".", 1)[1] for p in PARAM_SCHEMA if p.startswith(g + ".")}
+        for key in table:
+            if key not in wanted:
+                raise CaseError(f"field '{g}.{key}': unknown key (known: {sorted(wanted)})")
+        for key in sorted(wanted):
+            path = f"{g}.{key}"
+            if key not in table:
+                raise CaseError(f"field '{path}' is missing (unit {PARAM_SCHEMA[path][0]})")
+            values[path] = _convert(path, table[key])
+    for path in ("station.inertia", "drivers.inertia", "arrays.inertia"):
+        _check_inertia(path, values[path])
+    v = {k: jnp.asarray(x) for k, x in values.items()}
+    return Params(
+        station=StationParams(mass=v["station.mass"], inertia=v["station.inertia"], cg=v["station.cg"]),
+        drivers=DriverParams(
+            mass=v["drivers.mass"],
+            inertia=v["drivers.inertia"],
+            hinge=v["drivers.hinge"],
+            cg=v["drivers.cg"],
+            root=v["drivers.root"],
+            gear_ratio=v["drivers.gear_ratio"],
+        ),
+        arrays=RigidArrayParams(mass=v["arrays.mass"], inertia=v["arrays.inertia"], cg=v["arrays.cg"]),
+        acs=AcsParams(
+            k_attitude=v["acs.k_attitude"], k_rate=v["acs.k_rate"], tau_lag=v["acs.tau_lag"],
+            torque_limit=v["acs.torque_limit"],
+        ),
+        ocs=OcsParams(
+            k_angle=v["ocs.k_angle"], k_rate=v["ocs.k_rate"], tau_error=v["ocs.tau_error"],
+            tau_rate=v["ocs.tau_rate"], tau_torque=v["ocs.tau_torque"],
+        ),
+        orbit=OrbitParams(
+            altitude=v["orbit.altitude"], inclination=v["orbit.inclination"], raan=v["orbit.raan"], u0=v["orbit.u0"]
+        ),
+        sun=SunParams(gamma=v["sun.gamma"], delta=v["sun.delta"]),
+        guidance=GuidanceParams(alpha_c=v["guidance.alpha_c"], beta_c=v["guidance.beta_c"], gamma_c=v["guidance.gamma_c"]),
+        initial=InitialParams(
+            attitude=v["initial.attitude"],
+            rate_offset=v["initial.rate_offset"],
+            driver_angles=v["initial.driver_angles"],
+            driver_rates=v["initial.driver_rates"],
+        ),
+    )
+
+
+class Case:
+    """A loaded case: ``name``, ``path``, ``params`` (SI), ``config`` and the raw document."""
+
+    def __init__(self, name: str, path: Path, params: Params, config: Config, doc: dict):
+        self.name, self.path, self.params, self.config, self.doc = name, path, params, config, doc
+
+
+def load_case(name_or_path: str) -> Case:
+    """Load a built-in case by name or a case file by path.
+
+    Raises:
+        CaseError: malformed TOML, missing/unknown field, wrong unit or shape, non-physical inertia.
+        FileNotFoundError: no such case.
+    """
+    path = resolve_case(name_or_path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseError(f"{path}: malformed TOML: {exc}") from exc
+    params = params_from_dict(doc)
+    config = _config_from(doc.get("config", {}))
+    name = doc.get("case", {}).get("name", path.stem)
+    return Case(name, path, params, config, doc)
+
+
+def apply_overrides(params: Params, config: Config, assignments: list[str]) -> tuple[Params, Config]:
+    """Apply ``PATH=VALUE`` overrides (``--set``).
+
+    ``VALUE`` is a number (SI unit of the path, see ``stariss-jax params``), a quantity with its unit
+    (``"5 deg"``), or a JSON/TOML list. Paths ``config.KEY`` set the static configuration.
+    """
+    for item in assignments:
+        if "=" not in item:
+            raise CaseError(f"--set '{item}': expected PATH=VALUE")
+        path, raw = (s.strip() for s in item.split("=", 1))
+        try:
+            val = tomllib.loads(f"v = {raw}")["v"]
+        except tomllib.TOMLDecodeError:
+            val = raw
+        if path.startswith("config."):
+            config = _config_from({path.split(".", 1)[1]: val}, config)
+            continue
+        if path not in PARAM_SCHEMA:
+            raise CaseError(f"--set '{path}': unknown parameter path (see 'stariss-jax params CASE')")
+        unit = PARAM_SCHEMA[path][0]
+        if isinstance(val, (int, float, list)) and not isinstance(val, bool):
+            val = {"value": val, "unit": "" if unit == "1" else unit}
+        arr = _convert(path, val)
+        if path.endswith("inertia"):
+            _check_inertia(path, arr)
+        params = set_path(params, path, arr)
+    return params, config
+
+
+def describe_params(params: Params) -> list[tuple[str, object, str]]:
+    """(path, value as nested list, SI unit) for every parameter path, in schema order."""
+    rows = []
+    for path, (unit, _, _) in PARAM_SCHEMA.items():
+        rows.append((path, np.asarray(get_path(params, path)).tolist(), unit))
+    return rows

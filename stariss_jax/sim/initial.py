@@ -1,0 +1,53 @@
+"""Initial state from ``Params.initial`` (report 4.1.2.2: direction-cosine initialisation)."""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+import numpy as np
+
+from stariss_jax.control.guidance import sun_vector_gamma_delta
+from stariss_jax.frames.rotations import dcm_station_from_rtn, quat_from_dcm
+from stariss_jax.sim.dynamics import orbit_frame
+from stariss_jax.sim.model import Config, Params, State
+
+
+def sun_pointing_angles(sun_s):
+    """Driver angles (phi, psi) [rad] that put ``Y_A = sun_s`` (station axes), for both drivers.
+
+    With ``C_Js = D_J R3(psi) R1(phi)``, ``Y_A`` in station axes is ``(-sin psi, cos psi cos phi,
+    cos psi sin phi)`` for both drivers, so ``psi = asin(-S_x)`` and ``phi = atan2(S_z, S_y)``.
+    """
+    psi = jnp.arcsin(jnp.clip(-sun_s[0], -1.0, 1.0))
+    phi = jnp.arctan2(sun_s[2], sun_s[1])
+    return jnp.array([phi, psi])
+
+
+def initial_state(params: Params, config: Config) -> State:
+    """Build the state at t = 0. Locked driver axes start at rest (their rates are forced to zero)."""
+    ini = params.initial
+    C_oi, w_oi_o = orbit_frame(0.0, params)
+    C_so = dcm_station_from_rtn(ini.attitude[0], ini.attitude[1], ini.attitude[2])
+    C_si = C_so @ C_oi
+    q_is = quat_from_dcm(C_si.T)
+    w_s = C_so @ w_oi_o + ini.rate_offset
+    if config.drivers_start_on_sun:
+        ang = sun_pointing_angles(C_si @ sun_vector_gamma_delta(params.sun.gamma, params.sun.delta))
+        theta = jnp.stack([ang, ang])
+    else:
+        theta = ini.driver_angles
+    locked = np.array(config.locks, dtype=bool)
+    rates = jnp.where(jnp.asarray(locked), 0.0, ini.driver_rates)
+    u = rates
+    z = jnp.zeros((2, 2))
+    return State(
+        r_i=jnp.zeros(3),
+        q_is=q_is,
+        v_s=jnp.zeros(3),
+        w_s=w_s,
+        theta=theta,
+        u=u,
+        acs=jnp.zeros(3),
+        ocs_err=z,
+        ocs_rate=z,
+        ocs_torque=z,
+    )

@@ -1,0 +1,195 @@
+"""The simulation's three pytrees: ``Params`` (tunable float leaves), ``State`` (integrated), ``Config`` (static).
+
+Every leaf of ``Params`` is a float64 array in SI units, so any of them can be swept with ``vmap`` or
+differentiated with ``grad``; parameter paths such as ``acs.k_attitude`` name attributes
+(:func:`get_path` / :func:`set_path`). ``Config`` holds counts, flags and the solver choice and is static under
+``jit``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Literal
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from stariss_jax.bodies.rigid import DriverParams, RigidArrayParams, StationParams
+from stariss_jax.control.ocs_continuous import OcsParams
+from stariss_jax.control.simple_cmg import AcsParams
+
+
+class OrbitParams(eqx.Module):
+    """Circular reference orbit (4.1.1.2). altitude [m] above R_EARTH, inclination/raan/u0 [rad]."""
+
+    altitude: jax.Array
+    inclination: jax.Array
+    raan: jax.Array
+    u0: jax.Array
+
+
+class SunParams(eqx.Module):
+    """Sun direction angles of 4.1.5.2: gamma (ecliptic longitude) and delta (obliquity) [rad]."""
+
+    gamma: jax.Array
+    delta: jax.Array
+
+
+class GuidanceParams(eqx.Module):
+    """Commanded Euler angles relative to RTN (4.1.1.3) [rad]; default earth pointing (-90 deg, 0, 0)."""
+
+    alpha_c: jax.Array
+    beta_c: jax.Array
+    gamma_c: jax.Array
+
+
+class InitialParams(eqx.Module):
+    """Initial conditions.
+
+    Attributes:
+        attitude: station Euler angles (alpha, beta, gamma) relative to RTN at t = 0 (3,) [rad].
+        rate_offset: station angular velocity relative to the RTN frame, station axes (3,) [rad/s].
+        driver_angles: (phi_J, psi_J) (2, 2) [rad] (ignored when ``Config.drivers_start_on_sun``).
+        driver_rates: array-side rates (phi_J', psi_J') (2, 2) [rad/s].
+    """
+
+    attitude: jax.Array
+    rate_offset: jax.Array
+    driver_angles: jax.Array
+    driver_rates: jax.Array
+
+
+class Params(eqx.Module):
+    """All tunable quantities of a case (SI units). See ``stariss-jax params CASE`` for every path."""
+
+    station: StationParams
+    drivers: DriverParams
+    arrays: RigidArrayParams
+    acs: AcsParams
+    ocs: OcsParams
+    orbit: OrbitParams
+    sun: SunParams
+    guidance: GuidanceParams
+    initial: InitialParams
+
+
+class State(eqx.Module):
+    """Integrated state.
+
+    Attributes:
+        r_i: displacement of the station reference point from its unperturbed orbital position, ECI [m] (3,).
+        q_is: station attitude quaternion (scalar first), station -> ECI (4,).
+        v_s: inertial velocity of the reference point relative to the orbiting origin, station axes [m/s] (3,).
+        w_s: station angular velocity, station axes [rad/s] (3,).
+        theta: driver angles (phi_J, psi_J) [rad] (2, 2); phi_J is the array-side roll-parallel angle.
+        u: driver axis rates (phi_J', psi_J'), array side [rad/s] (2, 2).
+        acs: attitude-controller state (3,) (lagged attitude error of the simplified CMG) [rad].
+        ocs_err, ocs_rate, ocs_torque: continuous-OCS filter states (2, 2) [rad, rad/s, N m].
+    """
+
+    r_i: jax.Array
+    q_is: jax.Array
+    v_s: jax.Array
+    w_s: jax.Array
+    theta: jax.Array
+    u: jax.Array
+    acs: jax.Array
+    ocs_err: jax.Array
+    ocs_rate: jax.Array
+    ocs_torque: jax.Array
+
+
+Controller = Literal["simple_cmg", "rcs_proportional", "none"]
+Solver = Literal["rk4", "tsit5", "dopri8", "kvaerno5"]
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    """Static configuration (hashable; changing it retraces).
+
+    Attributes:
+        controller: station attitude control: ``"simple_cmg"`` (Fig 3-2), ``"rcs_proportional"`` (4.1.5.3.2) or
+            ``"none"``.
+        ocs: ``"continuous"`` (4.1.5.4) or ``"none"`` (drivers free or locked, no drive torque).
+        locks: ((driver 1 roll, driver 1 vane), (driver 2 roll, driver 2 vane)) locked flags (4.1.3.3).
+        drivers_start_on_sun: start the drivers with their normals on the sun (overrides initial angles).
+        limiter_sharpness: ``None`` for the exact torque limiter, a float for its smooth form (gradients).
+        solver: ``"rk4"`` (fixed step under ``lax.scan``), ``"tsit5"``/``"dopri8"`` (adaptive explicit, diffrax),
+            ``"kvaerno5"`` (implicit, diffrax).
+        dt: step [s] (rk4) or initial step (diffrax); t_end: final time [s]; save_every: output stride in steps
+            (rk4) — diffrax saves on the same grid.
+        rtol, atol: diffrax tolerances; max_steps: diffrax step budget.
+        t_acquire: start of the "after acquisition" window of the summary [s].
+    """
+
+    controller: Controller = "simple_cmg"
+    ocs: Literal["continuous", "none"] = "continuous"
+    locks: tuple[tuple[bool, bool], tuple[bool, bool]] = ((False, False), (False, False))
+    drivers_start_on_sun: bool = True
+    limiter_sharpness: float | None = None
+    solver: Solver = "rk4"
+    dt: float = 0.005
+    t_end: float = 200.0
+    save_every: int = 20
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    max_steps: int = 2_000_000
+    t_acquire: float = 0.0
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.t_end / self.dt))
+
+    @property
+    def locked_flat(self) -> tuple[bool, bool, bool, bool]:
+        return tuple(bool(x) for pair in self.locks for x in pair)
+
+    def replace(self, **kw) -> "Config":
+        return dataclasses.replace(self, **kw)
+
+
+def _leaf_paths(tree, prefix=""):
+    out = {}
+    if isinstance(tree, eqx.Module):
+        for f in dataclasses.fields(tree):
+            out.update(_leaf_paths(getattr(tree, f.name), f"{prefix}{f.name}."))
+    else:
+        out[prefix[:-1]] = tree
+    return out
+
+
+def param_paths(params: Params) -> dict[str, jax.Array]:
+    """All dotted parameter paths of ``params`` with their values, e.g. ``{"acs.k_attitude": Array(...)}``."""
+    return _leaf_paths(params)
+
+
+def get_path(params: Params, path: str):
+    """Value of the leaf at dotted ``path``; raises ``KeyError`` naming the path when it does not exist."""
+    obj = params
+    for part in path.split("."):
+        if not isinstance(obj, eqx.Module) or not hasattr(obj, part):
+            raise KeyError(f"unknown parameter path '{path}' (see 'stariss-jax params CASE')")
+        obj = getattr(obj, part)
+    if isinstance(obj, eqx.Module):
+        raise KeyError(f"parameter path '{path}' names a group, not a value")
+    return obj
+
+
+def set_path(params: Params, path: str, value):
+    """Return a copy of ``params`` with the leaf at ``path`` replaced by ``value`` (same shape, float64).
+
+    Works on traced values, so ``grad``/``vmap`` with respect to any leaf go through this function.
+    """
+    old = get_path(params, path)
+    value = jnp.asarray(value, dtype=jnp.float64)
+    if not isinstance(value, jax.core.Tracer) and value.shape != jnp.shape(old):
+        value = jnp.broadcast_to(value, jnp.shape(old))
+    parts = path.split(".")
+    return eqx.tree_at(lambda p: _walk(p, parts), params, value)
+
+
+def _walk(obj, parts):
+    for part in parts:
+        obj = getattr(obj, part)
+    return obj

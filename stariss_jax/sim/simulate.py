@@ -1,0 +1,86 @@
+"""The one jitted entry point: :func:`simulate`.
+
+``simulate(params, config)`` integrates the case from t = 0 to ``config.t_end`` and returns a :class:`Solution`
+with the saved states, the output channels and the summary. It is pure in ``params``: wrap it in ``jax.vmap``
+for sweeps and ``jax.grad`` for sensitivities (see :mod:`stariss_jax.analysis`); values of ``params`` never
+cause a retrace, only a different ``config`` does.
+"""
+
+from __future__ import annotations
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from stariss_jax.integrate.rk4 import rk4_solve
+from stariss_jax.sim.dynamics import derivative, diagnostics
+from stariss_jax.sim.initial import initial_state
+from stariss_jax.sim.model import Config, Params, State
+from stariss_jax.sim.summary import summarize
+
+
+class Solution(eqx.Module):
+    """Result of :func:`simulate`.
+
+    Attributes:
+        ts: save times (N,) [s]; states: ``State`` with a leading time axis N; channels: dict of output channels
+            with a leading time axis; summary: dict of scalar (and per-array) summaries;
+        ok: True when the solver finished and the final state is finite (diffrax failures and NaNs both clear
+            it); message: solver result code (0 = success) as an int array.
+    """
+
+    ts: jax.Array
+    states: State
+    channels: dict
+    summary: dict
+    ok: jax.Array
+    result_code: jax.Array
+
+
+def _solve_states(params: Params, config: Config):
+    y0 = initial_state(params, config)
+    n_save = max(1, config.n_steps // config.save_every)
+    if config.solver == "rk4":
+        f = lambda t, y: derivative(t, y, params, config)  # noqa: E731
+        ts, ys = rk4_solve(f, y0, config.dt, n_save, config.save_every)
+        code = jnp.asarray(0)
+        return ts, ys, code
+    term = diffrax.ODETerm(lambda t, y, args: derivative(t, y, params, config))
+    solver = {
+        "tsit5": diffrax.Tsit5,
+        "dopri8": diffrax.Dopri8,
+        "kvaerno5": diffrax.Kvaerno5,
+    }[config.solver]()
+    t_save = n_save * config.save_every * config.dt
+    ts = jnp.linspace(0.0, t_save, n_save + 1)
+    sol = diffrax.diffeqsolve(
+        term,
+        solver,
+        t0=0.0,
+        t1=t_save,
+        dt0=config.dt,
+        y0=y0,
+        saveat=diffrax.SaveAt(ts=ts),
+        stepsize_controller=diffrax.PIDController(rtol=config.rtol, atol=config.atol),
+        adjoint=diffrax.RecursiveCheckpointAdjoint(),
+        max_steps=config.max_steps,
+        throw=False,
+    )
+    return ts, sol.ys, jnp.asarray(sol.result._value)
+
+
+def _simulate(params: Params, config: Config) -> Solution:
+    ts, ys, code = _solve_states(params, config)
+    channels = jax.vmap(lambda t, y: diagnostics(t, y, params, config))(ts, ys)
+    finite = jnp.all(jnp.stack([jnp.all(jnp.isfinite(leaf)) for leaf in jax.tree_util.tree_leaves(ys)]))
+    ok = jnp.logical_and(code == 0, finite)
+    return Solution(
+        ts=ts, states=ys, channels=channels, summary=summarize(ts, channels, config.t_acquire), ok=ok, result_code=code
+    )
+
+
+@eqx.filter_jit
+def simulate(params: Params, config: Config) -> Solution:
+    """Integrate ``params`` (any leaves may be traced: vmap/grad) under static ``config``; returns a Solution."""
+    return _simulate(params, config)
