@@ -21,8 +21,8 @@ def rk4_step(f, t, y, dt):
     )
 
 
-def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool = True):
-    """Integrate from t = 0 and return the states at ``t = k * save_every * dt``, k = 0..n_save.
+def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0):
+    """Integrate from ``t0`` and return the states at ``t = t0 + k * save_every * dt``, k = 0..n_save.
 
     The inner loop over ``save_every`` steps is rematerialised in reverse mode (``jax.checkpoint``), so the
     memory of a gradient scales with the number of saved points, not of steps.
@@ -45,8 +45,8 @@ def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool =
         carry = block(carry)
         return carry, carry[1]
 
-    t0 = jnp.asarray(0.0)
+    t0 = jnp.asarray(t0, dtype=jnp.float64)
     _, ys = jax.lax.scan(outer, (t0, y0), None, length=n_save)
     ys = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), y0, ys)
-    ts = jnp.arange(n_save + 1) * (save_every * dt)
+    ts = t0 + jnp.arange(n_save + 1) * (save_every * dt)
     return ts, ys

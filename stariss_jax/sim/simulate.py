@@ -38,12 +38,13 @@ class Solution(eqx.Module):
     result_code: jax.Array
 
 
-def _solve_states(params: Params, config: Config):
-    y0 = initial_state(params, config)
+def _solve_states(params: Params, config: Config, y0: State | None, t0):
+    if y0 is None:
+        y0 = initial_state(params, config)
     n_save = max(1, config.n_steps // config.save_every)
     if config.solver == "rk4":
         f = lambda t, y: derivative(t, y, params, config)  # noqa: E731
-        ts, ys = rk4_solve(f, y0, config.dt, n_save, config.save_every)
+        ts, ys = rk4_solve(f, y0, config.dt, n_save, config.save_every, t0=t0)
         code = jnp.asarray(0)
         return ts, ys, code
     term = diffrax.ODETerm(lambda t, y, args: derivative(t, y, params, config))
@@ -53,12 +54,12 @@ def _solve_states(params: Params, config: Config):
         "kvaerno5": diffrax.Kvaerno5,
     }[config.solver]()
     t_save = n_save * config.save_every * config.dt
-    ts = jnp.linspace(0.0, t_save, n_save + 1)
+    ts = t0 + jnp.linspace(0.0, t_save, n_save + 1)
     sol = diffrax.diffeqsolve(
         term,
         solver,
-        t0=0.0,
-        t1=t_save,
+        t0=ts[0],
+        t1=ts[-1],
         dt0=config.dt,
         y0=y0,
         saveat=diffrax.SaveAt(ts=ts),
@@ -70,8 +71,8 @@ def _solve_states(params: Params, config: Config):
     return ts, sol.ys, jnp.asarray(sol.result._value)
 
 
-def _simulate(params: Params, config: Config) -> Solution:
-    ts, ys, code = _solve_states(params, config)
+def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
+    ts, ys, code = _solve_states(params, config, y0, t0)
     channels = jax.vmap(lambda t, y: diagnostics(t, y, params, config))(ts, ys)
     finite = jnp.all(jnp.stack([jnp.all(jnp.isfinite(leaf)) for leaf in jax.tree_util.tree_leaves(ys)]))
     ok = jnp.logical_and(code == 0, finite)
@@ -81,6 +82,16 @@ def _simulate(params: Params, config: Config) -> Solution:
 
 
 @eqx.filter_jit
-def simulate(params: Params, config: Config) -> Solution:
-    """Integrate ``params`` (any leaves may be traced: vmap/grad) under static ``config``; returns a Solution."""
-    return _simulate(params, config)
+def simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
+    """Integrate ``params`` under static ``config`` from ``t0`` [s] for ``config.t_end`` seconds.
+
+    Args:
+        params: parameters (any leaf may be traced: ``vmap``/``grad`` through this call).
+        config: static configuration.
+        y0: start state; ``None`` builds the initial state of ``params`` (t0 should then be 0).
+        t0: start time [s] (used by chunked runs of the command line).
+
+    Returns:
+        :class:`Solution` with ``n_steps // save_every + 1`` saved points including the start.
+    """
+    return _simulate(params, config, y0, t0)

@@ -1,0 +1,155 @@
+"""Simulation subcommands of ``stariss-jax``: run, params, sweep, sensitivity, cases."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+
+def _add_run_options(p) -> None:
+    p.add_argument("--t-end", type=float, default=None, help="final time [s]")
+    p.add_argument("--dt", type=float, default=None, help="integration step [s]")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a parameter (SI value or 'VALUE UNIT') or config.KEY; repeatable")
+
+
+def _load(args):
+    from stariss_jax.sim.case import apply_overrides, load_case
+
+    case = load_case(args.case)
+    params, config = apply_overrides(case.params, case.config, args.sets)
+    kw = {}
+    if args.t_end is not None:
+        kw["t_end"] = float(args.t_end)
+    if args.dt is not None:
+        kw["dt"] = float(args.dt)
+    if kw:
+        from stariss_jax.sim.case import _validate_config
+
+        config = config.replace(**kw)
+        _validate_config(config)
+    return case, params, config
+
+
+def cmd_run(args) -> int:
+    from stariss_jax.sim.run import run_case, write_outputs
+
+    case, params, config = _load(args)
+    ts, ch, summ, ok = run_case(params, config, progress=not args.no_progress)
+    summary = write_outputs(args.out, case.name, config, ts, ch, summ, plots=not args.no_plots)
+    keys = ("max_pointing_error_deg", "rms_pointing_error_deg", "max_rate_error_deg_s", "peak_root_force_N",
+            "peak_root_moment_Nm", "angular_momentum_drift_rel", "energy_drift_rel", "wall_time_s")
+    print(json.dumps({k: summary[k] for k in ("case",) + keys}, indent=2))
+    print(f"outputs written to {args.out}")
+    if not ok:
+        print(f"stariss-jax: error: the solver failed or the state became non-finite at t = {ts[-1]:.6g} s; "
+              f"results up to that time are in {args.out}", file=sys.stderr)
+        return 3
+    return 0
+
+
+def cmd_params(args) -> int:
+    from stariss_jax.sim.case import describe_params, load_case
+
+    case = load_case(args.case)
+    for path, value, unit in describe_params(case.params):
+        print(f"{path:<28} {json.dumps(value):<60} [{unit}]")
+    print(f"# config: {case.config}")
+    return 0
+
+
+def cmd_cases(args) -> int:
+    from stariss_jax.sim.case import builtin_cases, load_case
+
+    for name, path in builtin_cases().items():
+        desc = load_case(name).doc.get("case", {}).get("description", "")
+        print(f"{name:<24} {desc}")
+    return 0
+
+
+def _parse_values(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError as exc:
+        raise ValueError(f"--values: expected comma-separated numbers, got '{text}'") from exc
+
+
+def cmd_sweep(args) -> int:
+    from stariss_jax.analysis.sweep import sweep
+    from stariss_jax.sim.case import PARAM_SCHEMA
+    from stariss_jax.sim.outputs import write_json_atomic
+    from stariss_jax.sim.summary import SCALAR_KEYS
+
+    case, params, config = _load(args)
+    if args.param not in PARAM_SCHEMA:
+        raise KeyError(f"--param '{args.param}': unknown parameter path (see 'stariss-jax params CASE')")
+    values = _parse_values(args.values)
+    res = sweep(params, config, args.param, np.array(values))
+    rows = []
+    for i, v in enumerate(values):
+        row = {"value": v, "ok": bool(res["ok"][i])}
+        for k, arr in res.items():
+            if k != "ok":
+                row[k] = np.asarray(arr[i]).tolist()
+        rows.append(row)
+    out = {"case": case.name, "param": args.param, "unit": PARAM_SCHEMA[args.param][0], "values": values,
+           "objective": args.objective, "runs": rows}
+    if args.objective:
+        if args.objective not in SCALAR_KEYS:
+            raise KeyError(f"--objective '{args.objective}' is not a scalar summary key ({list(SCALAR_KEYS)})")
+        out["objective_values"] = [r[args.objective] for r in rows]
+    write_json_atomic(f"{args.out}/sweep.json", out)
+    for r in rows:
+        shown = r[args.objective] if args.objective else r["max_pointing_error_deg"]
+        print(f"{args.param} = {r['value']:<14g} {args.objective or 'max_pointing_error_deg'} = {shown}")
+    print(f"written {args.out}/sweep.json")
+    return 0 if all(r["ok"] for r in rows) else 3
+
+
+def cmd_sensitivity(args) -> int:
+    from stariss_jax.analysis.sensitivity import sensitivity
+    from stariss_jax.sim.case import PARAM_SCHEMA
+
+    case, params, config = _load(args)
+    for p in args.wrt:
+        if p not in PARAM_SCHEMA:
+            raise KeyError(f"--wrt '{p}': unknown parameter path (see 'stariss-jax params CASE')")
+    val, grads = sensitivity(params, config, args.objective, args.wrt)
+    print(json.dumps({"objective": args.objective, "value": float(val),
+                      "gradient": {k: np.asarray(g).tolist() for k, g in grads.items()}}, indent=2))
+    return 0
+
+
+def add_subcommands(sub) -> None:
+    p = sub.add_parser("run", help="simulate a case and write summary, time series and plots")
+    p.add_argument("case", nargs="?", default="phase1-baseline", help="built-in case name or TOML path")
+    p.add_argument("--out", default="./stariss-out", help="output folder")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_run_options(p)
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("params", help="list every parameter path with its value and SI unit")
+    p.add_argument("case", nargs="?", default="phase1-baseline")
+    p.set_defaults(func=cmd_params)
+
+    p = sub.add_parser("cases", help="list built-in cases")
+    p.set_defaults(func=cmd_cases)
+
+    p = sub.add_parser("sweep", help="one vmapped run over several values of a parameter")
+    p.add_argument("case")
+    p.add_argument("--param", required=True, help="parameter path")
+    p.add_argument("--values", required=True, help="comma-separated values in the path's SI unit")
+    p.add_argument("--objective", default=None, help="scalar summary key to report")
+    p.add_argument("--out", default="./stariss-out", help="output folder for sweep.json")
+    _add_run_options(p)
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("sensitivity", help="gradient of a scalar summary key by automatic differentiation")
+    p.add_argument("case")
+    p.add_argument("--objective", required=True, help="scalar summary key")
+    p.add_argument("--wrt", action="append", required=True, help="parameter path (repeatable)")
+    _add_run_options(p)
+    p.set_defaults(func=cmd_sensitivity)
