@@ -1,0 +1,61 @@
+"""Shared set-up for the Phase I tests: JAX runs and the NumPy reference on the same case."""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import numpy as np
+
+from stariss_jax.frames.rotations import dcm_from_quat
+from stariss_jax.reference.phase1 import Phase1Reference, data_from_params
+from stariss_jax.sim.case import apply_overrides, load_case
+from stariss_jax.sim.simulate import simulate
+
+#: A controlled case smooth enough for tight adaptive integration on both sides: the proportional RCS law
+#: (4.1.5.3.2) and the continuous OCS with 1 s filters (the simplified CMG's exact limiter is not smooth).
+CONTROLLED_SETS = (
+    "config.controller=rcs_proportional",
+    "acs.k_attitude=0.01",
+    "acs.k_rate=0.2",
+    "ocs.tau_error=1.0",
+    "ocs.tau_rate=1.0",
+    "ocs.tau_torque=1.0",
+)
+
+
+def case(name: str, sets=(), **cfg):
+    c = load_case(name)
+    p, config = apply_overrides(c.params, c.config, list(sets))
+    return p, config.replace(**cfg)
+
+
+@functools.lru_cache(maxsize=None)
+def jax_run(name: str, sets: tuple = (), **cfg):
+    p, config = case(name, sets, **cfg)
+    return p, config, simulate(p, config)
+
+
+def reference_for(p, config):
+    ref = Phase1Reference(data_from_params(p, config))
+    ini = p.initial
+    y0 = ref.initial(
+        np.asarray(ini.attitude), np.asarray(ini.rate_offset), np.asarray(ini.driver_angles),
+        np.asarray(ini.driver_rates), config.drivers_start_on_sun,
+    )
+    return ref, y0
+
+
+def jax_trajectory(sol):
+    """(t, w (N,3), theta (N,2,2), C_is (N,3,3)) of a JAX Solution."""
+    C = np.asarray(jax.vmap(dcm_from_quat)(sol.states.q_is))
+    return np.asarray(sol.ts), np.asarray(sol.states.w_s), np.asarray(sol.states.theta), C
+
+
+def ref_trajectory(ref, y0, ts, rtol=1e-12, atol=1e-14):
+    rs = ref.integrate(y0, float(ts[-1]), np.asarray(ts), rtol=rtol, atol=atol)
+    states = [ref.unpack(rs.y[:, k]) for k in range(rs.y.shape[1])]
+    w = np.stack([s["w0"] for s in states])
+    th = np.stack([s["theta"] for s in states])
+    C = np.stack([s["C0"] for s in states])
+    return rs, w, th, C
