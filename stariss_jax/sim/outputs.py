@@ -56,7 +56,7 @@ def write_npz_atomic(path, arrays: dict) -> None:
 def write_csv_atomic(path, arrays: dict) -> None:
     """Write time-series channels as one CSV, flattening each channel's trailing axes into columns.
 
-    A channel ``root_force`` of shape (N, 2, 3) becomes columns ``root_force[0,0] .. root_force[1,2]``.
+    A channel ``root_force`` of shape (N, 2, 3) becomes columns ``root_force[0][0] .. root_force[1][2]``.
     """
     cols, names = [], []
     n = None
@@ -72,7 +72,7 @@ def write_csv_atomic(path, arrays: dict) -> None:
             names.append(key)
         else:
             for idx in np.ndindex(*a.shape[1:]):
-                names.append(f"{key}[{','.join(map(str, idx))}]")
+                names.append(key + "".join(f"[{i}]" for i in idx))
         cols.append(flat)
     table = np.concatenate(cols, axis=1) if cols else np.zeros((0, 0))
     import io
