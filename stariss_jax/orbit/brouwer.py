@@ -409,8 +409,15 @@ def mean_to_osculating(elements, earth: EarthConstants = DEFAULT_EARTH, width: f
     """
     elements = jnp.asarray(elements, dtype=jnp.float64)
     _check(elements, earth, "mean_to_osculating")
-    primed = _apply(elements, long_period(elements, earth, width))
-    return _apply(primed, short_period(primed, earth))
+    return _osculating(elements, earth, width)
+
+
+def _osculating(elements, earth, width):
+    """Long-period then short-period increments.  The optimisation barriers keep XLA from fusing (and
+    recomputing) the three stages into one graph, which halves the compile time of derivatives."""
+    barrier = jax.lax.optimization_barrier
+    primed = barrier(_apply(elements, barrier(long_period(elements, earth, width))))
+    return _apply(primed, barrier(short_period(primed, earth)))
 
 
 def _lyddane_vars(x):
@@ -498,9 +505,7 @@ def energy_mean_motion_correction(elements, earth: EarthConstants = DEFAULT_EART
         ``dn``, shape ``elements.shape[:-1]`` [rad/s].
     """
     a, e, i = elements[..., 0], elements[..., 1], elements[..., 2]
-    primed = _apply(elements, long_period(elements, earth, width))
-    osc = _apply(primed, short_period(primed, earth))
-    r_i, v_i = elements_to_cartesian(osc, earth.mu)
+    r_i, v_i = elements_to_cartesian(_osculating(elements, earth, width), earth.mu)
     energy = 0.5 * jnp.sum(v_i * v_i, axis=-1) + zonal_potential(r_i, earth)
     dE = energy - mean_energy(a, e, i, earth)
     return -3.0 * dE / jnp.sqrt(earth.mu * a)
@@ -554,6 +559,4 @@ def propagate(elements, t, earth: EarthConstants = DEFAULT_EARTH, width: float =
     _check(elements, earth, "propagate")
     dn = energy_mean_motion_correction(elements, earth, width) if energy_correction else 0.0
     mean_t = mean_elements_at(elements, t, earth, dn)
-    primed = _apply(mean_t, long_period(mean_t, earth, width))
-    osc = _apply(primed, short_period(primed, earth))
-    return elements_to_cartesian(osc, earth.mu)
+    return elements_to_cartesian(_osculating(mean_t, earth, width), earth.mu)
