@@ -229,7 +229,7 @@ def long_period(elements, earth: EarthConstants = DEFAULT_EARTH, width: float = 
             + (5.0 / 12.0) * r4 * (-eta3 * A4 + 0.5 * G4 + e2 * th * H4) * s2g
             + 0.25 * r3 * e * s * (eta + 1.0 / (1.0 + eta) + th / (1.0 + th)) * c1
             + (5.0 / 64.0) * r5 * B5 * s * (e * e2 * (2.0 / (1.0 + eta) ** 2 + 5.0 / (1.0 + eta) + 9.0 * eta)
-                                            + e * (26.0 + 9.0 * e2) + k5 * e * th / (1.0 + th)) * c1
+                                            + e * (22.0 + 6.0 * e2) + k5 * e * th / (1.0 + th)) * c1
             + (15.0 / 32.0) * r5 * e * s * k5 * D5 * th * (1.0 - th) * c1
             + (35.0 / 384.0) * r5 * eta3 * e * s * C5 * c3
             - (35.0 / 1152.0) * r5 * C5 * (e * s * (3.0 + 2.0 * e2) + e2 * e * th * tan_half) * c3
@@ -277,7 +277,7 @@ def long_period_brouwer(elements, earth: EarthConstants = DEFAULT_EARTH, width: 
           + (5.0 / 24.0) * r4 * (2.0 + e2 - 3.0 * (2.0 + 3.0 * e2) * th2 - 8.0 * (2.0 + 5.0 * e2) * th4 * q
                                  - 80.0 * e2 * th6 * q2) * s2g
           + 0.25 * r3 * (s / e - e * th2 / s) * c1
-          + (5.0 / 64.0) * r5 * ((s / e - e * th2 / s) * k5 + e * s * (26.0 + 9.0 * e2)) * B5 * c1
+          + (5.0 / 64.0) * r5 * ((s / e - e * th2 / s) * k5 + e * s * (22.0 + 6.0 * e2)) * B5 * c1
           - (15.0 / 32.0) * r5 * e * th2 * s * k5 * D5 * c1
           - (35.0 / 1152.0) * r5 * (e * s * (3.0 + 2.0 * e2) - e2 * e * th2 / s) * C5 * c3
           + (35.0 / 576.0) * r5 * e2 * e * th2 * s * E5 * c3)
