@@ -16,6 +16,7 @@ from stariss_jax.orbit import (DEFAULT_EARTH, EarthConstants, mean_energy, mean_
 from stariss_jax.orbit import brouwer as B
 from stariss_jax.orbit.gravity import zonal_potential
 from stariss_jax.reference.orbit_zonal import zonal_acceleration, zonal_potential as zonal_potential_np
+from stariss_jax.verify.cases_orbit import _jit
 
 D = math.pi / 180
 MU = float(DEFAULT_EARTH.mu)
@@ -188,8 +189,9 @@ def test_osculating_to_mean_derivative_vs_finite_differences():
     # one directional derivative (a mixed direction exercises every column); step 1e-7 in scaled units
     direction = np.array([7.1e6, 0.3, 1.0, -0.5, 0.7, 1.2]) * 1e-7
     _, jvp = jax.jvp(osculating_to_mean, (jnp.asarray(osc),), (jnp.asarray(direction),))
-    f = jax.jit(osculating_to_mean)
-    fd = (np.asarray(f(jnp.asarray(osc + direction))) - np.asarray(f(jnp.asarray(osc - direction)))) / 2.0
+    # a (4, 6) batch reuses the compiled function of the orbit-roundtrip verification case
+    out = np.asarray(_jit("osculating_to_mean")(jnp.asarray(np.stack([osc + direction, osc - direction, osc, osc]))))
+    fd = (out[0] - out[1]) / 2.0
     assert np.allclose(np.asarray(jvp), fd, rtol=1e-5, atol=1e-6 * np.max(np.abs(fd))), (jvp, fd)
 
 
@@ -212,3 +214,27 @@ def test_zonal_field_reference_against_jax_potential():
     a_j2 = k * np.array([r[0] * (1 - z2), r[1] * (1 - z2), r[2] * (3 - z2)])
     a_num = zonal_acceleration(r, float(E.mu), float(E.radius), [float(E.j2), 0, 0, 0]) + float(E.mu) * r / rn**3
     assert np.allclose(a_num, a_j2, rtol=1e-12)
+
+
+def test_gradient_with_respect_to_earth_constants_and_state_to_mean():
+    """grad through EarthConstants (traced J2) vs central difference; mean elements of a propagated state."""
+    from stariss_jax.orbit import cartesian_to_elements
+
+    x = jnp.array([6.9e6, 0.01, 0.9, 0.2, 0.4, 0.1])
+
+    def f(j2):
+        return propagate(x, 3000.0, EarthConstants(j2=j2))[0][0]
+
+    g = float(jax.grad(f)(1.08e-3))
+    h = 1e-7  # relative step 1e-4: truncation ~1e-8 relative
+    fd = (float(f(1.08e-3 + h)) - float(f(1.08e-3 - h))) / (2 * h)
+    assert g == pytest.approx(fd, rel=1e-5)
+    # the epoch state of propagate (energy_correction does not touch t = 0) maps back to the mean elements
+    r, v = PROP(x, 0.0)
+    # mean_elements_from_state(r, v) = osculating_to_mean(cartesian_to_elements(r, v)); the jitted (4, 6) batch
+    # of the verification cases avoids another compilation
+    osc = np.asarray(cartesian_to_elements(r, v, MU))
+    back = np.asarray(_jit("osculating_to_mean")(jnp.asarray(np.stack([osc] * 4))))[0]
+    d = back - np.asarray(x)
+    d[3:] = (d[3:] + np.pi) % (2 * np.pi) - np.pi
+    assert abs(d[0]) < 1e-6 and np.max(np.abs(d[1:3])) < 1e-12 and np.max(np.abs(d[3:])) < 1e-9

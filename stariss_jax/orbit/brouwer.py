@@ -25,6 +25,12 @@ parts are kept (each factor is split as ``(1 - 15 cos^2 I)/T = 3 - 2/T`` and so 
 inclination the long-period terms vary on a very long time scale (``dg/dt -> 0``), so the damping changes the
 state by a nearly constant offset; the accuracy measured there is stated in ``docs/orbit.md``.
 
+The J5 ``cos g`` coefficient of ``dg`` is the canonical ``e sin I (22 + 6 e^2)`` (the tests derive every
+long-period term from one generating function; the commonly reproduced ``26 + 9 e^2`` fails that test).
+
+The mean motion is made consistent with the energy of the epoch state (:func:`energy_mean_motion_correction`),
+an addition to the theory that removes its 1.4-2.1 km/day along-track drift against numerical integration.
+
 Element vectors are ``(..., 6) = (a [m], e, i [rad], raan [rad], argp [rad], M [rad])``; Brouwer's Delaunay angles
 are ``l = M``, ``g = argp``, ``h = raan``.  Double-primed (mean) quantities carry no suffix in the code.
 """
@@ -370,7 +376,7 @@ def _apply(elements, incr):
 
 def _check(elements, earth, what):
     """Eager validation (skipped under tracing): clear errors naming the field."""
-    if isinstance(elements, jax.core.Tracer) or isinstance(earth.radius, jax.core.Tracer):
+    if any(isinstance(v, jax.core.Tracer) for v in jax.tree_util.tree_leaves((elements, earth))):
         return
     import numpy as np
 
@@ -509,6 +515,17 @@ def energy_mean_motion_correction(elements, earth: EarthConstants = DEFAULT_EART
     energy = 0.5 * jnp.sum(v_i * v_i, axis=-1) + zonal_potential(r_i, earth)
     dE = energy - mean_energy(a, e, i, earth)
     return -3.0 * dE / jnp.sqrt(earth.mu * a)
+
+
+def mean_elements_from_state(r_i, v_i, earth: EarthConstants = DEFAULT_EARTH, width: float = CRITICAL_WIDTH):
+    """Brouwer mean elements ``(..., 6)`` of an ECI state: ``osculating_to_mean(cartesian_to_elements(r, v))``.
+
+    Args:
+        r_i: ECI position [m] ``(..., 3)``; v_i: ECI velocity [m/s] ``(..., 3)``; earth, width: as above.
+    """
+    from stariss_jax.orbit.kepler import cartesian_to_elements
+
+    return osculating_to_mean(cartesian_to_elements(r_i, v_i, earth.mu), earth, width)
 
 
 def mean_elements_at(elements, t, earth: EarthConstants = DEFAULT_EARTH, dn=0.0):
