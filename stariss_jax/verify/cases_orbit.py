@@ -17,10 +17,11 @@ _D = math.pi / 180.0
 _R_EARTH = 6378136.3
 
 # test orbits of the issue: name -> mean elements (a [m], e, i [rad], raan, argp, M0 [rad])
+# (short names: the CLI prints the first 48 characters of a row's quantity)
 ZONAL_ORBITS = {
     "leo-400km": (_R_EARTH + 400e3, 1e-3, 51.6 * _D, 30 * _D, 40 * _D, 10 * _D),
-    "near-circular-near-equatorial": (_R_EARTH + 400e3, 1e-4, 0.5 * _D, 30 * _D, 40 * _D, 10 * _D),
-    "eccentric-e0.05": (7200e3, 0.05, 28.5 * _D, 60 * _D, 120 * _D, 200 * _D),
+    "near-eq": (_R_EARTH + 400e3, 1e-4, 0.5 * _D, 30 * _D, 40 * _D, 10 * _D),
+    "ecc-0.05": (7200e3, 0.05, 28.5 * _D, 60 * _D, 120 * _D, 200 * _D),
 }
 CRITICAL_ORBIT = (7000e3, 0.01, math.acos(math.sqrt(0.2)), 30 * _D, 40 * _D, 10 * _D)
 HORIZONS = ((6000.0, 100.0), (86400.0, 2000.0))  # (time [s], limit [m]) of the issue
@@ -70,7 +71,7 @@ def case_orbit_zonal() -> list[Row]:
     for name, el in ZONAL_ORBITS.items():
         err, _ = zonal_errors(el, [h[0] for h in HORIZONS])
         for (t, lim), e in zip(HORIZONS, err):
-            rows.append(Row("orbit-zonal", f"{name} position error at t={t:.0f} s [m] (limit {lim:.0f} m)",
+            rows.append(Row("orbit-zonal", f"{name} |dr| at {t:.0f} s [m], limit {lim:.0f}",
                             float(e), 0.0, 1.0, scale=lim))
     return rows
 
@@ -79,9 +80,9 @@ def case_orbit_zonal() -> list[Row]:
 def case_orbit_critical() -> list[Row]:
     """Brouwer-Lyddane at the critical inclination (63.43 deg, e=0.01) vs DOP853, 1 day."""
     err, _ = zonal_errors(CRITICAL_ORBIT, [6000.0, 86400.0])
-    return [Row("orbit-critical", "i=63.435 deg position error at t=6000 s [m] (limit 100 m)", float(err[0]), 0.0,
+    return [Row("orbit-critical", "i=63.435 |dr| at 6000 s [m], limit 100", float(err[0]), 0.0,
                 1.0, scale=100.0),
-            Row("orbit-critical", "i=63.435 deg position error at t=86400 s [m] (limit 2000 m)", float(err[1]),
+            Row("orbit-critical", "i=63.435 |dr| at 86400 s [m], limit 2000", float(err[1]),
                 0.0, 1.0, scale=2000.0)]
 
 
@@ -119,7 +120,7 @@ def case_orbit_kepler_limit() -> list[Row]:
         r, _ = propagate(jnp.asarray(el), jnp.asarray(t), kep)
         ref = _kepler_numpy(el, t, float(kep.mu))
         # round-off: M reaches ~100 rad after a day; a few ulps of n*t give |dr| ~ a * 100 * 1e-15 ~ 1e-6 m
-        rows.append(Row("orbit-kepler-limit", f"{name} max |r - r_kepler| over 1 day [m] (round-off 1e-5 m)",
+        rows.append(Row("orbit-kepler-limit", f"{name} max |r - r_kep| 1 day [m], tol 1e-5",
                         float(np.max(np.linalg.norm(np.asarray(r) - ref, axis=-1))), 0.0, 1.0, scale=1e-5))
     return rows
 
@@ -138,7 +139,7 @@ def case_orbit_roundtrip() -> list[Row]:
     # argp and M are individually ill-conditioned at small e (only argp + M is well defined): weight by e
     d[:, 4] *= els[:, 1]
     d[:, 5] *= els[:, 1]
-    return [Row("orbit-roundtrip", "max round-trip error (da/a, de, di, draan, e*dargp, e*dM) [-] (tol 1e-10)",
+    return [Row("orbit-roundtrip", "roundtrip (da/a,de,di,dW,e dw,e dM), tol 1e-10",
                 float(np.max(np.abs(d))), 0.0, 1.0, scale=1e-10)]
 
 
@@ -165,7 +166,7 @@ def case_orbit_gradient() -> list[Row]:
             2 * steps[k])
     colscale = np.max(np.abs(fd), axis=0)
     rel = float(np.max(np.abs(J - fd) / colscale))
-    return [Row("orbit-gradient", "max column-relative |J - J_fd| of dr/d(elements) at t=5000 s [-] (tol 1e-5)",
+    return [Row("orbit-gradient", "dr/d(elements) vs FD, col-rel err, tol 1e-5",
                 rel, 0.0, 1.0, scale=1e-5)]
 
 
@@ -181,12 +182,12 @@ def case_orbit_sun() -> list[Row]:
     # Meeus, Astronomical Algorithms (2nd ed.), example 25.b (VSOP87): apparent lambda 199 deg 54' 21.818",
     # alpha = 13h13m30.749s, delta = -7 deg 47' 01.74", R = 0.99760775 AU. Almanac precision: 0.01 deg.
     return [
-        Row("orbit-sun", "apparent ecliptic longitude [deg] (tol 0.01 deg)", float(lam) * deg, 199.906060, 1.0,
+        Row("orbit-sun", "apparent longitude [deg], tol 0.01", float(lam) * deg, 199.906060, 1.0,
             rel_err=abs(float(lam) * deg - 199.906060) / 0.01),
-        Row("orbit-sun", "right ascension [deg] (tol 0.01 deg)", float(ra) * deg, 198.378121, 1.0,
+        Row("orbit-sun", "right ascension [deg], tol 0.01", float(ra) * deg, 198.378121, 1.0,
             rel_err=abs(float(ra) * deg - 198.378121) / 0.01),
-        Row("orbit-sun", "declination [deg] (tol 0.01 deg)", float(dec) * deg, -7.783817, 1.0,
+        Row("orbit-sun", "declination [deg], tol 0.01", float(dec) * deg, -7.783817, 1.0,
             rel_err=abs(float(dec) * deg + 7.783817) / 0.01),
-        Row("orbit-sun", "distance [AU] (tol 1e-4 AU)", float(dist) / 149597870700.0, 0.99760775, 1.0,
+        Row("orbit-sun", "distance [AU], tol 1e-4", float(dist) / 149597870700.0, 0.99760775, 1.0,
             rel_err=abs(float(dist) / 149597870700.0 - 0.99760775) / 1e-4),
     ]
