@@ -14,7 +14,8 @@ def test_rtn_convention():
     C, w, dw = rtn_frame(r, v)
     # R along r, T along the in-plane velocity, N = +z for prograde; x_i = C_io x_o
     assert np.allclose(C, np.eye(3))
-    assert np.allclose(w, [0.0, 0.0, 7.5e3 / 7.0e6 / 1.0]) or np.allclose(w[2], 7.0e6 * 7.5e3 / 7.0e6**2)
+    assert np.allclose(w, [0.0, 0.0, 7.5e3 / 7.0e6])  # |h|/r^2 = v/r for a circular state; no roll
+    assert np.allclose(dw, 0.0)
     assert np.allclose(C @ jnp.array([1.0, 0, 0]), r / 7.0e6)
 
 

@@ -29,6 +29,17 @@ def test_report_vector_is_rotated_ecliptic():
     assert np.allclose(s, Rx @ np.array([math.cos(g), math.sin(g), 0.0]), atol=1e-15)
 
 
+def test_linear_sun_matches_almanac_to_equation_of_centre():
+    from stariss_jax.orbit import sun_vector, sun_vector_linear
+
+    jd0 = julian_date(2024, 3, 20, 3, 6)
+    t = jnp.linspace(0.0, 365.0 * 86400.0, 50)
+    ang = jnp.arccos(jnp.clip(jnp.sum(sun_vector(jd0, t) * sun_vector_linear(t, 0.0), -1), -1, 1))
+    # the Almanac adds 1.915 sin g + 0.020 sin 2g deg, and the linear model is phased at the equinox (g ~ 76 deg,
+    # where the equation of centre is +1.86 deg): their difference stays below 1.935 + 1.86 + obliquity effect
+    assert 3.0 < float(jnp.max(ang)) / D < 3.9
+
+
 def test_almanac_equinox_and_solstice():
     # March equinox 2024-03-20 03:06 UT: longitude 0; June solstice 2024-06-20 20:51 UT: declination +eps
     s, _, lam, eps = sun_almanac(julian_date(2024, 3, 20, 3, 6))

@@ -9,7 +9,7 @@ Public API (stable):
 * ``DEFAULT_EARTH`` (EGM96 ``EarthConstants`` with ``mu``, ``radius``, ``j2`` .. ``j5``).
 * ``rtn_frame(r_i, v_i, a_i=None, j_i=None)`` -> ``(C_io, w_o, dw_o)`` and ``orbit_rtn(elements, t, earth)``.
 * Kepler helpers ``solve_kepler``, ``elements_to_cartesian``, ``cartesian_to_elements``.
-* Sun: ``sun_vector_report(gamma, delta)``, ``julian_date``, ``sun_almanac(jd)``, ``sun_vector(epoch_jd, t)``,
+* Sun: ``sun_vector_report(gamma, delta)``, ``sun_vector_linear(t, gamma0, delta)``, ``julian_date``, ``sun_almanac(jd)``, ``sun_vector(epoch_jd, t)``,
   ``in_shadow``, ``shadow_smooth``.
 
 See ``docs/orbit.md`` for the theory, conventions and the accuracy reached.
@@ -38,6 +38,7 @@ from stariss_jax.orbit.sun import (
     shadow_smooth,
     sun_almanac,
     sun_vector,
+    sun_vector_linear,
     sun_vector_report,
 )
 
@@ -47,5 +48,5 @@ __all__ = [
     "mean_elements_from_state",
     "mean_energy", "mean_to_osculating", "orbit_rtn", "osculating_to_mean", "propagate",
     "right_ascension_declination", "rtn_frame", "secular_rates", "shadow_smooth", "solve_kepler", "sun_almanac",
-    "sun_vector", "sun_vector_report", "zonal_potential",
+    "sun_vector", "sun_vector_linear", "sun_vector_report", "zonal_potential",
 ]

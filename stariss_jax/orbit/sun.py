@@ -44,6 +44,30 @@ def sun_vector_report(gamma, delta):
     return jnp.stack([cg * jnp.ones_like(delta), sg * jnp.cos(delta), sg * jnp.sin(delta)], axis=-1)
 
 
+TROPICAL_YEAR = 365.24219 * 86400.0
+"""Tropical year [s] (rate of Gamma in :func:`sun_vector_linear`)."""
+
+OBLIQUITY_J2000 = 23.4392911 * _DEG
+"""Mean obliquity of the ecliptic at J2000 [rad] (IAU 1980: 23 deg 26' 21.448")."""
+
+
+def sun_vector_linear(t, gamma0, delta=OBLIQUITY_J2000, period=TROPICAL_YEAR):
+    """The report's Sun (4.1.5.2) with Gamma advancing uniformly: ``Gamma = gamma0 + 2 pi t / period``.
+
+    The simplest model consistent with the report's two angles (a circular Earth orbit); the Almanac ephemeris
+    :func:`sun_vector` adds the equation of centre (up to 1.9 deg).
+
+    Args:
+        t: time after epoch [s], any shape. gamma0: ecliptic longitude of the Sun at epoch [rad].
+        delta: obliquity [rad]. period: period of Gamma [s].
+
+    Returns:
+        unit vector ``(..., 3)`` in ECI.
+    """
+    t = jnp.asarray(t, dtype=jnp.float64)
+    return sun_vector_report(gamma0 + 2.0 * jnp.pi * t / period, delta)
+
+
 def julian_date(year: int, month: int, day: int, hour: int = 0, minute: int = 0, second: float = 0.0) -> float:
     """Julian date of a Gregorian calendar epoch (Meeus, Astronomical Algorithms, ch. 7). Plain Python.
 
