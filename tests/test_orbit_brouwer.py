@@ -14,7 +14,8 @@ import pytest
 from stariss_jax.orbit import (DEFAULT_EARTH, EarthConstants, mean_energy, mean_to_osculating, osculating_to_mean,
                                propagate, secular_rates)
 from stariss_jax.orbit import brouwer as B
-from stariss_jax.orbit.gravity import zonal_potential
+from stariss_jax.orbit.gravity import zonal_acceleration as zonal_acceleration_jax
+from stariss_jax.orbit.gravity import zonal_jerk, zonal_potential
 from stariss_jax.reference.orbit_zonal import zonal_acceleration, zonal_potential as zonal_potential_np
 from stariss_jax.verify.cases_orbit import _jit
 
@@ -202,8 +203,15 @@ def test_zonal_field_reference_against_jax_potential():
     for r in ([6.9e6, 1.0e6, 2.0e6], [1.0e6, -2.0e6, 6.6e6], [7.0e6, 0.0, 0.0]):
         r = np.array(r)
         acc = zonal_acceleration(r, float(E.mu), float(E.radius), j)
-        grad = -np.asarray(jax.grad(lambda x: zonal_potential(x, E))(jnp.asarray(r)))
+        grad = np.asarray(zonal_acceleration_jax(jnp.asarray(r), E))  # -grad of the JAX potential
         assert np.allclose(acc, grad, rtol=1e-13, atol=1e-15)
+        # jerk (da/dr) v against a central difference of the NumPy acceleration along v (h = 1e-2 s)
+        v = np.array([1.0e3, 7.0e3, -2.0e3])
+        jerk = np.asarray(zonal_jerk(jnp.asarray(r), jnp.asarray(v), E))
+        h = 1e-2
+        fd = (zonal_acceleration(r + h * v, float(E.mu), float(E.radius), j)
+              - zonal_acceleration(r - h * v, float(E.mu), float(E.radius), j)) / (2 * h)
+        assert np.allclose(jerk, fd, rtol=1e-7, atol=1e-12)
         assert zonal_potential_np(r, float(E.mu), float(E.radius), j) == pytest.approx(
             float(zonal_potential(jnp.asarray(r), E)), rel=1e-14)
     # textbook J2 acceleration (Vallado eq. 8-30)

@@ -27,7 +27,7 @@ from stariss_jax.orbit.brouwer import (
     secular_rates,
 )
 from stariss_jax.orbit.constants import DEFAULT_EARTH, EGM96, EarthConstants
-from stariss_jax.orbit.gravity import zonal_potential
+from stariss_jax.orbit.gravity import zonal_acceleration, zonal_jerk, zonal_potential
 from stariss_jax.orbit.kepler import cartesian_to_elements, elements_to_cartesian, solve_kepler
 from stariss_jax.orbit.rtn import orbit_rtn, rtn_frame
 from stariss_jax.orbit.sun import (
@@ -48,5 +48,6 @@ __all__ = [
     "mean_elements_from_state",
     "mean_energy", "mean_to_osculating", "orbit_rtn", "osculating_to_mean", "propagate",
     "right_ascension_declination", "rtn_frame", "secular_rates", "shadow_smooth", "solve_kepler", "sun_almanac",
-    "sun_vector", "sun_vector_linear", "sun_vector_report", "zonal_potential",
+    "sun_vector", "sun_vector_linear", "sun_vector_report", "zonal_acceleration", "zonal_jerk",
+    "zonal_potential",
 ]

@@ -34,3 +34,23 @@ def zonal_potential(r_i, earth: EarthConstants = DEFAULT_EARTH):
     P2, P3, P4, P5 = _legendre(s)
     tot = 1.0 - (earth.j2 * rr**2 * P2 + earth.j3 * rr**3 * P3 + earth.j4 * rr**4 * P4 + earth.j5 * rr**5 * P5)
     return -earth.mu / r * tot
+
+
+def zonal_acceleration(r_i, earth: EarthConstants = DEFAULT_EARTH):
+    """Gravitational acceleration ``-grad U`` [m/s^2] of the J2..J5 field at ECI position ``r_i`` [m] ``(..., 3)``."""
+    import jax
+
+    r_i = jnp.asarray(r_i, dtype=jnp.float64)
+    flat = r_i.reshape(-1, 3)
+    acc = jax.vmap(jax.grad(lambda x: -zonal_potential(x, earth)))(flat)
+    return acc.reshape(r_i.shape)
+
+
+def zonal_jerk(r_i, v_i, earth: EarthConstants = DEFAULT_EARTH):
+    """Time derivative of :func:`zonal_acceleration` along a motion with velocity ``v_i`` [m/s]: ``(da/dr) v``
+    [m/s^3] (a Hessian-vector product of the potential), shape ``(..., 3)``."""
+    import jax
+
+    r_i = jnp.asarray(r_i, dtype=jnp.float64)
+    v_i = jnp.asarray(v_i, dtype=jnp.float64)
+    return jax.jvp(lambda x: zonal_acceleration(x, earth), (r_i,), (v_i,))[1]

@@ -74,9 +74,10 @@ def rtn_frame(r_i, v_i, a_i=None, j_i=None):
 def orbit_rtn(elements, t, earth=None, **kwargs):
     """RTN frame along the Brouwer-Lyddane orbit: position, velocity and frame at time ``t`` (one instance).
 
-    The acceleration and jerk fed to :func:`rtn_frame` are the exact time derivatives of the closed-form
-    velocity (forward-mode ``jax.jvp`` through ``propagate``), so ``w_o`` includes the orbit-plane roll rate of
-    the zonal field.
+    Position and velocity come from ``propagate``; the acceleration and jerk fed to :func:`rtn_frame` are those
+    of the J2..J5 field at that state (``zonal_acceleration``, ``zonal_jerk``), so ``w_o`` includes the
+    orbit-plane roll rate of the zonal field.  (Differentiating the closed form twice in time gives the same
+    to O(J2^2) but costs ~40 s of XLA compilation inside ``jit``; this costs ~1 s.)
 
     Args:
         elements: Brouwer mean elements at epoch, shape ``(6,)`` (see ``propagate``).
@@ -88,17 +89,11 @@ def orbit_rtn(elements, t, earth=None, **kwargs):
     """
     from stariss_jax.orbit.brouwer import propagate
     from stariss_jax.orbit.constants import DEFAULT_EARTH
+    from stariss_jax.orbit.gravity import zonal_acceleration, zonal_jerk
 
     earth = DEFAULT_EARTH if earth is None else earth
-    t = jnp.asarray(t, dtype=jnp.float64)
-
-    def vel(tt):
-        return propagate(elements, tt, earth, **kwargs)[1]
-
-    def vel_and_acc(tt):
-        return jax.jvp(vel, (tt,), (jnp.ones_like(tt),))
-
     r_i, v_i = propagate(elements, t, earth, **kwargs)
-    (_, a_i), (_, j_i) = jax.jvp(vel_and_acc, (t,), (jnp.ones_like(t),))
+    a_i = zonal_acceleration(r_i, earth)
+    j_i = zonal_jerk(r_i, v_i, earth)
     C_io, w_o, dw_o = rtn_frame(r_i, v_i, a_i, j_i)
     return r_i, v_i, C_io, w_o, dw_o
