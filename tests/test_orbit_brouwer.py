@@ -98,6 +98,21 @@ def test_long_period_terms_derive_from_one_generating_function(a, e, i, g):
     assert scale > 0
 
 
+@pytest.mark.parametrize("x", [[7.2e6, 0.05, 0.9, 0.4, 1.1, 2.3], [6.8e6, 1e-3, 0.2, 4.0, 5.5, 0.3]])
+def test_numerical_generating_function_reproduces_brouwer_j2_short_period(x):
+    """The DFT generating function used for the J3..J5 short-period terms, applied to J2, equals Brouwer's
+    closed-form J2 short-period terms (an independent derivation of both).  Tolerance 1e-9 relative: the
+    increments of e divide by e (round-off 1e-16/e of the Delaunay partials), nothing else is approximated."""
+    from stariss_jax.orbit.short_period_zonal import zonal_short_period
+
+    x = jnp.asarray(x)
+    E = DEFAULT_EARTH
+    ours = B.short_period(x, E)
+    num = zonal_short_period(x, ((2, E.j2),), E.mu, E.radius)
+    for p, q in zip(ours, num):
+        assert abs(float(p) - float(q)) <= 1e-9 * abs(float(p)) + 1e-16, (p, q)
+
+
 def test_nonsingular_combinations_equal_brouwer_terms():
     x = jnp.array([7.3e6, 0.12, 0.9, 0.4, 1.7, 0.0])
     da, de, e_dl, dI, sh_dh, dlam = (float(v) for v in B.long_period(x))

@@ -4,7 +4,7 @@ import pytest
 
 from stariss_jax.verify.registry import all_cases, run_cases
 
-ORBIT_CASES = ["orbit-zonal", "orbit-critical", "orbit-kepler-limit", "orbit-roundtrip", "orbit-gradient",
+ORBIT_CASES = ["orbit-zonal", "orbit-zonal-extended", "orbit-critical", "orbit-kepler-limit", "orbit-roundtrip", "orbit-gradient",
                "orbit-sun"]
 
 

@@ -399,7 +399,8 @@ def _check(elements, earth, what):
         raise ValueError("earth: J3..J5 need a nonzero J2 in Brouwer's theory (long-period terms divide by J2)")
 
 
-def mean_to_osculating(elements, earth: EarthConstants = DEFAULT_EARTH, width: float = CRITICAL_WIDTH):
+def mean_to_osculating(elements, earth: EarthConstants = DEFAULT_EARTH, width: float = CRITICAL_WIDTH,
+                       zonal_short_period: bool = False):
     """Osculating elements from Brouwer mean elements (closed form; Brouwer 1959 with Lyddane 1963).
 
     Long-period terms are evaluated at the mean elements, short-period terms at the long-period-corrected
@@ -409,21 +410,31 @@ def mean_to_osculating(elements, earth: EarthConstants = DEFAULT_EARTH, width: f
         elements: mean elements ``(..., 6)`` = (a [m], e, i [rad], raan [rad], argp [rad], M [rad]) at the
             time of interest (not the epoch values: apply :func:`secular_rates` first, or use ``propagate``).
         earth: central-body constants (default EGM96). width: critical-inclination regularisation width.
+        zonal_short_period: (static) also add the first-order short-period terms of J3, J4, J5 (not in
+            Brouwer's theory; see ``short_period_zonal``): 2-3x smaller periodic errors, ~3x the compile time.
 
     Returns:
         osculating elements ``(..., 6)``; angles continuous with the inputs (not wrapped).
     """
     elements = jnp.asarray(elements, dtype=jnp.float64)
     _check(elements, earth, "mean_to_osculating")
-    return _osculating(elements, earth, width)
+    return _osculating(elements, earth, width, zonal_short_period)
 
 
-def _osculating(elements, earth, width):
+def _osculating(elements, earth, width, zonal_short_period=False):
     """Long-period then short-period increments.  The optimisation barriers keep XLA from fusing (and
     recomputing) the three stages into one graph, which halves the compile time of derivatives."""
     barrier = jax.lax.optimization_barrier
     primed = barrier(_apply(elements, barrier(long_period(elements, earth, width))))
-    return _apply(primed, barrier(short_period(primed, earth)))
+    sp = short_period(primed, earth)
+    if zonal_short_period:
+        from stariss_jax.orbit.short_period_zonal import zonal_short_period as _zsp_terms
+
+        flat = primed.reshape(-1, 6)
+        js = ((3, earth.j3), (4, earth.j4), (5, earth.j5))
+        extra = jax.vmap(lambda x: _zsp_terms(x, js, earth.mu, earth.radius))(flat)
+        sp = tuple(a + b.reshape(a.shape) for a, b in zip(sp, extra))
+    return _apply(primed, barrier(sp))
 
 
 def _lyddane_vars(x):
@@ -447,13 +458,13 @@ def _from_lyddane_vars(y, ref):
 _O2M_ITERATIONS = 12
 
 
-def _o2m_single(osc, earth, width):
+def _o2m_single(osc, earth, width, zonal_short_period=False):
     """Osculating -> mean for one element vector (6,), by fixed-point iteration with implicit derivative."""
     y_osc = _lyddane_vars(osc)
 
     def residual(y):
         x = _from_lyddane_vars(y, osc)
-        r = _lyddane_vars(mean_to_osculating(x, earth, width)) - y_osc
+        r = _lyddane_vars(_osculating(x, earth, width, zonal_short_period)) - y_osc
         # l+g+h residual modulo 2 pi
         return r.at[5].set(jnp.remainder(r[5] + jnp.pi, _TWO_PI) - jnp.pi)
 
@@ -468,7 +479,8 @@ def _o2m_single(osc, earth, width):
     return _from_lyddane_vars(y, osc)
 
 
-def osculating_to_mean(elements, earth: EarthConstants = DEFAULT_EARTH, width: float = CRITICAL_WIDTH):
+def osculating_to_mean(elements, earth: EarthConstants = DEFAULT_EARTH, width: float = CRITICAL_WIDTH,
+                       zonal_short_period: bool = False):
     """Brouwer mean elements from osculating elements: the inverse of :func:`mean_to_osculating`.
 
     Solved by fixed-point iteration on Lyddane's nonsingular variables (``y <- y - (Y(m2o(x(y))) - Y_osc)``,
@@ -480,19 +492,21 @@ def osculating_to_mean(elements, earth: EarthConstants = DEFAULT_EARTH, width: f
     Args:
         elements: osculating elements ``(..., 6)`` (a [m], e, i [rad], raan [rad], argp [rad], M [rad]).
         earth: central-body constants. width: critical-inclination regularisation width.
+        zonal_short_period: (static) invert the extended closed form (see :func:`mean_to_osculating`).
 
     Returns:
         mean elements ``(..., 6)``, angles within pi of the osculating ones.
     """
     elements = jnp.asarray(elements, dtype=jnp.float64)
     _check(elements, earth, "osculating_to_mean")
-    fn = lambda x: _o2m_single(x, earth, width)  # noqa: E731
+    fn = lambda x: _o2m_single(x, earth, width, zonal_short_period)  # noqa: E731
     flat = elements.reshape(-1, 6)
     out = jax.vmap(fn)(flat)
     return out.reshape(elements.shape)
 
 
-def energy_mean_motion_correction(elements, earth: EarthConstants = DEFAULT_EARTH, width: float = CRITICAL_WIDTH):
+def energy_mean_motion_correction(elements, earth: EarthConstants = DEFAULT_EARTH, width: float = CRITICAL_WIDTH,
+                                  zonal_short_period: bool = False):
     """Correction [rad/s] of the mean-anomaly rate that makes the orbit's mean motion consistent with its energy.
 
     Brouwer's short-period terms are first order (J2 only): the osculating state built from the mean elements
@@ -511,13 +525,14 @@ def energy_mean_motion_correction(elements, earth: EarthConstants = DEFAULT_EART
         ``dn``, shape ``elements.shape[:-1]`` [rad/s].
     """
     a, e, i = elements[..., 0], elements[..., 1], elements[..., 2]
-    r_i, v_i = elements_to_cartesian(_osculating(elements, earth, width), earth.mu)
+    r_i, v_i = elements_to_cartesian(_osculating(elements, earth, width, zonal_short_period), earth.mu)
     energy = 0.5 * jnp.sum(v_i * v_i, axis=-1) + zonal_potential(r_i, earth)
     dE = energy - mean_energy(a, e, i, earth)
     return -3.0 * dE / jnp.sqrt(earth.mu * a)
 
 
-def mean_elements_from_state(r_i, v_i, earth: EarthConstants = DEFAULT_EARTH, width: float = CRITICAL_WIDTH):
+def mean_elements_from_state(r_i, v_i, earth: EarthConstants = DEFAULT_EARTH, width: float = CRITICAL_WIDTH,
+                             zonal_short_period: bool = False):
     """Brouwer mean elements ``(..., 6)`` of an ECI state: ``osculating_to_mean(cartesian_to_elements(r, v))``.
 
     Args:
@@ -525,7 +540,7 @@ def mean_elements_from_state(r_i, v_i, earth: EarthConstants = DEFAULT_EARTH, wi
     """
     from stariss_jax.orbit.kepler import cartesian_to_elements
 
-    return osculating_to_mean(cartesian_to_elements(r_i, v_i, earth.mu), earth, width)
+    return osculating_to_mean(cartesian_to_elements(r_i, v_i, earth.mu), earth, width, zonal_short_period)
 
 
 def mean_elements_at(elements, t, earth: EarthConstants = DEFAULT_EARTH, dn=0.0):
@@ -549,7 +564,7 @@ def mean_elements_at(elements, t, earth: EarthConstants = DEFAULT_EARTH, dn=0.0)
 
 
 def propagate(elements, t, earth: EarthConstants = DEFAULT_EARTH, width: float = CRITICAL_WIDTH,
-              energy_correction: bool = True):
+              energy_correction: bool = True, zonal_short_period: bool = False):
     """ECI position and velocity of the Brouwer-Lyddane orbit (report 4.1.6) at times ``t`` after epoch.
 
     Closed form, no numerical integration; jit, vmap and grad friendly (with respect to the elements, the times
@@ -563,6 +578,8 @@ def propagate(elements, t, earth: EarthConstants = DEFAULT_EARTH, width: float =
         earth: ``EarthConstants`` (default ``DEFAULT_EARTH``, EGM96). width: critical-inclination width.
         energy_correction: (static) add :func:`energy_mean_motion_correction` to the mean motion (default);
             ``False`` gives plain Brouwer-Lyddane.
+        zonal_short_period: (static) add the first-order J3..J5 short-period terms (see
+            :func:`mean_to_osculating`).
 
     Returns:
         ``(r_i, v_i)``: ECI position [m] and velocity [m/s], shape ``broadcast(elements[..., 0], t) + (3,)``;
@@ -574,6 +591,7 @@ def propagate(elements, t, earth: EarthConstants = DEFAULT_EARTH, width: float =
     """
     elements = jnp.asarray(elements, dtype=jnp.float64)
     _check(elements, earth, "propagate")
-    dn = energy_mean_motion_correction(elements, earth, width) if energy_correction else 0.0
+    zsp = zonal_short_period
+    dn = energy_mean_motion_correction(elements, earth, width, zsp) if energy_correction else 0.0
     mean_t = mean_elements_at(elements, t, earth, dn)
-    return elements_to_cartesian(_osculating(mean_t, earth, width), earth.mu)
+    return elements_to_cartesian(_osculating(mean_t, earth, width, zsp), earth.mu)

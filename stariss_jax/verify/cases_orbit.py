@@ -37,11 +37,12 @@ def _jit(name):
         from stariss_jax import orbit
 
         fn = getattr(orbit, name)
-        _JITTED[name] = jax.jit(fn, static_argnames=("energy_correction",) if name == "propagate" else ())
+        static = ("zonal_short_period",) + (("energy_correction",) if name == "propagate" else ())
+        _JITTED[name] = jax.jit(fn, static_argnames=static)
     return _JITTED[name]
 
 
-def zonal_errors(elements, times, rtol=1e-10, energy_correction=True):
+def zonal_errors(elements, times, rtol=1e-10, energy_correction=True, zonal_short_period=False):
     """Position error [m] of ``propagate`` against DOP853 of the J2..J5 field from ``mean_to_osculating``.
 
     The integration starts from the closed-form state at t = 0 (which is ``mean_to_osculating`` of the
@@ -56,7 +57,8 @@ def zonal_errors(elements, times, rtol=1e-10, energy_correction=True):
 
     times = np.asarray(times, dtype=float)
     t_all = np.concatenate([[0.0], times])
-    r, v = propagate(jnp.asarray(elements), jnp.asarray(t_all), energy_correction=energy_correction)
+    r, v = propagate(jnp.asarray(elements), jnp.asarray(t_all), energy_correction=energy_correction,
+                     zonal_short_period=zonal_short_period)
     r, v = np.asarray(r), np.asarray(v)
     j = [float(E.j2), float(E.j3), float(E.j4), float(E.j5)]
     r_ref, _ = integrate_zonal(r[0], v[0], t_all, float(E.mu), float(E.radius), j, rtol=rtol, atol_r=1e-5)
@@ -73,6 +75,22 @@ def case_orbit_zonal() -> list[Row]:
         for (t, lim), e in zip(HORIZONS, err):
             rows.append(Row("orbit-zonal", f"{name} |dr| at {t:.0f} s [m], limit {lim:.0f}",
                             float(e), 0.0, 1.0, scale=lim))
+    return rows
+
+
+@register("orbit-zonal-extended", "as orbit-zonal with the J3..J5 short-period terms (zonal_short_period=True)")
+def case_orbit_zonal_extended() -> list[Row]:
+    """As orbit-zonal with the J3..J5 short-period terms (zonal_short_period=True)."""
+    rows = []
+    times = np.arange(60.0, 6000.0 + 1.0, 60.0)
+    for name, el in ZONAL_ORBITS.items():
+        err, _ = zonal_errors(el, np.concatenate([times, [86400.0]]), zonal_short_period=True)
+        rows.append(Row("orbit-zonal-extended", f"{name} |dr| at 6000 s [m], limit 100", float(err[-2]), 0.0, 1.0,
+                        scale=100.0))
+        rows.append(Row("orbit-zonal-extended", f"{name} max |dr| 0-6000 s [m], limit 100", float(err[:-1].max()),
+                        0.0, 1.0, scale=100.0))
+        rows.append(Row("orbit-zonal-extended", f"{name} |dr| at 86400 s [m], limit 2000", float(err[-1]), 0.0,
+                        1.0, scale=2000.0))
     return rows
 
 
