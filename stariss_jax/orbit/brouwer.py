@@ -11,6 +11,8 @@ is a fresh implementation of that theory for the zonal field J2..J5:
 * short-period terms to first order in J2 (Brouwer 1959), evaluated at the long-period-corrected elements
   (Brouwer's primed elements), which keeps the J2 x J3 cross terms of near-circular orbits whose long-period
   eccentricity is larger than their mean eccentricity;
+* optionally (``zonal_short_period=True``) the first-order short-period terms of J3, J4, J5, which Brouwer
+  omits, from a numerically exact generating function (``stariss_jax.orbit.short_period_zonal``);
 * Lyddane's (1963, AJ 68, 555) nonsingular recombination: the increments are added to
   ``a, e cos l, e sin l, sin(I/2) cos h, sin(I/2) sin h, l + g + h`` and each group is simplified by hand so that
   no term divides by ``e`` or ``sin I`` (e.g. ``(1 - eta^3)/e = e (eta + 1/(1+eta))``, ``(1 - cos I)/sin I =

@@ -63,6 +63,8 @@ def main(argv=None):
     els, t = _batch(args.n)
     cases = {
         "propagate (energy-consistent, default)": jax.jit(jax.vmap(propagate)),
+        "propagate (default + J3..J5 short period)": jax.jit(jax.vmap(
+            lambda x, tt: propagate(x, tt, zonal_short_period=True))),
         "propagate (plain Brouwer-Lyddane)": jax.jit(jax.vmap(lambda x, tt: propagate(x, tt, energy_correction=False))),
         "mean_to_osculating only": jax.jit(jax.vmap(lambda x, tt: mean_to_osculating(x))),
     }
