@@ -72,10 +72,13 @@ class CMG3PMParams(eqx.Module):
     k_attitude: jnp.ndarray = eqx.field(converter=_f, default=tuple(2.0 * x for x in BASELINE_INERTIA_T))
     k_rate: jnp.ndarray = eqx.field(converter=_f, default=tuple(2.0 * x for x in BASELINE_INERTIA_T))
     k_torque_loop: jnp.ndarray = eqx.field(converter=_f, default=20.0)
-    k_antiwindup: jnp.ndarray = eqx.field(converter=_f, default=10.0)
+    k_antiwindup: jnp.ndarray = eqx.field(converter=_f, default=2.0)
     k_p: jnp.ndarray = eqx.field(converter=_f, default=0.5)
     k_ah: jnp.ndarray = eqx.field(converter=_f, default=0.05)
-    eps_sr: jnp.ndarray = eqx.field(converter=_f, default=1e-3)
+    eps_sr: jnp.ndarray = eqx.field(converter=_f, default=0.01)
+    mu_sr: jnp.ndarray = eqx.field(converter=_f, default=10.0)
+    sr_dither: jnp.ndarray = eqx.field(converter=_f, default=0.5)
+    sr_dither_freq: jnp.ndarray = eqx.field(converter=_f, default=1.0)
     rate_max_inner: jnp.ndarray = eqx.field(converter=_f, default=0.2)
     rate_max_outer: jnp.ndarray = eqx.field(converter=_f, default=0.2)
     gamma_max: jnp.ndarray = eqx.field(converter=_f, default=80.0 * 3.141592653589793 / 180.0)
@@ -164,7 +167,6 @@ def cmg3pm_derivative(t, state: CMG3PMState, p: CMG3PMParams, inputs: CMG3PMInpu
         (integrator state in station frame), ``saturation`` () |H|/(3h), ``singularity`` () measure,
         ``motor_torque_inner``/``outer`` (3,) N m.
     """
-    del t
     h = p.h
     w_s = inputs.w_s
     th = state.alpha + p.skew
@@ -191,7 +193,13 @@ def cmg3pm_derivative(t, state: CMG3PMState, p: CMG3PMParams, inputs: CMG3PMInpu
     cg_safe = jnp.maximum(cg, jnp.cos(p.gamma_max))
     gd_p = -tc[2] / (3.0 * h * cg_safe)
     a_mat = h * jnp.stack([cg * ct, cg * st])  # (2,3)
-    m_inv = jnp.linalg.inv(a_mat @ a_mat.T + p.eps_sr * h**2 * jnp.eye(2))
+    # singularity-robust inverse with off-diagonal dither (Wie, J. Guid. Control Dyn. 27(2) 2004): near the
+    # singular set it trades a small torque error for motion out of the singularity
+    meas = jnp.sum(jnp.cross(cg * ct, cg * st) ** 2)
+    lam = p.eps_sr * h**2 * jnp.exp(-p.mu_sr * meas)
+    dith = p.sr_dither * jnp.sin(p.sr_dither_freq * t)
+    e_mat = jnp.array([[1.0, dith], [dith, 1.0]])
+    m_inv = jnp.linalg.inv(a_mat @ a_mat.T + lam * e_mat)
     pinv = a_mat.T @ m_inv
     ad_p = pinv @ tc[:2]
     # anti-hang-up: null-motion projection of the spreading vector
@@ -247,18 +255,19 @@ def cmg3pm_derivative(t, state: CMG3PMState, p: CMG3PMParams, inputs: CMG3PMInpu
     return dstate, outputs
 
 
-def cmg3pm_discrete_update(state_old: CMG3PMState, state_new: CMG3PMState, p: CMG3PMParams, inputs: CMG3PMInputs):
+def cmg3pm_discrete_update(state_old: CMG3PMState, state_new: CMG3PMState, p: CMG3PMParams, inputs: CMG3PMInputs,
+                           dt):
     """Exact-form stiction latch, called once per fixed step after the step (inputs at the new state).
 
-    A gimbal whose relative rate crossed zero and whose applied torque is below stiction is latched stuck and its
+    ``dt`` [s] is the fixed step (Karnopp window ``dt T_run / J``). A gimbal whose relative rate crossed zero and whose applied torque is below stiction is latched stuck and its
     rate set to 0 (it then follows the body, line 1830); a stuck gimbal breaks away once ``|T| > T_stick``. Not
     used in the smooth form.
     """
     _, out = cmg3pm_derivative(0.0, state_new, p, inputs, smooth=False)
     si = sm.stick_latch(state_new.stuck_inner, state_old.gamma_dot, state_new.gamma_dot, out["applied_inner"],
-                        p.t_stick_inner)
+                        p.t_stick_inner, v_window=dt * p.t_run_inner / p.j_inner)
     so = sm.stick_latch(state_new.stuck_outer, state_old.alpha_dot, state_new.alpha_dot, out["applied_outer"],
-                        p.t_stick_outer)
+                        p.t_stick_outer, v_window=dt * p.t_run_outer / p.j_outer)
     new = eqx.tree_at(
         lambda s: (s.gamma_dot, s.alpha_dot, s.stuck_inner, s.stuck_outer),
         state_new,

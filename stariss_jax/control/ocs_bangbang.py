@@ -70,10 +70,12 @@ def ocs_bb_initial_state(stuck: float = 1.0) -> OCSBangBangState:
 
 
 class OCSInputs(NamedTuple):
-    """angle_err () rad commanded - actual drive angle; rate () rad/s drive rate relative to the station."""
+    """angle_err () rad commanded - actual drive angle; rate () rad/s drive rate relative to the station;
+    inertia () kg m^2 driver + array inertia about the drive axis (used only by the stick latch's Karnopp window)."""
 
     angle_err: jnp.ndarray
     rate: jnp.ndarray
+    inertia: jnp.ndarray | float = 1.0
 
 
 def motor_torque(state, p, rate):
@@ -107,18 +109,20 @@ def ocs_bb_derivative(t, state: OCSBangBangState, p: OCSBangBangParams, inputs: 
     return OCSBangBangState(v_dot, z, z, z), dict(drive_torque=torque, locked=locked, motor_torque=tm, switch=u)
 
 
-def ocs_bb_discrete_update(state: OCSBangBangState, p: OCSBangBangParams, inputs: OCSInputs):
+def ocs_bb_discrete_update(state: OCSBangBangState, p: OCSBangBangParams, inputs: OCSInputs, dt):
     """Exact latches after each fixed step (inputs at the step end).
 
     Switch: off -> ``sign(e)`` when ``|e| > deadband``; on -> off when the error reaches the null (``e u <= 0``).
     Stick/slip: a slipping drive whose rate crossed zero sticks if ``|T_m| <= T_c``; a stuck drive breaks away when
-    ``|T_m| > T_c``. When ``stuck`` turns on, the caller zeroes the drive rate (``locked`` output).
+    ``|T_m| > T_c``. When ``stuck`` turns on, the caller zeroes the drive rate (``locked`` output). ``dt`` [s] is
+    the fixed step (Karnopp window ``dt T_c / inertia``, see :func:`stariss_jax.control.smooth.stick_latch`).
     """
     e = inputs.angle_err
     u_on = jnp.where(jnp.abs(e) > p.deadband, jnp.sign(e), 0.0)
     u = jnp.where(jnp.abs(state.u) < 0.5, u_on, jnp.where(e * state.u <= 0.0, 0.0, state.u))
     tm = motor_torque(state, p, inputs.rate)
-    stuck = sm.stick_latch(state.stuck, state.rate_prev, inputs.rate, tm, p.coulomb)
+    stuck = sm.stick_latch(state.stuck, state.rate_prev, inputs.rate, tm, p.coulomb,
+                           v_window=dt * p.coulomb / inputs.inertia)
     return OCSBangBangState(state.v_gen, u, stuck, jnp.where(stuck > 0.5, 0.0, inputs.rate))
 
 

@@ -85,14 +85,16 @@ def friction_torque(v, t_applied, t_stick, t_run, stuck, *, smooth: bool = False
     return jnp.where(stuck > 0.5, stuck_net, slide_net)
 
 
-def stick_latch(stuck, v_old, v_new, t_applied, t_stick):
+def stick_latch(stuck, v_old, v_new, t_applied, t_stick, v_window=0.0):
     """Exact stick/slip latch, evaluated once per fixed step after the step (discrete update).
 
-    A sliding joint sticks when its rate changed sign (or reached 0) during the step and the applied torque cannot
-    break it away; a stuck joint stays stuck while ``|t_applied| <= t_stick``.  Returns the new latch in {0, 1}.
-    Event bound: the stick instant is located to within one step; the rate overshoot is ``<= |dv|`` of that step
-    and is removed by the caller setting ``v = 0`` when the latch closes.
+    A sliding joint sticks when its rate changed sign during the step, or is inside the Karnopp window
+    ``|v_new| <= v_window`` (callers pass ``v_window = dt * t_run / J``: the rate friction can remove in one
+    step; this catches RK4's chattering fixed point at v ~ 0, where the sign never changes), and the applied torque
+    cannot break it away; a stuck joint stays stuck while ``|t_applied| <= t_stick``. Returns the latch in {0, 1}.
+    Event bound: the stick instant is located to within one step; the rate removed when the latch closes is at
+    most ``max(|dv|, v_window)`` (callers set ``v = 0`` and, for momentum devices, hand that momentum to the base).
     """
     holds = jnp.abs(t_applied) <= t_stick
-    crossed = (v_old * v_new <= 0.0)
+    crossed = (v_old * v_new <= 0.0) | (jnp.abs(v_new) <= v_window)
     return jnp.where(stuck > 0.5, holds, crossed & holds).astype(jnp.result_type(float))
