@@ -67,6 +67,7 @@ def friction_torque(v, t_applied, t_stick, t_run, stuck, *, smooth: bool = False
       * stuck and ``|t_applied| > t_stick``: breaks away, ``t_applied - t_run sign(t_applied)``;
       * sliding: ``t_applied - t_run sign(v)``.
     Smooth (``stuck`` ignored): ``t_applied - (t_run + (t_stick - t_run) exp(-(v/v_s)^2)) tanh(k v)``: a steep
+    (converges to the exact form as ``k -> inf`` with ``v_s ~ 10/k``; keep ``k t_run dt / J < 2.7`` for RK4)
     Stribeck curve; for ``|t_applied| < t_run`` the joint creeps at ``|v| <= atanh(|t_a|/t_run)/k -> 0``.
 
     Args:

@@ -98,7 +98,11 @@ def simulate_station_cmg(p: C.CMG3PMParams, w0, phi0=(0.0, 0.0, 0.0), t_end=20.0
 
 def cmg_closed_loop_matrix(p: C.CMG3PMParams, inertia=I_BASE):
     """Jacobian of (phi, w, CMG state) of the linearised inertial-hold loop at the nominal state (no friction)."""
-    inertia = jnp.asarray(inertia)
+    return np.asarray(_closed_loop_jac(p, jnp.asarray(inertia)))
+
+
+@jax.jit
+def _closed_loop_jac(p, inertia):
     p = eqx_replace(p, t_stick_inner=0.0, t_run_inner=0.0, t_stick_outer=0.0, t_run_outer=0.0)
 
     def f(y):
@@ -107,7 +111,7 @@ def cmg_closed_loop_matrix(p: C.CMG3PMParams, inertia=I_BASE):
         return (-w, (out["torque_on_station_s"] - jnp.cross(w, inertia * w)) / inertia, dc)
 
     x0, unravel = ravel_pytree((jnp.zeros(3), jnp.zeros(3), C.cmg3pm_initial_state()))
-    return np.asarray(jax.jacfwd(lambda x: ravel_pytree(f(unravel(x)))[0])(x0))
+    return jax.jacfwd(lambda x: ravel_pytree(f(unravel(x)))[0])(x0)
 
 
 def eqx_replace(p, **kw):
