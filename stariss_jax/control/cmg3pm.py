@@ -134,6 +134,12 @@ def _r3(theta):
     return jnp.stack([jnp.stack([c, s, z], -1), jnp.stack([-s, c, z], -1), jnp.stack([z, z, o], -1)], -2)
 
 
+def _inv2(m):
+    """Closed-form inverse of a 2x2 matrix (cheaper to trace and differentiate than a LU call)."""
+    det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+    return jnp.array([[m[1, 1], -m[0, 1]], [-m[1, 0], m[0, 0]]]) / det
+
+
 def _momentum_gimbal_frames(state, p):
     cg, sg = jnp.cos(state.gamma), jnp.sin(state.gamma)
     return jnp.stack([p.j_inner * state.gamma_dot, p.h * cg, p.h * sg + p.j_outer * state.alpha_dot], -1)
@@ -199,7 +205,7 @@ def cmg3pm_derivative(t, state: CMG3PMState, p: CMG3PMParams, inputs: CMG3PMInpu
     lam = p.eps_sr * h**2 * jnp.exp(-p.mu_sr * meas)
     dith = p.sr_dither * jnp.sin(p.sr_dither_freq * t)
     e_mat = jnp.array([[1.0, dith], [dith, 1.0]])
-    m_inv = jnp.linalg.inv(a_mat @ a_mat.T + lam * e_mat)
+    m_inv = _inv2(a_mat @ a_mat.T + lam * e_mat)
     pinv = a_mat.T @ m_inv
     ad_p = pinv @ tc[:2]
     # anti-hang-up: null-motion projection of the spreading vector

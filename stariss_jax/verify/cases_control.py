@@ -30,12 +30,21 @@ def _add(y, k, a):
 
 
 def rk4(f, y, dt):
-    """One RK4 step of ``f(y) -> (dy, aux)``; returns (y_next, aux at the step start)."""
-    k1, aux = f(y)
-    k2, _ = f(_add(y, k1, dt / 2))
-    k3, _ = f(_add(y, k2, dt / 2))
-    k4, _ = f(_add(y, k3, dt))
-    return jax.tree.map(lambda u, a, b, c, d: u + dt / 6 * (a + 2 * b + 2 * c + d), y, k1, k2, k3, k4), aux
+    """One classical RK4 step of ``f(y) -> (dy, aux)``; returns (y_next, aux at the step start).
+
+    The four stages run as a ``lax.scan`` over the Butcher coefficients, so ``f`` is traced once, not four times
+    (a 4x smaller program: compile time dominates these short test runs)."""
+    c = jnp.array([0.0, 0.5, 0.5, 1.0])
+    b = jnp.array([1.0, 2.0, 2.0, 1.0]) / 6.0
+    zero = jax.tree.map(jnp.zeros_like, y)
+
+    def stage(carry, cb):
+        k_prev, acc = carry
+        k, aux = f(_add(y, k_prev, cb[0] * dt))
+        return (k, _add(acc, k, cb[1] * dt)), aux
+
+    (_, acc), aux = jax.lax.scan(stage, (zero, zero), jnp.stack([c, b], -1))
+    return _add(y, acc, 1.0), jax.tree.map(lambda a: a[0], aux)
 
 
 def quat_mul(a, b):
