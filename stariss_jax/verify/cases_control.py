@@ -351,6 +351,18 @@ def simulate_wobble(p: W.WobbleParams, w0, inertia, t_end, dt=0.005, active=True
 
 
 # ------------------------------------------------------------------------------------------------ cases
+def _le(case, name, value, limit, unit):
+    """Row for an inequality ``value <= limit``: compares the exceedance ``max(0, value - limit)`` with 0."""
+    return Row(case, f"{name} = {value:.5g} {unit} <= {limit:.5g}: exceedance [{unit}]", max(0.0, value - limit),
+               0.0, 0.0, scale=abs(limit))
+
+
+def _ge(case, name, value, limit, unit):
+    """Row for ``value >= limit``: compares the shortfall ``max(0, limit - value)`` with 0."""
+    return Row(case, f"{name} = {value:.5g} {unit} >= {limit:.5g}: shortfall [{unit}]", max(0.0, limit - value),
+               0.0, 0.0, scale=abs(limit))
+
+
 @register("cmg-momentum", "3PM CMG absorbs a station rate disturbance; I w + H_cmg conserved (no external torque)")
 def case_cmg_momentum():
     w0 = np.array([1e-4, 2e-4, -1.5e-4])
@@ -392,8 +404,7 @@ def case_cmg_hangup():
     return [
         Row("cmg-hangup", "without T_AH: final singularity measure [-]", float(m0[-1]), 0.0, 1e-6, scale=1.0),
         Row("cmg-hangup", "without T_AH: delivered yaw torque at end [N m]", float(ty0[-1]), 0.0, 1e-6, scale=1.0),
-        Row("cmg-hangup", "with T_AH: final singularity measure, min(m, 0.3) (hang-up 0, nominal 2.25) [-]",
-            float(min(m1[-1], 0.3)), 0.3, 1e-9),
+        _ge("cmg-hangup", "with T_AH: final singularity measure (hang-up 0, nominal 2.25)", float(m1[-1]), 0.3, "-"),
         Row("cmg-hangup", "with T_AH: delivered yaw torque, mean of last 2 s [N m]", float(np.mean(ty1[-400:])),
             300.0, 0.01),
     ]
@@ -453,8 +464,54 @@ def case_wobble():
     return [
         Row("wobble-damper", "nutation about the tilted-spin equilibrium after 60 s / initial [-]",
             float(h["nutation"][-1]) / n0, 0.0, 0.02, scale=1.0),
-        Row("wobble-damper", "undamped (gimbal servo off) nutation after 60 s / initial, >= 0.5 [-]",
-            float(min(np.max(h_off["nutation"][-2000:]) / n0, 0.5)), 0.5, 1e-9),
+        _ge("wobble-damper", "undamped (gimbal servo off): nutation in the last 10 s / initial",
+            float(np.max(h_off["nutation"][-2000:]) / n0), 0.5, "-"),
         Row("wobble-damper", "max |L_i(t) - L_i(0)| / |L_i| [-]",
             float(np.max(np.abs(h["L_i"] - l0)) / np.linalg.norm(l0)), 0.0, 1e-8, scale=1.0),
     ]
+
+
+@register("acs-rigid-requirements",
+          "rigid baseline station: CMG and RCS against the 3.1 requirements (+-0.25 deg, 0.05 deg/s)")
+def case_acs_rigid_requirements():
+    """Rigid Fig 2-4 station (no arrays: the flexible closed loop needs the simulator core). The 3.1.1 loop
+    (K_D = K_R = 2 I) saturates the CMG momentum for a 0.2-deg error; a 0.2 rad/s loop meets the requirement.
+    The 16-jet RCS with the 0.5-deg deadband limit-cycles at +-0.48 deg (meets the +-1 deg docking
+    requirement only); a 0.2-deg deadband meets +-0.25 deg."""
+    inertia = np.asarray(I_BASE)
+    phi0, w0 = np.deg2rad([0.2, 0.2, 0.2]), np.deg2rad([0.01, -0.01, 0.01])
+    wn = 0.2
+    p_ok = C.CMG3PMParams(k_attitude=wn**2 * inertia, k_rate=2 * 0.707 * wn * inertia)
+    h_ok = simulate_station_cmg(p_ok, w0, phi0=phi0, t_end=150.0)
+    h_hi = simulate_station_cmg(C.CMG3PMParams(), w0, phi0=phi0, t_end=60.0)
+    phi, w = np.rad2deg(np.abs(h_ok["phi"])), np.rad2deg(np.abs(h_ok["w"]))
+    sim, _ = jets_limit_cycle()
+    amp = np.rad2deg(max(sim["theta_max"], -sim["theta_min"]))
+    sim2, cf2 = jets_limit_cycle_deadband(np.deg2rad(0.2))
+    amp2 = np.rad2deg(max(sim2["theta_max"], -sim2["theta_min"]))
+    c = "acs-rigid-requirements"
+    return [
+        _le(c, "CMG, omega_n 0.2 rad/s: peak |phi| from 0.2 deg", float(phi.max()), 0.25, "deg"),
+        _le(c, "CMG, omega_n 0.2 rad/s: peak |w|", float(w.max()), 0.05, "deg/s"),
+        _le(c, "CMG, omega_n 0.2 rad/s: |phi| after 150 s", float(phi[-1].max()), 0.01, "deg"),
+        _ge(c, "CMG, K_D = K_R = 2 I (3.1.1 loop): peak momentum / 3h (it saturates)", float(np.max(h_hi["sat"])),
+            0.99, "-"),
+        _le(c, "RCS, 0.5-deg deadband: limit-cycle amplitude (docking +-1 deg met)", float(amp), 1.0, "deg"),
+        _ge(c, "RCS, 0.5-deg deadband: limit-cycle amplitude (+-0.25 deg NOT met)", float(amp), 0.25, "deg"),
+        _le(c, "RCS, 0.2-deg deadband: limit-cycle amplitude", float(amp2), 0.25, "deg"),
+        _le(c, "RCS, 0.2-deg deadband: limit-cycle rate", float(np.rad2deg(cf2["rate_a"])), 0.05, "deg/s"),
+    ]
+
+
+def jets_limit_cycle_deadband(phi_db, axis=1, min_on=1.0, dt=0.01):
+    """As :func:`jets_limit_cycle` with the deadband edge at ``phi_db`` [rad] of attitude (``E_DB = K1 K2 phi_db``)."""
+    p0 = J.rcs16_params(min_on_time=min_on)
+    e_db = float(p0.k1[axis] * p0.k2[axis]) * phi_db
+    p = eqx_replace(p0, e_db=np.full(3, e_db))
+    inertia = float(I_BASE[axis])
+    tau = np.cross(np.asarray(p.positions - p.cg_s), np.asarray(p.directions * p.thrust[:, None]))
+    torque = float((np.asarray(p.channel_map).T @ tau)[2 * axis, axis])
+    rate_a = 0.5 * torque * min_on / inertia
+    cf = J.limit_cycle_closed_form(torque, inertia, float(p.k1[axis]), float(p.k2[axis]), e_db, min_on, rate_a)
+    ys, ch, _ = simulate_jets_axis(p, axis, inertia, 0.0, rate_a, 2.2 * cf["period"], dt)
+    return dict(theta_max=float(ys[:, 0].max()), theta_min=float(ys[:, 0].min())), cf
