@@ -22,10 +22,12 @@ roll ``gamma'_p = -T_zc / (3 h cos gamma_i)`` (as printed), planar ``alpha'_p = 
 ``A = h [cos g cos th; cos g sin th]`` and a singularity-robust inverse ``A^T (A A^T + eps h^2 I)^-1`` (equal to
 Fig 3-1's transpose law with GCX = GCY = 3/2 at the nominal spacing).  The torque-command integrator (line 1840)
 gets a loop gain ``k_torque_loop`` [1/s] (the printed integral has no gain and no consistent unit).
-Anti-hang-up (designed, Fig 3-1 missing): null-motion gradient projection (Yoshikawa 1979; Kurokawa, J. Guid.
-Control Dyn. 30(5) 2007, sec. on null motion) of a spreading vector ``d_i = -sum_j sin(alpha_i - alpha_j)/3`` that
-pulls the outer gimbals back to the nominal 120-deg skew; it is nonzero at the antiparallel hang-up states, where
-the gradient of any singularity measure vanishes. See docs/control.md.
+Anti-hang-up (designed, Fig 3-1 missing): (1) singularity-robust inverse with an off-diagonal dither, active only
+near singular states (Wie, "Singularity escape/avoidance steering logic for control moment gyro systems", J. Guid.
+Control Dyn. 28(5), 2005), which escapes the antiparallel hang-up where every gradient of a symmetric singularity
+measure vanishes; (2) gradient-projection null motion (Liegeois, IEEE Trans. SMC 7(12), 1977; Kurokawa, J. Guid.
+Control Dyn. 30(5), 2007) of a spreading vector ``d_i = -sum_j sin(alpha_i - alpha_j)/3`` that re-spreads the outer
+gimbals toward the nominal 120-deg skew without changing H to first order. See docs/control.md.
 """
 
 from __future__ import annotations
@@ -52,16 +54,19 @@ def _f(x):
 
 
 class CMG3PMParams(eqx.Module):
-    """Tunable constants of the 3PM CMG array (SI). Report values where it gives them, else documented assumptions.
+    """Tunable constants of the 3PM CMG array (SI). Report values where it gives them, else documented assumptions
+    (data/control/constants.toml).
 
     Fields (shape, unit): h () N m s wheel momentum; j_inner, j_outer () kg m^2 gimbal inertias about their axes;
     k_m1, k_m2 () N m s/rad inner/outer motor rate gains (K_M1, K_M2, line 1787); k_attitude, k_rate (3,) K_D
-    [N m/rad], K_R [N m s/rad] per station axis (line 1853); k_torque_loop () 1/s integrator gain; k_p () 1/s inner
-    distribution (line 1850); k_ah () 1/s anti-hang-up; eps_sr () SR-inverse damping [-]; rate_max_inner/outer ()
-    rad/s gimbal-rate command limits; gamma_max () rad inner gimbal limit; k_limit () 1/s approach rate to the limit;
-    t_stick_*/t_run_* () N m stiction / running friction; skew (3,) rad delta_i; desat_band () fraction of h
-    before jets unload; k_desat () 1/s unloading gain; sharpness_fric s/rad, v_stribeck rad/s, sharpness_rate
-    s/rad (smooth limiter), sharpness_cmd 1/(N m) unused-safe, all for the smooth forms.
+    [N m/rad], K_R [N m s/rad] per station axis (line 1853); k_torque_loop () 1/s torque-integrator gain;
+    k_antiwindup () 1/s its back-calculation; k_p () 1/s inner distribution (line 1850); k_ah () 1/s null-motion
+    anti-hang-up; eps_sr () [-] SR-inverse damping / h^2, mu_sr () [-] its decay with the singularity measure,
+    sr_dither () [-] and sr_dither_freq () rad/s the off-diagonal dither; rate_max_inner/outer () rad/s gimbal-rate
+    command limits; gamma_max () rad inner gimbal limit; k_limit () 1/s approach rate to the limit;
+    t_stick_*/t_run_* () N m stiction / running friction; skew (3,) rad delta_i; desat_band () [-] momentum (in
+    units of h) above which the jets unload; k_desat () 1/s unloading gain; smooth forms: sharpness_fric s/rad,
+    v_stribeck rad/s, sharpness_rate s/rad (rate limiters).
     """
 
     h: jnp.ndarray = eqx.field(converter=_f, default=2300.0 * FT_LB)
@@ -154,7 +159,7 @@ def cmg3pm_momentum_s(state: CMG3PMState, p: CMG3PMParams):
 
 
 def singularity_measure(state: CMG3PMState, p: CMG3PMParams):
-    """Planar measure ``det(A A^T)/h^4 = |r1 x r2|^2`` (0 at hang-up, 27/16... = 2.25 nominal) [-]."""
+    """Planar singularity measure ``det(A A^T)/h^4 = |r1 x r2|^2`` [-]: 0 at a hang-up, 2.25 at the nominal skew."""
     th = state.alpha + p.skew
     c = jnp.cos(state.gamma)
     r1, r2 = c * jnp.cos(th), c * jnp.sin(th)
@@ -199,7 +204,7 @@ def cmg3pm_derivative(t, state: CMG3PMState, p: CMG3PMParams, inputs: CMG3PMInpu
     cg_safe = jnp.maximum(cg, jnp.cos(p.gamma_max))
     gd_p = -tc[2] / (3.0 * h * cg_safe)
     a_mat = h * jnp.stack([cg * ct, cg * st])  # (2,3)
-    # singularity-robust inverse with off-diagonal dither (Wie, J. Guid. Control Dyn. 27(2) 2004): near the
+    # singularity-robust inverse with off-diagonal dither (Wie, J. Guid. Control Dyn. 28(5) 2005): near the
     # singular set it trades a small torque error for motion out of the singularity
     meas = jnp.sum(jnp.cross(cg * ct, cg * st) ** 2)
     lam = p.eps_sr * h**2 * jnp.exp(-p.mu_sr * meas)
