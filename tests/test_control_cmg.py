@@ -150,3 +150,18 @@ def test_desaturation_by_jets_conserves_with_external_torque():
     assert hn[-1] < 0.1 * float(pc.h) + 60.0  # dumped to the band (+ the 50 N m jet threshold / k_desat)
     # momentum balance: L(t) - L(0) = angular impulse of the jets (attitude stays ~1e-5 rad: station ~ inertial)
     assert np.max(np.abs(ltot[-1] - l0 - ang[-1])) < 1e-3 * np.abs(l0).max()
+
+
+@pytest.mark.parametrize("smooth", [False, True])
+def test_torque_is_minus_inertial_momentum_rate(smooth):
+    """The analytic torque equals -(d/dt H_dev along the state derivative + w x H_dev), with d/dt by jvp of
+    cmg3pm_momentum_s (independent of the hand-derived dH/dt in cmg3pm_derivative)."""
+    p = C.CMG3PMParams()
+    s = C.CMG3PMState(jnp.array([0.3, -0.2, 1.1]), jnp.array([0.02, -0.05, 0.01]), jnp.array([0.2, -0.4, 0.1]),
+                      jnp.array([-0.03, 0.04, 0.02]), jnp.array([50.0, -20.0, 10.0]), jnp.zeros(3), jnp.zeros(3))
+    w = jnp.array([1e-3, -2e-3, 5e-4])
+    inp = C.CMG3PMInputs(w, jnp.array([1e-4, 0, -1e-4]), -w)
+    ds, out = C.cmg3pm_derivative(0.0, s, p, inp, smooth)
+    h, hdot = jax.jvp(lambda st: C.cmg3pm_momentum_s(st, p), (s,), (ds,))
+    assert np.allclose(out["momentum_s"], h, rtol=1e-13)
+    assert np.allclose(out["torque_on_station_s"], -(hdot + jnp.cross(w, h)), rtol=1e-10, atol=1e-9)
