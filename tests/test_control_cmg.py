@@ -165,3 +165,26 @@ def test_torque_is_minus_inertial_momentum_rate(smooth):
     h, hdot = jax.jvp(lambda st: C.cmg3pm_momentum_s(st, p), (s,), (ds,))
     assert np.allclose(out["momentum_s"], h, rtol=1e-13)
     assert np.allclose(out["torque_on_station_s"], -(hdot + jnp.cross(w, h)), rtol=1e-10, atol=1e-9)
+
+
+def test_diffrax_adaptive_setting_matches_fixed_step():
+    """The adaptive setting recommended in docs/control.md (Tsit5, PID rtol 1e-8, atol 1e-12, dtmax 0.005 s) on
+    the smooth form agrees with fixed-step RK4 at the report's 0.005 s."""
+    import diffrax
+
+    inertia = K.I_BASE
+    p = C.CMG3PMParams()
+
+    def vf(t, y, args):
+        q, w, cs = y
+        dc, out = C.cmg3pm_derivative(t, cs, p, C.CMG3PMInputs(w, K._phi(q), -w), True)
+        wd = (out["torque_on_station_s"] - jnp.cross(w, inertia * w)) / inertia
+        return (0.5 * K.quat_mul(q, jnp.concatenate([jnp.zeros(1), w])), wd, dc)
+
+    w0 = jnp.array([1e-4, 2e-4, -1.5e-4])
+    y0 = (jnp.array([1.0, 0, 0, 0]), w0, C.cmg3pm_initial_state())
+    sol = jax.jit(lambda y: diffrax.diffeqsolve(
+        diffrax.ODETerm(vf), diffrax.Tsit5(), 0.0, 5.0, 0.005, y,
+        stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-12, dtmax=0.005), max_steps=100000))(y0)
+    w_rk4 = K.simulate_station_cmg(p, w0, t_end=5.0, smooth=True)["w"][-1]
+    assert np.max(np.abs(np.asarray(sol.ys[1][-1]) - np.asarray(w_rk4))) < 1e-4 * float(jnp.max(jnp.abs(w0)))
