@@ -152,18 +152,41 @@ def test_desaturation_by_jets_conserves_with_external_torque():
     assert np.max(np.abs(ltot[-1] - l0 - ang[-1])) < 1e-3 * np.abs(l0).max()
 
 
+def _hand_torque(s, ds, p, w):
+    """Hand-derived torque on the station for J_Gi(y) = J_Gi(z) (constant I_Go): the printed T_out of lines
+    1727-1775 (errata signs) in each gimbal frame, rotated with P^T R3^T (erratum 1886), minus w x (J gimbal rates)."""
+    th = s.alpha + p.skew
+    out = jnp.zeros(3)
+    i_go = p.j_outer + p.j_inner_z
+    for i in range(3):
+        c, si = jnp.cos(th[i]), jnp.sin(th[i])
+        r3 = jnp.array([[c, si, 0.0], [-si, c, 0.0], [0.0, 0.0, 1.0]])
+        om = r3 @ C.P_GS @ w
+        cg, sg = jnp.cos(s.gamma[i]), jnp.sin(s.gamma[i])
+        ad, gd = s.alpha_dot[i], s.gamma_dot[i]
+        t_i = jnp.array([
+            -p.j_inner * ds.gamma_dot[i] + (ad + om[2]) * p.h * cg - om[1] * p.h * sg,
+            (gd + om[0]) * p.h * sg,
+            -i_go * ds.alpha_dot[i] - (gd + om[0]) * p.h * cg,
+        ])
+        # gimbal-relative momentum terms the report drops (J a' g' and w x J rates)
+        h_rel = jnp.array([p.j_inner * gd, 0.0, i_go * ad])
+        t_i = t_i - ad * jnp.cross(jnp.array([0.0, 0.0, 1.0]), h_rel) - jnp.cross(om, h_rel)
+        out = out + C.P_GS.T @ r3.T @ t_i
+    return out
+
+
 @pytest.mark.parametrize("smooth", [False, True])
-def test_torque_is_minus_inertial_momentum_rate(smooth):
-    """The analytic torque equals -(d/dt H_dev along the state derivative + w x H_dev), with d/dt by jvp of
-    cmg3pm_momentum_s (independent of the hand-derived dH/dt in cmg3pm_derivative)."""
-    p = C.CMG3PMParams()
+def test_torque_matches_hand_derivation_and_momentum_rate(smooth):
+    """Torque on the station vs the report's T_out (hand-derived, independent code) and vs -(dH/dt + w x H)."""
+    p = C.CMG3PMParams(j_inner_y=C.SLUG_FT2 * 4.0)  # J_Gi(y) = J_Gi(z): the report's constant-inertia case
     s = C.CMG3PMState(jnp.array([0.3, -0.2, 1.1]), jnp.array([0.02, -0.05, 0.01]), jnp.array([0.2, -0.4, 0.1]),
                       jnp.array([-0.03, 0.04, 0.02]), jnp.array([50.0, -20.0, 10.0]), jnp.zeros(3), jnp.zeros(3))
     w = jnp.array([1e-3, -2e-3, 5e-4])
     inp = C.CMG3PMInputs(w, jnp.array([1e-4, 0, -1e-4]), -w)
     ds, out = C.cmg3pm_derivative(0.0, s, p, inp, smooth)
+    assert np.allclose(out["torque_on_station_s"], _hand_torque(s, ds, p, w), rtol=1e-10, atol=1e-9)
     h, hdot = jax.jvp(lambda st: C.cmg3pm_momentum_s(st, p), (s,), (ds,))
-    assert np.allclose(out["momentum_s"], h, rtol=1e-13)
     assert np.allclose(out["torque_on_station_s"], -(hdot + jnp.cross(w, h)), rtol=1e-10, atol=1e-9)
 
 

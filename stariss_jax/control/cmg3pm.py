@@ -9,12 +9,14 @@ Frames (report lines 1619-1640 and 1853):
     ``h_I = h (0, cos gamma, sin gamma)`` (line 1649).  Station components: ``v_s = P^T R3(theta)^T v_I`` (the
     report's line 1886 gives only ``R3^T``; the ``P^T`` permutation is the erratum).
 
-Dynamics (derived; they reproduce lines 1727-1775 with the errata signs): with ``Omega = R3 P w_s``,
-  ``J_i gamma'' = T_M1 + h (alpha' + Omega_z) cos g - h Omega_y sin g + friction``   (inner gimbal axis)
-  ``J_o alpha'' = T_M2 - h (gamma' + Omega_x) cos g + friction``                     (outer gimbal axis)
+Dynamics (derived; they reproduce lines 1727-1775 with the errata signs): with ``Omega = R3 P w_s`` and
+``I_Go(g) = J_Go + J_Gi(z) cos^2 g + J_Gi(y) sin^2 g`` (line 1759),
+  ``J_i gamma'' = T_M1 + h (alpha' + Omega_z) cos g - h Omega_y sin g + I_Go'(g) alpha'^2 / 2 + friction``
+  ``I_Go alpha'' = T_M2 - h (gamma' + Omega_x) cos g - I_Go'(g) gamma' alpha' + friction``
 Device momentum (relative part; the gimbals' rigid-body inertia is in the station inertia):
-  ``H_dev = sum_i P^T R3^T [h (0, cg, sg) + J_i gamma' e_x + J_o alpha' e_z]``
-and the torque on the station is ``-(dH_dev/dt|_s + w_s x H_dev)``, so that ``I w + H_dev`` is conserved exactly
+  ``H_dev = sum_i P^T R3^T [h (0, cg, sg) + J_i gamma' e_x + alpha' ((J_y - J_z) sg cg e_y + I_Go e_z)]``
+and the torque on the station is ``-(dH_dev/dt|_s + w_s x H_dev)`` (``dH/dt|_s`` by a jvp of the momentum along the
+state derivative), so that ``I w + H_dev`` is conserved exactly
 (Newton's third law).  The ``J w'`` coupling of the gimbal equations is neglected (as in the report, line 1745).
 
 Motor laws (lines 1779-1785) with decoupling terms; steering (lines 1840-1852) derived from momentum geometry:
@@ -35,6 +37,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 
 from stariss_jax.control import smooth as sm
@@ -57,7 +60,9 @@ class CMG3PMParams(eqx.Module):
     """Tunable constants of the 3PM CMG array (SI). Report values where it gives them, else documented assumptions
     (data/control/constants.toml).
 
-    Fields (shape, unit): h () N m s wheel momentum; j_inner, j_outer () kg m^2 gimbal inertias about their axes;
+    Fields (shape, unit): h () N m s wheel momentum; j_inner () kg m^2 inner gimbal (+ wheel) about its axis (J_Gi);
+    j_outer () kg m^2 outer gimbal alone about its axis (J_Go); j_inner_y, j_inner_z () kg m^2 inner gimbal (+ wheel)
+    about its transverse axes, giving I_Go(gamma) of line 1759;
     k_m1, k_m2 () N m s/rad inner/outer motor rate gains (K_M1, K_M2, line 1787); k_attitude, k_rate (3,) K_D
     [N m/rad], K_R [N m s/rad] per station axis (line 1853); k_torque_loop () 1/s torque-integrator gain;
     k_antiwindup () 1/s its back-calculation; k_p () 1/s inner distribution (line 1850); k_ah () 1/s null-motion
@@ -71,7 +76,9 @@ class CMG3PMParams(eqx.Module):
 
     h: jnp.ndarray = eqx.field(converter=_f, default=2300.0 * FT_LB)
     j_inner: jnp.ndarray = eqx.field(converter=_f, default=4.0 * SLUG_FT2)
-    j_outer: jnp.ndarray = eqx.field(converter=_f, default=8.0 * SLUG_FT2)
+    j_outer: jnp.ndarray = eqx.field(converter=_f, default=4.0 * SLUG_FT2)
+    j_inner_y: jnp.ndarray = eqx.field(converter=_f, default=2.0 * SLUG_FT2)
+    j_inner_z: jnp.ndarray = eqx.field(converter=_f, default=4.0 * SLUG_FT2)
     k_m1: jnp.ndarray = eqx.field(converter=_f, default=50.0 * 4.0 * SLUG_FT2)
     k_m2: jnp.ndarray = eqx.field(converter=_f, default=50.0 * 8.0 * SLUG_FT2)
     k_attitude: jnp.ndarray = eqx.field(converter=_f, default=tuple(2.0 * x for x in BASELINE_INERTIA_T))
@@ -145,9 +152,21 @@ def _inv2(m):
     return jnp.array([[m[1, 1], -m[0, 1]], [-m[1, 0], m[0, 0]]]) / det
 
 
+def outer_axis_inertia(gamma, p):
+    """``I_Go = J_Go + J_Gi(z) cos^2 g + J_Gi(y) sin^2 g`` (line 1759) and its derivative d/dgamma [kg m^2]."""
+    c, s = jnp.cos(gamma), jnp.sin(gamma)
+    i_go = p.j_outer + p.j_inner_z * c**2 + p.j_inner_y * s**2
+    return i_go, 2.0 * (p.j_inner_y - p.j_inner_z) * s * c
+
+
 def _momentum_gimbal_frames(state, p):
+    """Wheel + gimbal relative momentum of each CMG in its gimbal frame I (3,3): the inner gimbal inertia
+    ``J_y y_b y_b^T + J_z z_b z_b^T`` (body axes turned by gamma about x_I) adds a product term along y_I."""
     cg, sg = jnp.cos(state.gamma), jnp.sin(state.gamma)
-    return jnp.stack([p.j_inner * state.gamma_dot, p.h * cg, p.h * sg + p.j_outer * state.alpha_dot], -1)
+    i_go, _ = outer_axis_inertia(state.gamma, p)
+    ad = state.alpha_dot
+    return jnp.stack([p.j_inner * state.gamma_dot, p.h * cg + (p.j_inner_y - p.j_inner_z) * sg * cg * ad,
+                      p.h * sg + i_go * ad], -1)
 
 
 def cmg3pm_momentum_s(state: CMG3PMState, p: CMG3PMParams):
@@ -232,21 +251,22 @@ def cmg3pm_derivative(t, state: CMG3PMState, p: CMG3PMParams, inputs: CMG3PMInpu
     # motor torque laws with decoupling (lines 1779-1785)
     t_m1 = p.k_m1 * (gd_c - gd) - h * ad * cg
     t_m2 = p.k_m2 * (ad_c - ad) + h * gd * cg
-    react1 = h * (ad + om[:, 2]) * cg - h * om[:, 1] * sg
-    react2 = -h * (gd + om[:, 0]) * cg
+    # gyroscopic reactions (lines 1804-1809) and the relative-coordinate Lagrangian terms of
+    # 1/2 J_i g'^2 + 1/2 I_Go(g) a'^2 (the w-coupled gimbal-inertia terms are dropped, as in the report)
+    i_go, di_go = outer_axis_inertia(state.gamma, p)
+    react1 = h * (ad + om[:, 2]) * cg - h * om[:, 1] * sg + 0.5 * di_go * ad**2
+    react2 = -h * (gd + om[:, 0]) * cg - di_go * gd * ad
     kf = dict(smooth=smooth, sharpness=p.sharpness_fric, v_stribeck=p.v_stribeck)
     net1 = sm.friction_torque(gd, t_m1 + react1, p.t_stick_inner, p.t_run_inner, state.stuck_inner, **kf)
     net2 = sm.friction_torque(ad, t_m2 + react2, p.t_stick_outer, p.t_run_outer, state.stuck_outer, **kf)
     gdd = net1 / p.j_inner
-    add = net2 / p.j_outer
+    add = net2 / i_go
 
-    # momentum and torque on the station
-    h_i = _momentum_gimbal_frames(state, p)
-    hdot_comp = jnp.stack([p.j_inner * gdd, -h * gd * sg, h * gd * cg + p.j_outer * add], -1)
-    e_z = jnp.array([0.0, 0.0, 1.0])
-    hdot_i = hdot_comp + ad[:, None] * jnp.cross(e_z, h_i)
-    h_s = P_GS.T @ jnp.sum(jnp.einsum("nji,nj->ni", r, h_i), 0)
-    hdot_s = P_GS.T @ jnp.sum(jnp.einsum("nji,nj->ni", r, hdot_i), 0)
+    # momentum and torque on the station: dH/dt|_s by forward-mode differentiation of the momentum along the
+    # state derivative (exactly consistent with cmg3pm_momentum_s, whatever the inertia model)
+    zero = jnp.zeros(3)
+    dstate_kin = CMG3PMState(ad, add, gd, gdd, zero, zero, zero)
+    h_s, hdot_s = jax.jvp(lambda st: cmg3pm_momentum_s(st, p), (state,), (dstate_kin,))
     torque_s = -(hdot_s + jnp.cross(w_s, h_s))
 
     zero = jnp.zeros(3)
@@ -278,7 +298,7 @@ def cmg3pm_discrete_update(state_old: CMG3PMState, state_new: CMG3PMState, p: CM
     si = sm.stick_latch(state_new.stuck_inner, state_old.gamma_dot, state_new.gamma_dot, out["applied_inner"],
                         p.t_stick_inner, v_window=dt * p.t_run_inner / p.j_inner)
     so = sm.stick_latch(state_new.stuck_outer, state_old.alpha_dot, state_new.alpha_dot, out["applied_outer"],
-                        p.t_stick_outer, v_window=dt * p.t_run_outer / p.j_outer)
+                        p.t_stick_outer, v_window=dt * p.t_run_outer / outer_axis_inertia(state_new.gamma, p)[0])
     new = eqx.tree_at(
         lambda s: (s.gamma_dot, s.alpha_dot, s.stuck_inner, s.stuck_outer),
         state_new,

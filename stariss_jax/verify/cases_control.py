@@ -482,8 +482,8 @@ def case_acs_rigid_requirements():
     phi0, w0 = np.deg2rad([0.2, 0.2, 0.2]), np.deg2rad([0.01, -0.01, 0.01])
     wn = 0.2
     p_ok = C.CMG3PMParams(k_attitude=wn**2 * inertia, k_rate=2 * 0.707 * wn * inertia)
-    h_ok = simulate_station_cmg(p_ok, w0, phi0=phi0, t_end=150.0)
-    h_hi = simulate_station_cmg(C.CMG3PMParams(), w0, phi0=phi0, t_end=60.0)
+    h_ok = simulate_station_cmg(p_ok, w0, phi0=phi0, t_end=100.0)
+    h_hi = simulate_station_cmg(C.CMG3PMParams(), w0, phi0=phi0, t_end=30.0)
     phi, w = np.rad2deg(np.abs(h_ok["phi"])), np.rad2deg(np.abs(h_ok["w"]))
     sim, _ = jets_limit_cycle()
     amp = np.rad2deg(max(sim["theta_max"], -sim["theta_min"]))
@@ -493,7 +493,7 @@ def case_acs_rigid_requirements():
     return [
         _le(c, "CMG, omega_n 0.2 rad/s: peak |phi| from 0.2 deg", float(phi.max()), 0.25, "deg"),
         _le(c, "CMG, omega_n 0.2 rad/s: peak |w|", float(w.max()), 0.05, "deg/s"),
-        _le(c, "CMG, omega_n 0.2 rad/s: |phi| after 150 s", float(phi[-1].max()), 0.01, "deg"),
+        _le(c, "CMG, omega_n 0.2 rad/s: |phi| after 100 s", float(phi[-1].max()), 0.01, "deg"),
         _ge(c, "CMG, K_D = K_R = 2 I (3.1.1 loop): peak momentum / 3h (it saturates)", float(np.max(h_hi["sat"])),
             0.99, "-"),
         _le(c, "RCS, 0.5-deg deadband: limit-cycle amplitude (docking +-1 deg met)", float(amp), 1.0, "deg"),
