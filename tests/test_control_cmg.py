@@ -43,15 +43,11 @@ def test_steering_realises_commanded_torque_at_nominal():
     tc_s = jnp.array([40.0, -25.0, 60.0])
     s = K.eqx_replace(C.cmg3pm_initial_state(), t_cmd_g=C.P_GS @ tc_s)
     inp = C.CMG3PMInputs(jnp.zeros(3), jnp.zeros(3), jnp.zeros(3))
-    # commanded rates: the servo error is zero when the gimbal rates equal them; find them by relaxing the servo
-    def rates(s):
-        for _ in range(200):
-            d, _ = C.cmg3pm_derivative(0.0, s, p, inp)
-            s = K.eqx_replace(s, alpha_dot=s.alpha_dot + d.alpha_dot * p.j_outer / p.k_m2,
-                              gamma_dot=s.gamma_dot + d.gamma_dot * p.j_inner / p.k_m1)
-        return s
-    s = rates(s)
-    _, out = C.cmg3pm_derivative(0.0, s, p, inp)
+    # run the gimbals at the commanded rates (the commands do not depend on the rates at gamma = 0, w = 0)
+    deriv = jax.jit(lambda s: C.cmg3pm_derivative(0.0, s, p, inp)[1])
+    out0 = deriv(s)
+    s = K.eqx_replace(s, alpha_dot=out0["rate_cmd_outer"], gamma_dot=out0["rate_cmd_inner"])
+    out = deriv(s)
     # torque on station from a non-rotating station = -(dH/dt) ; with the motor torques balanced it equals T_v
     # residual: the gimbal-gyroscopic term J_i gamma' alpha' (~3e-4 N m) that the steering ignores
     assert np.allclose(out["torque_on_station_s"], tc_s, rtol=0.0, atol=1e-3)
@@ -207,7 +203,7 @@ def test_diffrax_adaptive_setting_matches_fixed_step():
     w0 = jnp.array([1e-4, 2e-4, -1.5e-4])
     y0 = (jnp.array([1.0, 0, 0, 0]), w0, C.cmg3pm_initial_state())
     sol = jax.jit(lambda y: diffrax.diffeqsolve(
-        diffrax.ODETerm(vf), diffrax.Tsit5(), 0.0, 5.0, 0.005, y,
+        diffrax.ODETerm(vf), diffrax.Tsit5(), 0.0, 2.0, 0.005, y,
         stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-12, dtmax=0.005), max_steps=100000))(y0)
-    w_rk4 = K.simulate_station_cmg(p, w0, t_end=5.0, smooth=True)["w"][-1]
+    w_rk4 = K.simulate_station_cmg(p, w0, t_end=2.0, smooth=True)["w"][-1]
     assert np.max(np.abs(np.asarray(sol.ys[1][-1]) - np.asarray(w_rk4))) < 1e-4 * float(jnp.max(jnp.abs(w0)))

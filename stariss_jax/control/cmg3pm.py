@@ -195,7 +195,8 @@ def cmg3pm_derivative(t, state: CMG3PMState, p: CMG3PMParams, inputs: CMG3PMInpu
         (state_dot, outputs) with outputs a dict: ``torque_on_station_s`` (3,) N m, ``momentum_s`` (3,) N m s,
         ``torque_demand_s`` (3,) N m (the control law K_D phi + K_R rate_err + cmd), ``torque_cmd_s`` (3,) N m
         (integrator state in station frame), ``saturation`` () |H|/(3h), ``singularity`` () measure,
-        ``motor_torque_inner``/``outer`` (3,) N m.
+        ``rate_cmd_inner``/``outer`` (3,) rad/s commanded gimbal rates, ``motor_torque_inner``/``outer`` (3,) N m,
+        ``applied_inner``/``outer`` (3,) N m motor + reaction torque about each gimbal axis (before friction).
     """
     h = p.h
     w_s = inputs.w_s
@@ -278,6 +279,8 @@ def cmg3pm_derivative(t, state: CMG3PMState, p: CMG3PMParams, inputs: CMG3PMInpu
         torque_cmd_s=P_GS.T @ tc,
         saturation=jnp.linalg.norm(h_s) / (3.0 * h),
         singularity=singularity_measure(state, p),
+        rate_cmd_inner=gd_c,
+        rate_cmd_outer=ad_c,
         motor_torque_inner=t_m1,
         motor_torque_outer=t_m2,
         applied_inner=t_m1 + react1,
