@@ -180,7 +180,7 @@ def test_torque_matches_hand_derivation_and_momentum_rate(smooth):
                       jnp.array([-0.03, 0.04, 0.02]), jnp.array([50.0, -20.0, 10.0]), jnp.zeros(3), jnp.zeros(3))
     w = jnp.array([1e-3, -2e-3, 5e-4])
     inp = C.CMG3PMInputs(w, jnp.array([1e-4, 0, -1e-4]), -w)
-    ds, out = C.cmg3pm_derivative(0.0, s, p, inp, smooth)
+    ds, out = jax.jit(lambda s: C.cmg3pm_derivative(0.0, s, p, inp, smooth))(s)
     assert np.allclose(out["torque_on_station_s"], _hand_torque(s, ds, p, w), rtol=1e-10, atol=1e-9)
     h, hdot = jax.jvp(lambda st: C.cmg3pm_momentum_s(st, p), (s,), (ds,))
     assert np.allclose(out["torque_on_station_s"], -(hdot + jnp.cross(w, h)), rtol=1e-10, atol=1e-9)

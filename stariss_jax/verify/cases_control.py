@@ -9,6 +9,8 @@ The rigs here are test stands, not the simulator's vector field (that is the lea
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -71,9 +73,17 @@ def _phi(q):
 # ------------------------------------------------------------------------------------------------ CMG rigs
 def simulate_station_cmg(p: C.CMG3PMParams, w0, phi0=(0.0, 0.0, 0.0), t_end=20.0, dt=C.RECOMMENDED_DT,
                          smooth=False, inertia=I_BASE):
-    """Rigid station + 3PM CMG, inertial attitude hold. Returns dict of histories (per step end)."""
-    inertia = jnp.asarray(inertia)
-    phi0 = jnp.asarray(phi0, float)
+    """Rigid station + 3PM CMG, inertial attitude hold. Returns dict of histories (per step end).
+
+    Compiled once per (number of steps, dt, smooth): parameters, initial state and inertia are traced, so cases
+    that share a horizon share the compiled program."""
+    n = int(round(t_end / dt))
+    return _sim_cmg(p, jnp.asarray(w0, float), jnp.asarray(phi0, float), jnp.asarray(inertia, float), n=n,
+                    dt=float(dt), smooth=bool(smooth))
+
+
+@functools.partial(jax.jit, static_argnames=("n", "dt", "smooth"))
+def _sim_cmg(p, w0, phi0, inertia, *, n, dt, smooth):
     q0 = jnp.concatenate([jnp.ones(1), -0.5 * phi0])
     q0 = q0 / jnp.linalg.norm(q0)
 
@@ -98,8 +108,7 @@ def simulate_station_cmg(p: C.CMG3PMParams, w0, phi0=(0.0, 0.0, 0.0), t_end=20.0
         return yn, dict(L_i=l_i(yn), w=w, phi=_phi(q), H_s=C.cmg3pm_momentum_s(cs, p),
                         sat=out["saturation"], stuck=jnp.sum(cs.stuck_inner + cs.stuck_outer))
 
-    y0 = (q0, jnp.asarray(w0, float), C.cmg3pm_initial_state())
-    n = int(round(t_end / dt))
+    y0 = (q0, w0, C.cmg3pm_initial_state())
     _, hist = jax.lax.scan(body, y0, None, length=n)
     hist["L0_i"] = l_i(y0)
     return hist
@@ -366,16 +375,16 @@ def _ge(case, name, value, limit, unit):
 @register("cmg-momentum", "3PM CMG absorbs a station rate disturbance; I w + H_cmg conserved (no external torque)")
 def case_cmg_momentum():
     w0 = np.array([1e-4, 2e-4, -1.5e-4])
-    h = simulate_station_cmg(C.CMG3PMParams(), w0, t_end=20.0)
+    h = simulate_station_cmg(C.CMG3PMParams(), w0, t_end=30.0)
     l0 = np.asarray(h["L0_i"])
     drift = float(np.max(np.abs(np.asarray(h["L_i"]) - l0)))
     w_end = float(np.linalg.norm(h["w"][-1]))
     return [
         Row("cmg-momentum", "max |L_i(t) - L_i(0)| / |L_i(0)| [-]", drift / np.linalg.norm(l0), 0.0, 1e-8,
             scale=1.0),
-        Row("cmg-momentum", "|w(20 s)| / |w(0)| (disturbance absorbed) [-]", w_end / np.linalg.norm(w0), 0.0, 1e-2,
+        Row("cmg-momentum", "|w(30 s)| / |w(0)| (disturbance absorbed) [-]", w_end / np.linalg.norm(w0), 0.0, 1e-2,
             scale=1.0),
-        Row("cmg-momentum", "|H_cmg(20 s)| = |I w0| [N m s]", float(np.linalg.norm(h["H_s"][-1])),
+        Row("cmg-momentum", "|H_cmg(30 s)| = |I w0| [N m s]", float(np.linalg.norm(h["H_s"][-1])),
             float(np.linalg.norm(np.asarray(I_BASE) * w0)), 1e-2),
     ]
 
@@ -482,7 +491,7 @@ def case_acs_rigid_requirements():
     phi0, w0 = np.deg2rad([0.2, 0.2, 0.2]), np.deg2rad([0.01, -0.01, 0.01])
     wn = 0.2
     p_ok = C.CMG3PMParams(k_attitude=wn**2 * inertia, k_rate=2 * 0.707 * wn * inertia)
-    h_ok = simulate_station_cmg(p_ok, w0, phi0=phi0, t_end=100.0)
+    h_ok = simulate_station_cmg(p_ok, w0, phi0=phi0, t_end=30.0)
     h_hi = simulate_station_cmg(C.CMG3PMParams(), w0, phi0=phi0, t_end=30.0)
     phi, w = np.rad2deg(np.abs(h_ok["phi"])), np.rad2deg(np.abs(h_ok["w"]))
     sim, _ = jets_limit_cycle()
@@ -493,7 +502,7 @@ def case_acs_rigid_requirements():
     return [
         _le(c, "CMG, omega_n 0.2 rad/s: peak |phi| from 0.2 deg", float(phi.max()), 0.25, "deg"),
         _le(c, "CMG, omega_n 0.2 rad/s: peak |w|", float(w.max()), 0.05, "deg/s"),
-        _le(c, "CMG, omega_n 0.2 rad/s: |phi| after 100 s", float(phi[-1].max()), 0.01, "deg"),
+        _le(c, "CMG, omega_n 0.2 rad/s: |phi| after 30 s", float(phi[-1].max()), 0.01, "deg"),
         _ge(c, "CMG, K_D = K_R = 2 I (3.1.1 loop): peak momentum / 3h (it saturates)", float(np.max(h_hi["sat"])),
             0.99, "-"),
         _le(c, "RCS, 0.5-deg deadband: limit-cycle amplitude (docking +-1 deg met)", float(amp), 1.0, "deg"),
