@@ -361,15 +361,15 @@ def simulate_wobble(p: W.WobbleParams, w0, inertia, t_end, dt=0.005, active=True
 
 # ------------------------------------------------------------------------------------------------ cases
 def _le(case, name, value, limit, unit):
-    """Row for an inequality ``value <= limit``: compares the exceedance ``max(0, value - limit)`` with 0."""
-    return Row(case, f"{name} = {value:.5g} {unit} <= {limit:.5g}: exceedance [{unit}]", max(0.0, value - limit),
-               0.0, 0.0, scale=abs(limit))
+    """Row for an inequality ``value <= limit`` (reference = the limit; rel_err = relative exceedance, tol 0)."""
+    return Row(case, f"{name} <= limit [{unit}]", float(value), float(limit), 0.0,
+               rel_err=max(0.0, float(value) - limit) / abs(limit))
 
 
 def _ge(case, name, value, limit, unit):
-    """Row for ``value >= limit``: compares the shortfall ``max(0, limit - value)`` with 0."""
-    return Row(case, f"{name} = {value:.5g} {unit} >= {limit:.5g}: shortfall [{unit}]", max(0.0, limit - value),
-               0.0, 0.0, scale=abs(limit))
+    """Row for ``value >= limit`` (reference = the limit; rel_err = relative shortfall, tol 0)."""
+    return Row(case, f"{name} >= limit [{unit}]", float(value), float(limit), 0.0,
+               rel_err=max(0.0, limit - float(value)) / abs(limit))
 
 
 @register("cmg-momentum", "3PM CMG absorbs a station rate disturbance; I w + H_cmg conserved (no external torque)")
