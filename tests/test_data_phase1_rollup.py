@@ -22,3 +22,56 @@ def test_table_5_5_twelve_modes_and_units():
     for key in sel:
         mask = (t["motion"] == key[0]) & (t["symmetry"] == key[1])
         assert t["participation"][mask].sum() < 1.0
+
+
+def test_table_5_1_every_node_once_and_total_weight():
+    t = load_table("phase1-rollup/table_5_1_nodal_weights")
+    np.testing.assert_array_equal(t["node"], np.arange(1, 101))
+    total = t.printed["weight"].sum()
+    np.testing.assert_allclose(total, 1672.67, atol=1e-6)
+    # Figure 2-1 (line 175): array weight 7590 lb for two wings; the model leaves out tunnel equipment (line 3870)
+    assert 0.85 * 7590.0 < 4 * total < 7590.0
+    # SI: weight in newtons
+    np.testing.assert_allclose(t["weight"][0], 26.22 * 4.4482216152605)
+
+
+def test_table_5_1_tributaries_follow_member_running_weights():
+    """Nodal weights follow from running weights: independent data of the same section (lines 3845-3850)."""
+    w = load_table("phase1-rollup/table_5_1_nodal_weights").printed["weight"]
+    mem = load_table("phase1-rollup/member_properties")
+    memb = load_table("phase1-rollup/membrane_properties").printed
+    run = dict(zip(mem["member"], mem.printed["running_weight"]))
+    half_membrane = w[1] / 2.0  # node 2 is an interior membrane node
+    station = w[1] / memb["areal_weight"][0] / 36.0  # 36 in = half a 72 in strip
+    np.testing.assert_allclose(w[91], run["boom"] * station, rtol=5e-3)  # node 92, boom interior
+    # inner support (nodes 18, 27, ...) and outer support (10, 19, ...) carry (72 + 6)/2 in of support each
+    np.testing.assert_allclose((w[17] - half_membrane) / run["inner support"], 39.0, rtol=2e-3)
+    np.testing.assert_allclose((w[9] - half_membrane) / run["outer support"], 39.0, rtol=4e-3)
+    np.testing.assert_allclose(memb["strip_gap"][0], 2 * 39.0 - 72.0)
+
+
+def test_tables_5_2_5_3_5_4_consistent_with_5_5():
+    sym = load_table("phase1-rollup/table_5_2_out_of_plane_symmetric")
+    anti = load_table("phase1-rollup/table_5_3_out_of_plane_antisymmetric")
+    inp = load_table("phase1-rollup/table_5_4_in_plane")
+    for tab in (sym, anti):
+        np.testing.assert_array_equal(tab["mode"], np.arange(1, 42))
+        assert np.all(np.diff(tab["frequency"]) >= 0)  # eigenvalue order
+    for s in ("symmetric", "antisymmetric"):
+        f = inp["frequency"][inp["symmetry"] == s]
+        assert np.all(np.diff(f) > 0) and f.max() < 5.0  # computed "up to 5 Hz" (line 4123)
+    assert (inp["symmetry"] == "symmetric").sum() == 6 and (inp["symmetry"] == "antisymmetric").sum() == 8
+    sel = load_table("phase1-rollup/table_5_5_interaction_modes")
+    lookup = {
+        ("out-of-plane", "symmetric"): dict(zip(sym["mode"], sym["frequency"])),
+        ("out-of-plane", "antisymmetric"): dict(zip(anti["mode"], anti["frequency"])),
+    }
+    for s in ("symmetric", "antisymmetric"):
+        m = inp["symmetry"] == s
+        lookup[("in-plane", s)] = dict(zip(inp["mode"][m], inp["frequency"][m]))
+    checked = 0
+    for m, s, k, f in zip(sel["motion"], sel["symmetry"], sel["mode"], sel["frequency"]):
+        if k in lookup[(m, s)]:
+            assert lookup[(m, s)][k] == f
+            checked += 1
+    assert checked == 9  # modes 56, 57, 62 lie beyond the 41 printed modes
