@@ -1,0 +1,78 @@
+"""Verification cases on the report's transcribed structural data (``data/structures``).
+
+``string-clusters``: the zero-G rollup array's membrane strips behave as beaded strings. Each strip of Table 5-19
+carries 5 interior masses of 32.3 lb, a = 168 in apart (X = 216 .. 888 in), between supports at X = 48 and
+X = 1056 in, under the tension T = 2 x 5.1 + 12 = 22.2 lb of section 5.2.3 (line 4766). A fixed-fixed string of
+n = 5 equal masses m at spacing a has the exact frequencies
+
+    f_k = f_max sin(k pi / (2 (n + 1))),   f_max = 2 sqrt(T / (m a)) / (2 pi),   k = 1 .. n,
+
+and the 5 strips of a half wing give clusters of (nearly) repeated frequencies in the in-plane Tables A-3
+(antisymmetric: one mode of each cluster couples with the boom and leaves it) and A-4 (symmetric: the boom moves
+axially only and all 5 modes stay in the cluster). Each row compares the closed form with the mean of one
+cluster of the table. The closed form uses SI values from the data tables (weight / g0 for the mass).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stariss_jax.data_tables import load_table
+from stariss_jax.sim.units import parse_unit
+from stariss_jax.verify.registry import Row, register
+
+#: Modes of each string cluster k = 1..5 in Tables A-3 and A-4 (lines 5372-5480).
+CLUSTERS = {
+    "A-3": ("lmsc-zero-g-array/table_a_3_in_plane_antisymmetric", [range(2, 6), range(7, 11), range(12, 16),
+                                                                   range(17, 21), range(22, 26)]),
+    "A-4": ("lmsc-zero-g-array/table_a_4_in_plane_symmetric", [range(1, 6), range(6, 11), range(11, 16),
+                                                              range(16, 21), range(21, 26)]),
+}
+
+
+def string_parameters() -> dict[str, float]:
+    """Tension T [N], bead mass m [kg], spacing a [m] and bead count n of one zero-G array strip.
+
+    Read from ``tensions.csv`` (section 5.2.3) and ``table_5_19_nodes.csv`` (interior strip nodes: the nodes off
+    the boom and off the supports, which all weigh 32.3 lb).
+    """
+    ten = load_table("lmsc-zero-g-array/tensions")
+    nodes = load_table("lmsc-zero-g-array/table_5_19_nodes")
+    x, y = nodes.printed["X"], nodes.printed["Y"]
+    interior = (y > 0) & (x > x[y > 0].min()) & (x < x[y > 0].max())
+    weights = nodes["weight"][interior]  # N
+    if not np.allclose(weights, weights[0]):
+        raise ValueError("interior strip nodes of Table 5-19 should all have the same weight")
+    g0 = parse_unit("lb")[0] / parse_unit("lbm")[0]  # m/s^2: one pound-force per pound-mass (386.088 in/s^2)
+    line = np.sort(nodes["X"][(y == y[interior][0])])
+    spacing = np.diff(line)
+    if not np.allclose(spacing, spacing[0]):
+        raise ValueError("strip nodes of Table 5-19 should be evenly spaced")
+    return {
+        "T": float(ten["strip_tension"][0]),
+        "m": float(weights[0] / g0),
+        "a": float(spacing[0]),
+        "n": int(interior.sum() // len(np.unique(y[interior]))),
+    }
+
+
+def string_frequencies(T: float, m: float, a: float, n: int) -> np.ndarray:
+    """Exact frequencies [Hz] of a fixed-fixed string of ``n`` beads ``m`` [kg], spacing ``a`` [m], tension ``T`` [N]."""
+    k = np.arange(1, n + 1)
+    f_max = 2.0 * np.sqrt(T / (m * a)) / (2.0 * np.pi)
+    return f_max * np.sin(k * np.pi / (2.0 * (n + 1)))
+
+
+@register("string-clusters", "zero-G rollup array string-mode clusters of Tables A-3/A-4 vs beaded-string closed form")
+def string_clusters() -> list[Row]:
+    p = string_parameters()
+    f = string_frequencies(p["T"], p["m"], p["a"], p["n"])
+    rows = []
+    for tab, (name, clusters) in CLUSTERS.items():
+        t = load_table(name)
+        freq = dict(zip(t["mode"].astype(int), t["frequency"]))
+        for k, modes in enumerate(clusters, start=1):
+            ref = float(np.mean([freq[i] for i in modes]))
+            rows.append(Row("string-clusters", f"Table {tab} cluster k={k} mean frequency [Hz]", float(f[k - 1]), ref,
+                            tol=1e-3))
+    return rows
