@@ -60,14 +60,18 @@ def test_adopted_frequencies_ordered_and_match_figure_labels():
     assert abs(t["frequency_a_1"][6] - lab["frequency_label"][0]) > 0.3  # A-1's 1.957 Hz is excluded
 
 
-def test_stated_inertia_and_centroid_vs_mass_table():
-    """Documented disagreements of Figure 2-4 with Table 5-14 (see README): only I_x agrees."""
-    total, c, inertia, _ = _mass_props()
+def test_stated_inertias_are_about_the_origin_but_centroid_disagrees():
+    """Figure 2-4 inertias follow from Table 5-14 about the origin (X = 0), not about the centroid (README)."""
+    n = _t("table_5_14_nodes").printed
+    total, c, inertia_cm, x = _mass_props()
+    m = n["mass"]
+    inertia_0 = [(m * (x[:, 1] ** 2 + x[:, 2] ** 2)).sum(), (m * (x[:, 0] ** 2 + x[:, 2] ** 2)).sum(),
+                 (m * (x[:, 0] ** 2 + x[:, 1] ** 2)).sum()]
     st = _t("figure_2_4_stated_properties").printed
-    np.testing.assert_allclose(inertia[0], st["I_x"][0], rtol=0.01)
+    np.testing.assert_allclose(inertia_0, [st["I_x"][0], st["I_y"][0], st["I_z"][0]], rtol=0.01)
+    assert inertia_cm[1] / st["I_y"][0] < 0.55  # about the centroid: 5.08e7, not 10e7
     np.testing.assert_allclose(c[0], 280.33, atol=0.01)  # stated 273.2
     assert abs(c[0] - st["x_bar"][0]) > 7.0
-    assert inertia[1] / st["I_y"][0] < 0.55  # stated 10e7, computed 5.08e7
 
 
 def test_power_boom_rigidities_units():

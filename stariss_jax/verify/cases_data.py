@@ -76,3 +76,31 @@ def string_clusters() -> list[Row]:
             rows.append(Row("string-clusters", f"Table {tab} cluster k={k} mean frequency [Hz]", float(f[k - 1]), ref,
                             tol=1e-3))
     return rows
+
+
+@register("string-clusters-artificial-g",
+          "artificial-G array string clusters of Table A-13 vs beaded-string closed form (T = 340 lb)")
+def string_clusters_artificial_g() -> list[Row]:
+    """Table A-13 clusters (modes 4-8, 12-16, 21-25) against 3 beads of Table A-14 at 252 in under 340 lb.
+
+    The table sits uniformly 0.46 % below the closed form (data/structures/artificial-g-array/README.md); the
+    tolerance 0.6 % accepts that offset and nothing larger.
+    """
+    nodes = load_table("artificial-g-array/table_a_14_nodes")
+    ten = load_table("artificial-g-array/tensions")
+    x, y = nodes.printed["X"], nodes.printed["Y"]
+    line = y == 130.5
+    beads = line & (x > x[line].min()) & (x < x[line].max())
+    m = nodes["mass"][beads]
+    spacing = np.diff(np.sort(nodes["X"][line]))
+    if not (np.allclose(m, m[0]) and np.allclose(spacing, spacing[0])):
+        raise ValueError("strip line Y = 130.5 in of Table A-14 should carry equal, evenly spaced beads")
+    f = string_frequencies(float(ten["strip_tension"][0]), float(m[0]), float(spacing[0]), int(beads.sum()))
+    t = load_table("artificial-g-array/table_a_13_modes")
+    freq = dict(zip(t["mode"].astype(int), t["frequency"]))
+    rows = []
+    for k, modes in enumerate((range(4, 9), range(12, 17), range(21, 26)), start=1):
+        ref = float(np.mean([freq[i] for i in modes]))
+        rows.append(Row("string-clusters-artificial-g", f"Table A-13 cluster k={k} mean frequency [Hz]",
+                        float(f[k - 1]), ref, tol=6e-3))
+    return rows
