@@ -101,3 +101,21 @@ def test_cluster_members_are_nearly_repeated():
         for lo, hi in ((0.1, 0.104), (0.199, 0.2001), (0.282, 0.2830), (0.346, 0.3466), (0.386, 0.3865)):
             c = f[(f > lo) & (f < hi)]
             assert len(c) >= 4 and (c.max() - c.min()) / c.mean() < 1e-4
+
+
+def test_rebuilt_in_plane_antisymmetric_model():
+    """The NumPy rebuild of studies/rebuild_structures.py: exact 4-fold clusters and the first mode of A-3."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "studies" / "rebuild_structures.py"
+    spec = importlib.util.spec_from_file_location("rebuild_structures", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    f = mod.in_plane_antisymmetric(guy=True)
+    clusters = string_frequencies(22.2, 32.3 / 386.088, 168.0, 5)
+    for c in clusters:  # the 4 strip combinations that do not move the boom stay at the string value
+        assert np.sum(np.abs(f - c) < 1e-9 * c) == 4
+    coupled = mod.coupled_modes(f, clusters)
+    a3 = _t("table_a_3_in_plane_antisymmetric")["frequency"]
+    np.testing.assert_allclose(coupled[0], a3[0], rtol=0.03)  # 0.0986 vs 0.0974 Hz
