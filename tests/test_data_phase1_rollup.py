@@ -75,3 +75,45 @@ def test_tables_5_2_5_3_5_4_consistent_with_5_5():
             assert lookup[(m, s)][k] == f
             checked += 1
     assert checked == 9  # modes 56, 57, 62 lie beyond the 41 printed modes
+
+
+def _ross_membrane(tension_per_width, l1, l2):
+    """Figure 5-4a membrane element with the errata's factor l2; nodes counter-clockwise (0,0),(l1,0),(l1,l2),(0,l2)."""
+    k = np.array([[2, -2, -1, 1], [-2, 2, 1, -1], [-1, 1, 2, -2], [1, -1, -2, 2]], dtype=float)
+    return tension_per_width * l2 / (6.0 * l1) * k
+
+
+def test_one_strip_of_ross_elements_reproduces_table_5_2_strip_modes():
+    """A 72 in strip of 8 printed Ross elements with Table 5-1 masses gives the 0.0441 / 0.0763 Hz clusters."""
+    import scipy.linalg
+
+    memb = load_table("phase1-rollup/membrane_properties").printed
+    w = load_table("phase1-rollup/table_5_1_nodal_weights").printed["weight"]
+    tau = memb["tension_per_width"][0] / 12.0  # lb/in
+    l1, l2, n_el = 132.0, 72.0, 8
+    n_st = n_el + 1
+    K = np.zeros((2 * n_st, 2 * n_st))  # dof 2i: edge y=0 at station i, 2i+1: edge y=l2
+    for e in range(n_el):
+        idx = [2 * e, 2 * (e + 1), 2 * (e + 1) + 1, 2 * e + 1]
+        K[np.ix_(idx, idx)] += _ross_membrane(tau, l1, l2)
+    free = np.arange(2, 2 * n_st - 2)  # ends on the supports
+    m = w[1] / 386.088  # Table 5-1 interior membrane node
+    lam = scipy.linalg.eigh(K[np.ix_(free, free)], m * np.eye(len(free)), eigvals_only=True)
+    f = np.sort(np.sqrt(lam)) / (2 * np.pi)
+    sym = load_table("phase1-rollup/table_5_2_out_of_plane_symmetric")
+    torsion1 = np.median(sym["frequency"][sym["description"] == "First torsion modes of membrane strips"])
+    bending1 = np.median(sym["frequency"][sym["description"] == "First bending modes of membrane strips"])
+    np.testing.assert_allclose(f[0], torsion1, rtol=2e-3)  # the lowest strip mode is torsion
+    torsion2 = np.median(sym["frequency"][sym["description"] == "Second torsion modes of membrane strips"])
+    np.testing.assert_allclose(f[1:3], [bending1, torsion2], rtol=2e-3)  # order: T1, B1, T2 as in Table 5-2
+    bend = [fi for fi in f if abs(fi / bending1 - 1) < 0.01]
+    assert len(bend) == 1
+    # torsion / bending = 1 / sqrt(3): the cross-edge terms (-1, +1) of Figure 5-4a make torsion the softer one
+    np.testing.assert_allclose(f[0] / bend[0], 1 / np.sqrt(3), rtol=1e-3)
+
+
+def test_rollup_strip_modes_case():
+    from stariss_jax.verify.registry import run_cases
+
+    rows = run_cases(["rollup-strip-modes"])
+    assert len(rows) == 16 and all(r.passed for r in rows)

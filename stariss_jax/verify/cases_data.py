@@ -104,3 +104,40 @@ def string_clusters_artificial_g() -> list[Row]:
         rows.append(Row("string-clusters-artificial-g", f"Table A-13 cluster k={k} mean frequency [Hz]",
                         float(f[k - 1]), ref, tol=6e-3))
     return rows
+
+
+_ORDINAL = {"First": 1, "Second": 2, "Third": 3, "Fourth": 4, "Fifth": 5, "Sixth": 6}
+
+
+@register("rollup-strip-modes",
+          "Phase I rollup array strip torsion/bending clusters of Tables 5-2/5-3 vs beaded-strip closed form")
+def rollup_strip_modes() -> list[Row]:
+    """Phase I membrane strips as two beaded edge lines joined by Ross's consistent membrane element.
+
+    Each strip (Table 5-1 layout, data/structures/phase1-rollup/README.md) has two edge lines of 7 interior
+    nodes (11.63 lb) at a = 1056/8 = 132 in (assumption: 8 equal intervals) between the supports, and the
+    membrane tension 2 lb/ft of width (line 3833) gives each edge line T = 2/12 lb/in x 36 in = 6 lb.
+    Bending (edges in phase) is a beaded string: f_k = f_max sin(k pi/16), f_max = 2 sqrt(T/(m a))/(2 pi).
+    Torsion (edges in antiphase): the consistent bilinear membrane element (Figure 5-4a with the factor l2)
+    gives 1/3 of the in-phase stiffness, the lumped edge masses the same inertia, so f_k / sqrt(3).
+    Each row compares one closed form with the median of the modes the report describes as that cluster.
+    """
+    memb = load_table("phase1-rollup/membrane_properties").printed
+    nodes = load_table("phase1-rollup/table_5_1_nodal_weights")
+    tension_per_width = memb["tension_per_width"][0] / 12.0  # lb/in
+    T = tension_per_width * 36.0  # lb per edge line (half of a 72 in strip)
+    m = nodes.printed["weight"][1] / 386.088  # interior membrane node (node 2), lb-s^2/in
+    a = 1056.0 / 8.0
+    f_max = 2.0 * np.sqrt(T / (m * a)) / (2.0 * np.pi)
+    rows = []
+    for tab in ("table_5_2_out_of_plane_symmetric", "table_5_3_out_of_plane_antisymmetric"):
+        t = load_table(f"phase1-rollup/{tab}")
+        for desc in dict.fromkeys(t["description"]):
+            words = desc.split()
+            if "membrane" not in desc or words[0] not in _ORDINAL:
+                continue
+            k = _ORDINAL[words[0]]
+            f = f_max * np.sin(k * np.pi / 16.0) / (np.sqrt(3.0) if words[1] == "torsion" else 1.0)
+            ref = float(np.median(t["frequency"][t["description"] == desc]))
+            rows.append(Row("rollup-strip-modes", f"{tab[:9]} {desc.lower()} median [Hz]", float(f), ref, tol=3e-3))
+    return rows
