@@ -1,10 +1,13 @@
-"""Rebuild the zero-G LMSC rollup array's in-plane antisymmetric modes and compare them with Table A-3.
+"""Rebuild two of the report's rollup-array models from the transcribed data and compare with its tables.
 
-Provisional study: the finite-element API of ``stariss_jax.structures`` is not on its branch yet, so this script
-assembles a small NumPy model directly from the transcribed tables in ``data/structures/lmsc-zero-g-array``.
-Replace the assembly by the structures API (and a ``model.toml``) once it exists; the comparison stays.
+Provisional study: the finite-element API of ``stariss_jax.structures`` was not on its branch during this work,
+so the script assembles small NumPy models directly from ``data/structures``. Replace the assembly by the
+structures API (and a ``model.toml`` per folder) once it exists; the comparisons stay.
 
-Model (half wing, one side of the extendible boom; NASA CR-112145 section 5.2.3, Tables 5-18, 5-19):
+1. Phase I LMSC rollup array, out of plane (NASA CR-112145 section 5.1.1, Tables 5-1..5-3, 5-5): see
+   :func:`phase1_out_of_plane` and ``data/structures/phase1-rollup/README.md`` for the topology.
+2. Zero-G LMSC rollup array, in-plane antisymmetric (section 5.2.3, Tables 5-18, 5-19, A-3): half wing, one side
+   of the extendible boom:
 
 - boom: Euler-Bernoulli beam along X with nodes at X = 0 (root, clamped), 48, 216, ..., 1056 in; in-plane
   bending EI_z of Table 5-18 halved (the half model carries half the boom, as its weights, Table 5-19 note);
@@ -19,7 +22,8 @@ Model (half wing, one side of the extendible boom; NASA CR-112145 section 5.2.3,
 - guy wire: bar from the boom tip (1056, 0) to the inner-support extremity (48, 369) (assumed end point), axial
   stiffness 0.5 AE / L with AE = 0.203e6 lb (half stiffness, line 4768).
 
-Run: ``python studies/rebuild_structures.py`` (prints a Markdown table, writes studies/out/rebuild_lmsc_in_plane.md).
+Run: ``python studies/rebuild_structures.py`` (prints Markdown tables, writes them to ``studies/out/`` together
+with the rebuilt Phase I interaction mode shapes, ``phase1_interaction_modes.csv``).
 """
 
 from __future__ import annotations
@@ -43,6 +47,137 @@ def _beam(ei: float, length: float, p_comp: float) -> np.ndarray:
     kg = p_comp / (30 * l) * np.array([[36, 3 * l, -36, 3 * l], [3 * l, 4 * l**2, -3 * l, -l**2],
                                        [-36, -3 * l, 36, -3 * l], [3 * l, -l**2, -3 * l, 4 * l**2]])
     return k - kg
+
+
+#: y of the 10 strip edge lines of the Phase I half wing (line j = 0 outermost .. 9 next to the boom) [in]:
+#: 5 strips of 72 in with 6 in gaps, 3 in from the boom centreline (inferred from Table 5-1, phase1-rollup README).
+PHASE1_LINES_Y = np.array([387.0, 315.0, 309.0, 237.0, 231.0, 159.0, 153.0, 81.0, 75.0, 3.0])
+#: X of the 9 stations (i = 0 outer support .. 8 inner support); boom root (node 100) at X = 0 [in].
+PHASE1_STATIONS_X = 1104.0 - 132.0 * np.arange(9)
+
+
+def _ross(tension_per_width: float, l1: float, l2: float) -> np.ndarray:
+    """Figure 5-4a membrane element with the factor l2; nodes counter-clockwise (0,0), (l1,0), (l1,l2), (0,l2)."""
+    k = np.array([[2, -2, -1, 1], [-2, 2, 1, -1], [-1, 1, 2, -2], [1, -1, -2, 2]], dtype=float)
+    return tension_per_width * l2 / (6.0 * l1) * k
+
+
+def phase1_out_of_plane(symmetric: bool, boom_factor: float = 0.5, p_comp: float | None = None):
+    """Out-of-plane modes of the Phase I half wing (report units: lb, in, s).
+
+    Model: Table 5-1 masses on w (X3) only; strips = Ross membrane elements (T = 2 lb/ft of width) between the two
+    edge lines of each strip, 8 elements of 132 x 72 in; supports = beams along X2 at X = 48 (inner) and 1104 in
+    (outer) with DOFs (w, theta_X1), EI_x1 = 160e6 lb-in^2, from the boom (y = 0) to y = 387 in; boom = beam along
+    X1 clamped at X = 0 (node 100), with (w, theta_X2) and EI_x2 (symmetric case, beam-column compression
+    ``p_comp``, default the half-wing strip tension 5 x 12 lb) or torsion theta_X1 with GJ (antisymmetric case,
+    w = 0 on the boom). At y = 0 the support takes the boom's w (symmetric; its slope theta_X1 = 0 by symmetry)
+    or the boom's twist as its theta_X1 (antisymmetric). ``boom_factor`` scales the boom stiffness: 0.5 (half a
+    boom in the half model) reproduces the report; the boom weights of Table 5-1 are used as printed.
+
+    Returns:
+        (frequencies [Hz], mass-normalised-free eigenvectors on the massed DOFs, their masses [lb-s^2/in],
+        DOF keys: ("w", line j, station i) or ("wb", station i) for boom translations).
+    """
+    w = load_table("phase1-rollup/table_5_1_nodal_weights").printed["weight"]
+    mem = load_table("phase1-rollup/member_properties").printed
+    memb = load_table("phase1-rollup/membrane_properties").printed
+    tau = memb["tension_per_width"][0] / 12.0  # lb/in
+    if p_comp is None:
+        p_comp = 5 * tau * 72.0  # the 5 strips of a half wing, 12 lb each, compress the boom
+    ei_boom, gj_boom, ei_sup = boom_factor * mem["EI_x2"][0], boom_factor * mem["GJ"][0], mem["EI_x1"][1]
+    idx: dict = {}
+    for j in range(10):
+        for i in range(9):
+            idx[("w", j, i)] = len(idx)
+        for i in (0, 8):
+            idx[("tx", j, i)] = len(idx)
+    for i in range(9):
+        for name in (("wb", "ty") if symmetric else ("tb",)):
+            idx[(name, i)] = len(idx)
+    n = len(idx)
+    K = np.zeros((n, n))
+    M = np.zeros(n)
+
+    def add(ids, ke):
+        for a, ia in enumerate(ids):
+            for b, ib in enumerate(ids):
+                if ia is not None and ib is not None:
+                    K[ia, ib] += ke[a, b]
+
+    km = _ross(tau, 132.0, 72.0)
+    for s in range(5):
+        ja, jb = 2 * s, 2 * s + 1
+        for i in range(8):
+            add([idx[("w", ja, i)], idx[("w", ja, i + 1)], idx[("w", jb, i + 1)], idx[("w", jb, i)]], km)
+    for i in (0, 8):
+        prev = [idx[("wb", i)], None] if symmetric else [None, idx[("tb", i)]]
+        y_prev = 0.0
+        for j in range(9, -1, -1):
+            cur = [idx[("w", j, i)], idx[("tx", j, i)]]
+            add(prev + cur, _beam(ei_sup, PHASE1_LINES_Y[j] - y_prev, 0.0))
+            prev, y_prev = cur, PHASE1_LINES_Y[j]
+    x_prev, prev = 0.0, None
+    for i in range(8, -1, -1):
+        l = PHASE1_STATIONS_X[i] - x_prev
+        if symmetric:
+            cur = [idx[("wb", i)], idx[("ty", i)]]
+            add((prev or [None, None]) + cur, _beam(ei_boom, l, p_comp if x_prev > 0 else 0.0))
+        else:
+            cur = [idx[("tb", i)]]
+            add((prev or [None]) + cur, gj_boom / l * np.array([[1.0, -1.0], [-1.0, 1.0]]))
+        x_prev, prev = PHASE1_STATIONS_X[i], cur
+    for j in range(10):
+        for i in range(9):
+            M[idx[("w", j, i)]] += w[9 * j + i] / G_IN  # node 9j + i + 1
+    if symmetric:
+        for i in range(9):
+            M[idx[("wb", i)]] += w[90 + i] / G_IN  # boom node 91 + i
+    a, b = M > 0, M == 0
+    Kr = K[np.ix_(a, a)] - K[np.ix_(a, b)] @ np.linalg.solve(K[np.ix_(b, b)], K[np.ix_(b, a)])
+    lam, vec = scipy.linalg.eigh(Kr, np.diag(M[a]))
+    keys = [k for k, i in sorted(idx.items(), key=lambda kv: kv[1]) if a[i]]
+    return np.sqrt(np.abs(lam)) / (2 * np.pi), vec, M[a], keys
+
+
+def phase1_participation(symmetric: bool, vec: np.ndarray, mass: np.ndarray, keys: list) -> np.ndarray:
+    """Percent participation of section 5.1.1.3 (lines 3922-3928) for every mode.
+
+    Symmetric: (sum m_i phi_i)^2 / (R_n M) x 100 (base translation along X3). Antisymmetric:
+    (sum m_i phi_i r_i)^2 / (R_n I_x1) x 100 with r_i the X2 distance (base rotation about X1).
+    """
+    r = np.ones(len(mass)) if symmetric else np.array([PHASE1_LINES_Y[k[1]] if k[0] == "w" else 0.0 for k in keys])
+    gen = np.einsum("i,ij,ij->j", mass, vec, vec)
+    return ((mass * r) @ vec) ** 2 / (gen * (mass * r * r).sum()) * 100.0
+
+
+def phase1_comparison() -> tuple[str, list]:
+    """Markdown table of the rebuilt Phase I out-of-plane modes against Tables 5-2, 5-3, 5-5."""
+    sel = load_table("phase1-rollup/table_5_5_interaction_modes")
+    lines = ["| case | mode | report [Hz] | rebuilt [Hz] | diff | report % | rebuilt % | description |",
+             "|---|---|---|---|---|---|---|---|"]
+    shapes = []
+    for symmetric, tab, name in ((True, "table_5_2_out_of_plane_symmetric", "symmetric"),
+                                 (False, "table_5_3_out_of_plane_antisymmetric", "antisymmetric")):
+        f, vec, mass, keys = phase1_out_of_plane(symmetric)
+        pf = phase1_participation(symmetric, vec, mass, keys)
+        t = load_table(f"phase1-rollup/{tab}")
+        desc = dict(zip(t["mode"].astype(int), t["description"]))
+        rep = dict(zip(t["mode"].astype(int), t["frequency"]))
+        m5 = (sel["motion"] == "out-of-plane") & (sel["symmetry"] == name)
+        for k, fr, pr in zip(sel["mode"][m5].astype(int), sel["frequency"][m5], sel.printed["participation"][m5]):
+            rep.setdefault(k, fr)
+            desc.setdefault(k, "(beyond Table 5-2/5-3; in Table 5-5)")
+        chosen = set(sel["mode"][m5].astype(int))
+        for k in sorted(rep):
+            if k in chosen or "membrane" not in desc[k]:
+                pr = sel.printed["participation"][m5][list(sel["mode"][m5].astype(int)).index(k)] if k in chosen else None
+                lines.append(f"| {name} | {k} | {rep[k]:.4f} | {f[k - 1]:.4f} | {f[k - 1] / rep[k] - 1:+.2%} | "
+                             f"{'' if pr is None else pr} | {pf[k - 1]:.2f} | {desc[k]} |")
+        for k in sorted(chosen):
+            shapes.append((name, k, f[k - 1], vec[:, k - 1], keys))
+        dev = max(abs(f[k - 1] / rep[k] - 1) for k in rep)
+        lines.append(f"| {name} | all {len(rep)} | | | max {dev:.2%} | | | |")
+    return "\n".join(lines), shapes
 
 
 def in_plane_antisymmetric(p_comp: float = 0.0, k_axial: float = 0.0, guy: bool = True) -> np.ndarray:
@@ -140,7 +275,21 @@ def main() -> str:
     out = Path(__file__).resolve().parent / "out"
     out.mkdir(exist_ok=True)
     (out / "rebuild_lmsc_in_plane.md").write_text(text + "\n")
-    return text
+    p1, shapes = phase1_comparison()
+    (out / "rebuild_phase1_out_of_plane.md").write_text(p1 + "\n")
+    with (out / "phase1_interaction_modes.csv").open("w") as fh:
+        fh.write("# Rebuilt (not printed in the report) out-of-plane shapes of the Table 5-5 modes, Phase I half wing.\n")
+        fh.write("# Normalised to unit peak displacement. node = Table 5-1 node number. X, Y in in.\n")
+        fh.write("symmetry [text],mode [-],frequency [Hz],node [-],X [in],Y [in],w [-]\n")
+        for name, k, fk, v, keys in shapes:
+            v = v / v[np.argmax(np.abs(v))]
+            for key, vi in zip(keys, v):
+                if key[0] == "w":
+                    node, x_, y_ = 9 * key[1] + key[2] + 1, PHASE1_STATIONS_X[key[2]], PHASE1_LINES_Y[key[1]]
+                else:
+                    node, x_, y_ = 91 + key[1], PHASE1_STATIONS_X[key[1]], 0.0
+                fh.write(f"{name},{k},{fk:.6f},{node},{x_},{y_},{vi:.6e}\n")
+    return p1 + "\n\n" + text
 
 
 if __name__ == "__main__":

@@ -117,3 +117,34 @@ def test_rollup_strip_modes_case():
 
     rows = run_cases(["rollup-strip-modes"])
     assert len(rows) == 16 and all(r.passed for r in rows)
+
+
+def _study():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "studies" / "rebuild_structures.py"
+    spec = importlib.util.spec_from_file_location("rebuild_structures", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_rebuilt_phase1_model_reproduces_tables_5_2_5_3_5_5():
+    """The inferred topology (README) with half the boom stiffness reproduces the report's out-of-plane modes."""
+    mod = _study()
+    sel = load_table("phase1-rollup/table_5_5_interaction_modes")
+    for symmetric, tab, name, tol in ((True, "table_5_2_out_of_plane_symmetric", "symmetric", 2e-3),
+                                      (False, "table_5_3_out_of_plane_antisymmetric", "antisymmetric", 6e-3)):
+        f, vec, mass, keys = mod.phase1_out_of_plane(symmetric)
+        rep = load_table(f"phase1-rollup/{tab}")["frequency"]
+        np.testing.assert_allclose(f[:41], rep, rtol=tol)
+        pf = mod.phase1_participation(symmetric, vec, mass, keys)
+        np.testing.assert_allclose(pf.sum(), 100.0, rtol=1e-9)  # complete modal set
+        m5 = (sel["motion"] == "out-of-plane") & (sel["symmetry"] == name)
+        for k, fr, pr in zip(sel["mode"][m5].astype(int), sel["frequency"][m5], sel.printed["participation"][m5]):
+            np.testing.assert_allclose(f[k - 1], fr, rtol=tol)
+            assert abs(pf[k - 1] - pr) < (0.1 if k < 50 else 1.0), (name, k, pf[k - 1], pr)
+    # with the full boom stiffness in the half model the boom modes miss by 15 % (the half is not optional)
+    f_full = mod.phase1_out_of_plane(False, boom_factor=1.0)[0]
+    assert f_full[5] / 0.0557 > 1.1
