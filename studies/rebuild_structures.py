@@ -168,15 +168,137 @@ def phase1_comparison() -> tuple[str, list]:
             rep.setdefault(k, fr)
             desc.setdefault(k, "(beyond Table 5-2/5-3; in Table 5-5)")
         chosen = set(sel["mode"][m5].astype(int))
+        p5 = dict(zip(sel["mode"][m5].astype(int), sel.printed["participation"][m5]))
         for k in sorted(rep):
             if k in chosen or "membrane" not in desc[k]:
-                pr = sel.printed["participation"][m5][list(sel["mode"][m5].astype(int)).index(k)] if k in chosen else None
+                pr = p5.get(k)
                 lines.append(f"| {name} | {k} | {rep[k]:.4f} | {f[k - 1]:.4f} | {f[k - 1] / rep[k] - 1:+.2%} | "
                              f"{'' if pr is None else pr} | {pf[k - 1]:.2f} | {desc[k]} |")
         for k in sorted(chosen):
             shapes.append((name, k, f[k - 1], vec[:, k - 1], keys))
         dev = max(abs(f[k - 1] / rep[k] - 1) for k in rep)
         lines.append(f"| {name} | all {len(rep)} | | | max {dev:.2%} | | | |")
+    return "\n".join(lines), shapes
+
+
+def _frame2d(ea: float, ei: float, p1, p2) -> np.ndarray:
+    """In-plane frame element (u, v, theta_z at both ends) between points ``p1``, ``p2`` in global axes."""
+    dxy = np.subtract(p2, p1)
+    l = float(np.hypot(*dxy))
+    c, s = dxy / l
+    k = np.zeros((6, 6))
+    k[np.ix_([0, 3], [0, 3])] = ea / l * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    k[np.ix_([1, 2, 4, 5], [1, 2, 4, 5])] = _beam(ei, l, 0.0)
+    r = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    t = np.zeros((6, 6))
+    t[:3, :3] = r
+    t[3:, 3:] = r
+    return t.T @ k @ t
+
+
+def _cst(e: float, nu: float, t: float, pts) -> np.ndarray:
+    """Constant-strain triangle, plane stress (u, v at 3 nodes)."""
+    (x1, y1), (x2, y2), (x3, y3) = pts
+    area = 0.5 * ((x2 - x1) * (y3 - y1) - (x3 - x1) * (y2 - y1))
+    b, c = [y2 - y3, y3 - y1, y1 - y2], [x3 - x2, x1 - x3, x2 - x1]
+    bm = np.zeros((3, 6))
+    for i in range(3):
+        bm[0, 2 * i], bm[1, 2 * i + 1], bm[2, 2 * i], bm[2, 2 * i + 1] = b[i], c[i], c[i], b[i]
+    bm /= 2 * area
+    d = e / (1 - nu**2) * np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, (1 - nu) / 2]])
+    return abs(area) * t * bm.T @ d @ bm
+
+
+def phase1_in_plane(symmetric: bool, boom_factor: float = 0.5):
+    """In-plane modes of the Phase I half wing (section 5.1.1.2; report units).
+
+    Same nodes and Table 5-1 masses (on u = X1 and v = X2); strips as constant-strain triangles (two per
+    132 x 72 in rectangle; t, E, nu of ``membrane_properties.csv``; no tension stiffening, as the report found it
+    negligible); supports and boom as in-plane frames (AE, EI_x3 of ``member_properties.csv``), boom clamped at
+    X = 0 and scaled by ``boom_factor`` (0.5, half a boom, as for the out-of-plane case). Symmetric: boom nodes
+    move along X1 only; antisymmetric: boom nodes move along X2 and rotate about X3 (line 3907).
+
+    Returns:
+        (frequencies [Hz], eigenvectors on the massed DOFs, masses, keys ((node key, "u"|"v"))), node key
+        ("n", line j, station i) or ("b", station i).
+    """
+    w = load_table("phase1-rollup/table_5_1_nodal_weights").printed["weight"]
+    mem = load_table("phase1-rollup/member_properties").printed
+    memb = load_table("phase1-rollup/membrane_properties").printed
+    e, nu, t = memb["youngs_modulus"][0], memb["poisson"][0], memb["thickness"][0]
+    pos = {("n", j, i): (PHASE1_STATIONS_X[i], PHASE1_LINES_Y[j]) for j in range(10) for i in range(9)}
+    pos.update({("b", i): (PHASE1_STATIONS_X[i], 0.0) for i in range(9)})
+    idx: dict = {}
+    for key in pos:
+        idx[(key, "u")], idx[(key, "v")] = len(idx), len(idx) + 1
+    for key in [("n", j, i) for i in (0, 8) for j in range(10)] + [("b", i) for i in range(9)]:
+        idx[(key, "r")] = len(idx)
+    n = len(idx)
+    K = np.zeros((n, n))
+    M = np.zeros(n)
+    for s in range(5):
+        for i in range(8):
+            q = [("n", 2 * s, i), ("n", 2 * s, i + 1), ("n", 2 * s + 1, i + 1), ("n", 2 * s + 1, i)]
+            for tri in ((q[0], q[1], q[2]), (q[0], q[2], q[3])):
+                ids = [idx[(k, c)] for k in tri for c in ("u", "v")]
+                K[np.ix_(ids, ids)] += _cst(e, nu, t, [pos[k] for k in tri])
+    for i in (0, 8):
+        chain = [("b", i)] + [("n", j, i) for j in range(9, -1, -1)]
+        for a, b in zip(chain[:-1], chain[1:]):
+            ids = [idx[(k, c)] for k in (a, b) for c in ("u", "v", "r")]
+            K[np.ix_(ids, ids)] += _frame2d(mem["AE"][1], mem["EI_x3"][1], pos[a], pos[b])
+    prev, p_prev = None, (0.0, 0.0)
+    for i in range(8, -1, -1):
+        key = ("b", i)
+        ke = _frame2d(boom_factor * mem["AE"][0], boom_factor * mem["EI_x3"][0], p_prev, pos[key])
+        ids = [idx[(key, c)] for c in ("u", "v", "r")]
+        if prev is None:  # root element: the root end is clamped
+            K[np.ix_(ids, ids)] += ke[3:, 3:]
+        else:
+            ids = [idx[(prev, c)] for c in ("u", "v", "r")] + ids
+            K[np.ix_(ids, ids)] += ke
+        prev, p_prev = key, pos[key]
+    for key in pos:
+        node = 9 * key[1] + key[2] if key[0] == "n" else 90 + key[1]
+        M[idx[(key, "u")]] += w[node] / G_IN
+        M[idx[(key, "v")]] += w[node] / G_IN
+    fixed = [idx[(("b", i), c)] for i in range(9) for c in (("v", "r") if symmetric else ("u",))]
+    keep = np.setdiff1d(np.arange(n), fixed)
+    K, M = K[np.ix_(keep, keep)], M[keep]
+    a, b = M > 0, M == 0
+    Kr = K[np.ix_(a, a)] - K[np.ix_(a, b)] @ np.linalg.solve(K[np.ix_(b, b)], K[np.ix_(b, a)])
+    lam, vec = scipy.linalg.eigh(Kr, np.diag(M[a]))
+    inv = {i: k for k, i in idx.items()}
+    keys = [inv[i] for i in keep[a]]
+    return np.sqrt(np.abs(lam)) / (2 * np.pi), vec, M[a], keys
+
+
+def phase1_in_plane_participation(symmetric: bool, vec, mass, keys) -> np.ndarray:
+    """Percent participation for base translation along X1 (symmetric, axial load) or X2 (antisymmetric, shear)."""
+    r = np.array([1.0 if k[1] == ("u" if symmetric else "v") else 0.0 for k in keys])
+    gen = np.einsum("i,ij,ij->j", mass, vec, vec)
+    return ((mass * r) @ vec) ** 2 / (gen * (mass * r * r).sum()) * 100.0
+
+
+def phase1_in_plane_comparison() -> tuple[str, list]:
+    """Markdown table of the rebuilt in-plane modes against Tables 5-4 and 5-5."""
+    t54 = load_table("phase1-rollup/table_5_4_in_plane")
+    sel = load_table("phase1-rollup/table_5_5_interaction_modes")
+    lines = ["| case | mode | Table 5-4 [Hz] | rebuilt [Hz] | diff | Table 5-5 % | rebuilt % |",
+             "|---|---|---|---|---|---|---|"]
+    shapes = []
+    for symmetric, name in ((True, "symmetric"), (False, "antisymmetric")):
+        f, vec, mass, keys = phase1_in_plane(symmetric)
+        pf = phase1_in_plane_participation(symmetric, vec, mass, keys)
+        m4 = t54["symmetry"] == name
+        m5 = (sel["motion"] == "in-plane") & (sel["symmetry"] == name)
+        p5 = dict(zip(sel["mode"][m5].astype(int), sel.printed["participation"][m5]))
+        for k, fr in zip(t54["mode"][m4].astype(int), t54["frequency"][m4]):
+            lines.append(f"| {name} | {k} | {fr:.4f} | {f[k - 1]:.4f} | {f[k - 1] / fr - 1:+.2%} | "
+                         f"{p5.get(k, '')} | {pf[k - 1]:.2f} |")
+            if k in p5:
+                shapes.append((name, k, f[k - 1], vec[:, k - 1], keys))
+        lines.append(f"| {name} | next | (none below 5 Hz) | {f[m4.sum()]:.4f} | | | |")
     return "\n".join(lines), shapes
 
 
@@ -277,8 +399,11 @@ def main() -> str:
     (out / "rebuild_lmsc_in_plane.md").write_text(text + "\n")
     p1, shapes = phase1_comparison()
     (out / "rebuild_phase1_out_of_plane.md").write_text(p1 + "\n")
+    p2, shapes_in = phase1_in_plane_comparison()
+    (out / "rebuild_phase1_in_plane.md").write_text(p2 + "\n")
     with (out / "phase1_interaction_modes.csv").open("w") as fh:
-        fh.write("# Rebuilt (not printed in the report) out-of-plane shapes of the Table 5-5 modes, Phase I half wing.\n")
+        fh.write("# Rebuilt (not printed in the report) out-of-plane shapes of the Table 5-5 modes, Phase I half"
+                 " wing.\n")
         fh.write("# Normalised to unit peak displacement. node = Table 5-1 node number. X, Y in in.\n")
         fh.write("symmetry [text],mode [-],frequency [Hz],node [-],X [in],Y [in],w [-]\n")
         for name, k, fk, v, keys in shapes:
@@ -289,7 +414,18 @@ def main() -> str:
                 else:
                     node, x_, y_ = 91 + key[1], PHASE1_STATIONS_X[key[1]], 0.0
                 fh.write(f"{name},{k},{fk:.6f},{node},{x_},{y_},{vi:.6e}\n")
-    return p1 + "\n\n" + text
+    with (out / "phase1_interaction_modes_in_plane.csv").open("w") as fh:
+        fh.write("# Rebuilt (not printed in the report) in-plane shapes of the Table 5-5 modes, Phase I half wing.\n")
+        fh.write("# Normalised to unit peak displacement component. node = Table 5-1 node number.\n")
+        fh.write("symmetry [text],mode [-],frequency [Hz],node [-],X [in],Y [in],component [text],value [-]\n")
+        for name, k, fk, v, keys in shapes_in:
+            v = v / v[np.argmax(np.abs(v))]
+            for (key, comp), vi in zip(keys, v):
+                node = 9 * key[1] + key[2] + 1 if key[0] == "n" else 91 + key[1]
+                x_, y_ = (PHASE1_STATIONS_X[key[2]], PHASE1_LINES_Y[key[1]]) if key[0] == "n" else \
+                    (PHASE1_STATIONS_X[key[1]], 0.0)
+                fh.write(f"{name},{k},{fk:.6f},{node},{x_},{y_},{comp},{vi:.6e}\n")
+    return p1 + "\n\n" + p2 + "\n\n" + text
 
 
 if __name__ == "__main__":

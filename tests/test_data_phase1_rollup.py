@@ -148,3 +148,18 @@ def test_rebuilt_phase1_model_reproduces_tables_5_2_5_3_5_5():
     # with the full boom stiffness in the half model the boom modes miss by 15 % (the half is not optional)
     f_full = mod.phase1_out_of_plane(False, boom_factor=1.0)[0]
     assert f_full[5] / 0.0557 > 1.1
+
+
+def test_rebuilt_phase1_in_plane_model_reproduces_tables_5_4_5_5():
+    mod = _study()
+    t54 = load_table("phase1-rollup/table_5_4_in_plane")
+    sel = load_table("phase1-rollup/table_5_5_interaction_modes")
+    for symmetric, name in ((True, "symmetric"), (False, "antisymmetric")):
+        f, vec, mass, keys = mod.phase1_in_plane(symmetric)
+        m4 = t54["symmetry"] == name
+        np.testing.assert_allclose(f[: m4.sum()], t54["frequency"][m4], rtol=1e-2)
+        assert f[m4.sum()] > 5.0  # no further mode below 5 Hz (line 4123)
+        pf = mod.phase1_in_plane_participation(symmetric, vec, mass, keys)
+        m5 = (sel["motion"] == "in-plane") & (sel["symmetry"] == name)
+        for k, pr in zip(sel["mode"][m5].astype(int), sel.printed["participation"][m5]):
+            assert abs(pf[k - 1] - pr) < 0.1 * pr + 0.1, (name, k, pf[k - 1], pr)

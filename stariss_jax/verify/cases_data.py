@@ -57,7 +57,10 @@ def string_parameters() -> dict[str, float]:
 
 
 def string_frequencies(T: float, m: float, a: float, n: int) -> np.ndarray:
-    """Exact frequencies [Hz] of a fixed-fixed string of ``n`` beads ``m`` [kg], spacing ``a`` [m], tension ``T`` [N]."""
+    """Exact frequencies [Hz] of a fixed-fixed string: ``n`` beads ``m`` [kg], spacing ``a`` [m], tension ``T`` [N].
+
+    Any consistent unit system works (e.g. lb, lb-s^2/in, in).
+    """
     k = np.arange(1, n + 1)
     f_max = 2.0 * np.sqrt(T / (m * a)) / (2.0 * np.pi)
     return f_max * np.sin(k * np.pi / (2.0 * (n + 1)))
