@@ -119,3 +119,17 @@ def test_rebuilt_in_plane_antisymmetric_model():
     coupled = mod.coupled_modes(f, clusters)
     a3 = _t("table_a_3_in_plane_antisymmetric")["frequency"]
     np.testing.assert_allclose(coupled[0], a3[0], rtol=0.03)  # 0.0986 vs 0.0974 Hz
+
+
+def test_out_of_plane_clusters_identify_the_3_33_spring():
+    """A-5/A-6 clusters = the in-plane strings plus Table 5-18's 3.33 lb/in on one end bead (README)."""
+    rows = run_cases(["string-clusters-out-of-plane"])
+    assert len(rows) == 10 and all(r.passed for r in rows)
+    assert max(r.rel_err for r in rows if "k=5" not in r.quantity) < 1e-3
+    # without the spring the out-of-plane clusters would equal the in-plane ones, 18 % lower at k = 1
+    from stariss_jax.verify.cases_data import string_with_end_spring
+
+    p = string_parameters()
+    f0 = string_with_end_spring(p["T"], p["m"], p["a"], p["n"], 0.0)
+    np.testing.assert_allclose(f0, string_frequencies(**p), rtol=1e-12)
+    assert rows[0].reference / f0[0] > 1.15
