@@ -59,11 +59,11 @@ def test_table_5_22_against_a_13_5_21_and_listings():
     plane = _t("table_5_22_spin_frequencies")["plane"]
     a13 = _t("table_a_13_modes").printed["frequency"]
     np.testing.assert_allclose(t["nastran_0rpm"], a13[t["mode"].astype(int) - 1], atol=6e-5)
-    # out-of-plane modes do not change with spin (text after Table 5-22, line 4915)
+    # out-of-plane modes do not change with spin (text after Table 5-22, line 4917)
     out = plane == "out-of-plane"
     spin = np.stack([t[k] for k in ("gupta_4rpm", "gupta_8rpm", "gupta_12rpm")], axis=1)
     assert np.all(np.ptp(spin[out], axis=1) <= 1e-4)
-    # mode 3 drops by about 15 % at 12 RPM (line 4915)
+    # mode 3 drops by about 15 % at 12 RPM (line 4917)
     i3 = list(t["mode"]).index(3)
     np.testing.assert_allclose(1 - t["gupta_12rpm"][i3] / t["gupta_0rpm"][i3], 0.15, atol=0.01)
     sel = _t("table_5_21_participation").printed
