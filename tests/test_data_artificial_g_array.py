@@ -44,7 +44,7 @@ def test_coriolis_and_centrifugal_follow_node_masses():
         m = mass[node]
         c = cor["value"][cor["node"] == node]
         k = cen["value"][cen["node"] == node]
-        if node == 22:  # restrained in Y at the inner-boom extremity: no X-Y Coriolis coupling, K_c on X only
+        if node == 22:  # inner-boom extremity (presumably Y restrained, README): no Coriolis, K_c on X only
             assert np.all(c == 0) and k[0] == -0.78787 and np.all(k[1:] == 0)
             np.testing.assert_allclose(-k[0], m, rtol=1e-3)  # 0.78787 vs 0.7873 (documented)
             continue
