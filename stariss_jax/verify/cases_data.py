@@ -11,6 +11,10 @@ and the 5 strips of a half wing give clusters of (nearly) repeated frequencies i
 (antisymmetric: one mode of each cluster couples with the boom and leaves it) and A-4 (symmetric: the boom moves
 axially only and all 5 modes stay in the cluster). Each row compares the closed form with the mean of one
 cluster of the table. The closed form uses SI values from the data tables (weight / g0 for the mass).
+
+Further cases, each documented in its function: ``string-clusters-artificial-g`` (Table A-13, 340 lb strips),
+``string-clusters-out-of-plane`` (Tables A-5/A-6, strings plus Table 5-18's 3.33 lb/in end spring) and
+``rollup-strip-modes`` (Phase I Tables 5-2/5-3: strip bending and torsion from the membrane element).
 """
 
 from __future__ import annotations
