@@ -25,8 +25,11 @@ CONTROLLED_SETS = (
 
 
 def case(name: str, sets=(), **cfg):
+    """Load a built-in case with overrides; the circular orbit unless ``orbit_model`` is given (the NumPy
+    reference implements the circular orbit only)."""
     c = load_case(name)
     p, config = apply_overrides(c.params, c.config, list(sets))
+    cfg.setdefault("orbit_model", "circular")
     return p, config.replace(**cfg)
 
 

@@ -81,7 +81,7 @@ def test_all_locked_is_one_rigid_body_and_constraint_torques():
 
 def test_baseline_closed_loop_meets_requirements():
     # Section 3.1 (line 252): +-0.25 deg attitude and 0.05 deg/s rate after acquisition (t >= t_acquire).
-    p, config, sol = jax_run("phase1-baseline")
+    p, config, sol = jax_run("phase1-baseline", orbit_model="brouwer")  # the case as shipped
     assert bool(sol.ok)
     s = sol.summary
     assert float(s["max_pointing_error_after_acquisition_deg"]) < 0.25

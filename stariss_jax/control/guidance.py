@@ -1,19 +1,13 @@
-"""Guidance of 4.1.5.1-4.1.5.2: commanded station attitude, attitude errors, sun-tracking array errors."""
+"""Guidance of 4.1.5.1-4.1.5.2: commanded station attitude, attitude errors, sun-tracking array errors.
+
+The sun vector of 4.1.5.2 is :func:`stariss_jax.orbit.sun.sun_vector_report`.
+"""
 
 from __future__ import annotations
 
 import jax.numpy as jnp
 
 from stariss_jax.frames.rotations import dcm_station_from_rtn
-
-
-def sun_vector_gamma_delta(gamma, delta):
-    """Earth-to-sun unit vector in ECI from the report's angles (4.1.5.2, line 1573).
-
-    ``S_i = (cos G, sin G cos D, sin G sin D)``: ``gamma`` = G, the sun's longitude in the ecliptic [rad];
-    ``delta`` = D, the obliquity of the ecliptic [rad].
-    """
-    return jnp.array([jnp.cos(gamma), jnp.sin(gamma) * jnp.cos(delta), jnp.sin(gamma) * jnp.sin(delta)])
 
 
 def commanded_dcm(alpha_c, beta_c, gamma_c, C_oi):

@@ -17,7 +17,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from stariss_jax.control.smooth_basic import saturate
+from stariss_jax.control.smooth import saturation
 
 
 class AcsParams(eqx.Module):
@@ -43,11 +43,15 @@ def simple_cmg(phi_eps, y, inertia_diag, p: AcsParams, sharpness=None):
         phi_eps: attitude error (3,) [rad], station axes.
         y: lagged error state (3,) [rad].
         inertia_diag: station inertia diagonal (3,) [kg m^2].
-        sharpness: ``None`` for the exact limiter, a float for its smooth form.
+        sharpness: ``None`` for the exact limiter; a float k for the smooth form, which departs from the exact
+            clip by at most ``log(2) / k`` of the limit (see :func:`stariss_jax.control.smooth.saturation`).
 
     Returns:
         ``(torque_s (3,) [N m], y_dot (3,) [rad/s])``.
     """
     y_dot = (phi_eps - y) / p.tau_lag
     t_unsat = inertia_diag * (p.k_attitude * y + p.k_rate * y_dot)
-    return saturate(t_unsat, p.torque_limit, sharpness), y_dot
+    if sharpness is None:
+        return saturation(t_unsat, p.torque_limit), y_dot
+    # smooth form with a dimensionless sharpness relative to the limit (control.smooth, softplus-based)
+    return p.torque_limit * saturation(t_unsat / p.torque_limit, 1.0, smooth=True, sharpness=sharpness), y_dot

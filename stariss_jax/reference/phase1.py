@@ -30,8 +30,8 @@ import dataclasses
 import numpy as np
 from scipy.integrate import solve_ivp
 
-MU_EARTH = 3.986004418e14
-R_EARTH = 6378137.0
+MU_EARTH = 3.986004415e14  # EGM96, as stariss_jax.orbit.DEFAULT_EARTH
+R_EARTH = 6378136.3
 MIRROR = [np.eye(3), np.diag([-1.0, 1.0, -1.0])]
 
 

@@ -56,8 +56,10 @@ PARAM_SCHEMA: dict[str, tuple[str, tuple[int, ...], bool]] = {
     "ocs.tau_rate": ("s", (), True),
     "ocs.tau_torque": ("s", (), True),
     "orbit.altitude": ("m", (), True),
+    "orbit.eccentricity": ("1", (), False),
     "orbit.inclination": ("rad", (), False),
     "orbit.raan": ("rad", (), False),
+    "orbit.arg_perigee": ("rad", (), False),
     "orbit.u0": ("rad", (), False),
     "sun.gamma": ("rad", (), False),
     "sun.delta": ("rad", (), False),
@@ -76,6 +78,7 @@ _CONFIG_CHOICES = {
     "controller": ("simple_cmg", "rcs_proportional", "none"),
     "ocs": ("continuous", "none"),
     "solver": ("rk4", "tsit5", "dopri8", "kvaerno5"),
+    "orbit_model": ("circular", "brouwer"),
 }
 
 
@@ -193,6 +196,8 @@ def params_from_dict(doc: dict) -> Params:
             values[path] = _convert(path, table[key])
     for path in ("station.inertia", "drivers.inertia", "arrays.inertia"):
         _check_inertia(path, values[path])
+    if not 0.0 <= float(values["orbit.eccentricity"]) < 1.0:
+        raise CaseError("field 'orbit.eccentricity': must be in [0, 1)")
     v = {k: jnp.asarray(x) for k, x in values.items()}
     return Params(
         station=StationParams(mass=v["station.mass"], inertia=v["station.inertia"], cg=v["station.cg"]),
@@ -214,7 +219,8 @@ def params_from_dict(doc: dict) -> Params:
             tau_rate=v["ocs.tau_rate"], tau_torque=v["ocs.tau_torque"],
         ),
         orbit=OrbitParams(
-            altitude=v["orbit.altitude"], inclination=v["orbit.inclination"], raan=v["orbit.raan"], u0=v["orbit.u0"]
+            altitude=v["orbit.altitude"], eccentricity=v["orbit.eccentricity"], inclination=v["orbit.inclination"],
+            raan=v["orbit.raan"], arg_perigee=v["orbit.arg_perigee"], u0=v["orbit.u0"],
         ),
         sun=SunParams(gamma=v["sun.gamma"], delta=v["sun.delta"]),
         guidance=GuidanceParams(alpha_c=v["guidance.alpha_c"], beta_c=v["guidance.beta_c"], gamma_c=v["guidance.gamma_c"]),

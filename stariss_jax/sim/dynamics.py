@@ -12,21 +12,39 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.bodies import rigid
-from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm, sun_vector_gamma_delta
+from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
 from stariss_jax.control.ocs_continuous import ocs_continuous
 from stariss_jax.control.rcs_proportional import rcs_proportional
 from stariss_jax.control.simple_cmg import simple_cmg
 from stariss_jax.frames.rotations import dcm_from_quat, quat_derivative
 from stariss_jax.linalg import cholesky_solve
-from stariss_jax.orbit.circular import R_EARTH, circular_orbit_state, rtn_from_state
+from stariss_jax.orbit.circular import circular_orbit_state
+from stariss_jax.orbit.constants import DEFAULT_EARTH
+from stariss_jax.orbit.rtn import orbit_rtn, rtn_frame
+from stariss_jax.orbit.sun import sun_vector_report
 from stariss_jax.sim.model import Config, Params, State
 
 
-def orbit_frame(t, params: Params):
-    """RTN frame at time ``t``: ``(C_oi, w_oi_o)`` (ECI -> RTN, and RTN rate in RTN axes [rad/s])."""
+def orbit_elements(params: Params):
+    """Brouwer mean elements (a [m], e, i, raan, argp, M0 [rad]) (6,) of ``params.orbit`` (M0 = u0 - argp)."""
     o = params.orbit
-    r_i, v_i = circular_orbit_state(t, R_EARTH + o.altitude, o.inclination, o.raan, o.u0)
-    return rtn_from_state(r_i, v_i)
+    a = DEFAULT_EARTH.radius + o.altitude
+    return jnp.stack([a, o.eccentricity, o.inclination, o.raan, o.arg_perigee, o.u0 - o.arg_perigee])
+
+
+def orbit_frame(t, params: Params, config: Config):
+    """RTN frame at time ``t``: ``(C_oi, w_oi_o)`` (ECI -> RTN, and the RTN rate in RTN axes [rad/s]).
+
+    ``config.orbit_model`` = ``"circular"`` (Keplerian, 4.1.1.2; eccentricity and argument of perigee unused) or
+    ``"brouwer"`` (Brouwer-Lyddane J2..J5 generator of 4.1.6, :func:`stariss_jax.orbit.orbit_rtn`).
+    """
+    if config.orbit_model == "brouwer":
+        _, _, C_io, w_o, _ = orbit_rtn(orbit_elements(params), t)
+        return C_io.T, w_o
+    o = params.orbit
+    r_i, v_i = circular_orbit_state(t, DEFAULT_EARTH.radius + o.altitude, o.inclination, o.raan, o.u0, DEFAULT_EARTH.mu)
+    C_io, w_o, _ = rtn_frame(r_i, v_i)
+    return C_io.T, w_o
 
 
 def axis_inertia(params: Params, theta):
@@ -61,7 +79,7 @@ def evaluate(t, state: State, params: Params, config: Config):
     """Evaluate the model at one instant. Returns ``(state_dot, channels)``."""
     C_is = dcm_from_quat(state.q_is)
     C_si = C_is.T
-    C_oi, w_oi_o = orbit_frame(t, params)
+    C_oi, w_oi_o = orbit_frame(t, params, config)
     g = params.guidance
     C_ci = commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, C_oi)
     phi_eps = attitude_error(C_si, C_ci)
@@ -82,7 +100,7 @@ def evaluate(t, state: State, params: Params, config: Config):
     theta = state.theta
     gear = params.drivers.gear_ratio
     th_dot = rigid.theta_rates(state.u)
-    sun_s = C_si @ sun_vector_gamma_delta(params.sun.gamma, params.sun.delta)
+    sun_s = C_si @ sun_vector_report(params.sun.gamma, params.sun.delta)
     normals = jnp.stack([rigid.driver_dcm(theta[J], J).T[:, 1] for J in range(2)])
     axes = jnp.stack([rigid.driver_axes_s(theta[J], J) for J in range(2)])
     arr_err = array_errors(sun_s, normals, axes)

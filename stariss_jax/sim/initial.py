@@ -5,8 +5,8 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from stariss_jax.control.guidance import sun_vector_gamma_delta
 from stariss_jax.frames.rotations import dcm_station_from_rtn, quat_from_dcm
+from stariss_jax.orbit.sun import sun_vector_report
 from stariss_jax.sim.dynamics import orbit_frame
 from stariss_jax.sim.model import Config, Params, State
 
@@ -25,13 +25,13 @@ def sun_pointing_angles(sun_s):
 def initial_state(params: Params, config: Config) -> State:
     """Build the state at t = 0. Locked driver axes start at rest (their rates are forced to zero)."""
     ini = params.initial
-    C_oi, w_oi_o = orbit_frame(0.0, params)
+    C_oi, w_oi_o = orbit_frame(0.0, params, config)
     C_so = dcm_station_from_rtn(ini.attitude[0], ini.attitude[1], ini.attitude[2])
     C_si = C_so @ C_oi
     q_is = quat_from_dcm(C_si.T)
     w_s = C_so @ w_oi_o + ini.rate_offset
     if config.drivers_start_on_sun:
-        ang = sun_pointing_angles(C_si @ sun_vector_gamma_delta(params.sun.gamma, params.sun.delta))
+        ang = sun_pointing_angles(C_si @ sun_vector_report(params.sun.gamma, params.sun.delta))
         theta = jnp.stack([ang, ang])
     else:
         theta = ini.driver_angles

@@ -21,11 +21,21 @@ from stariss_jax.control.simple_cmg import AcsParams
 
 
 class OrbitParams(eqx.Module):
-    """Circular reference orbit (4.1.1.2). altitude [m] above R_EARTH, inclination/raan/u0 [rad]."""
+    """Reference orbit at epoch (mean elements for the Brouwer-Lyddane model, 4.1.6).
+
+    Attributes:
+        altitude: semi-major axis minus the Earth's equatorial radius (EGM96) [m].
+        eccentricity: mean eccentricity [-] (the circular model ignores it).
+        inclination, raan: [rad].
+        arg_perigee: mean argument of perigee [rad] (the circular model ignores it).
+        u0: mean argument of latitude at epoch, argp + M0 [rad].
+    """
 
     altitude: jax.Array
+    eccentricity: jax.Array
     inclination: jax.Array
     raan: jax.Array
+    arg_perigee: jax.Array
     u0: jax.Array
 
 
@@ -111,6 +121,7 @@ class Config:
     Attributes:
         controller: station attitude control: ``"simple_cmg"`` (Fig 3-2), ``"rcs_proportional"`` (4.1.5.3.2) or
             ``"none"``.
+        orbit_model: ``"brouwer"`` (Brouwer-Lyddane, 4.1.6; default) or ``"circular"`` (Keplerian).
         ocs: ``"continuous"`` (4.1.5.4) or ``"none"`` (drivers free or locked, no drive torque).
         locks: ((driver 1 roll, driver 1 vane), (driver 2 roll, driver 2 vane)) locked flags (4.1.3.3).
         drivers_start_on_sun: start the drivers with their normals on the sun (overrides initial angles).
@@ -124,6 +135,7 @@ class Config:
     """
 
     controller: Controller = "simple_cmg"
+    orbit_model: Literal["circular", "brouwer"] = "brouwer"
     ocs: Literal["continuous", "none"] = "continuous"
     locks: tuple[tuple[bool, bool], tuple[bool, bool]] = ((False, False), (False, False))
     drivers_start_on_sun: bool = True
