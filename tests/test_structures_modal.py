@@ -1,0 +1,119 @@
+"""Modal analysis against Table 6-2 (NASA CR-112145 lines 5127-5153), continuous-beam closed forms, free-free
+rigid-body mass properties and orthogonality."""
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from stariss_jax.structures import assembly as asm
+from stariss_jax.structures import examples as ex
+from stariss_jax.structures import modal
+
+BETA_CANT = np.array([1.875104069, 4.694091133, 7.854757438, 10.99554073])  # cos b cosh b = -1
+BETA_FREE = np.array([4.730040745, 7.853204624, 10.99560784])  # cos b cosh b = 1
+
+modal_jit = eqx.filter_jit(modal.modal_analysis)
+
+
+def test_table_6_2_frequencies_and_shapes():
+    """Inferred model (examples.table_6_2_cantilever) against NASTRAN's column.
+
+    Frequencies: printed to 6-7 digits; we reach 1e-6 (tolerance 2e-6). Shapes: 4 printed decimals
+    (tolerance 1.5e-4) except mode 3 point 2, printed 0.3389 where the model gives 0.3339 (and Gupta 0.3358):
+    an isolated digit, checked at 6e-3 only.
+    """
+    s = ex.table_6_2_cantilever()
+    res = modal_jit(s)
+    w = np.asarray(res.omega[:3])
+    ref = np.array(ex.TABLE_6_2["freq_rad_s"]["NASTRAN"])
+    assert np.max(np.abs(w / ref - 1)) < 2e-6
+    z = np.asarray(res.full_shapes).reshape(5, 6, -1)[1:, 2, :3]  # z of points 1..4
+    printed = np.array(ex.TABLE_6_2["shapes"]["NASTRAN"]).T
+    for k in range(3):
+        v = z[:, k] / z[np.argmax(np.abs(printed[:, k])), k] * np.max(np.abs(printed[:, k])) * np.sign(
+            printed[np.argmax(np.abs(printed[:, k])), k])
+        err = np.abs(v - printed[:, k])
+        if k == 2:
+            assert err[1] < 6e-3
+            err[1] = 0.0
+        assert np.max(err) < 1.5e-4, (k, v, printed[:, k])
+
+
+@pytest.mark.parametrize("lumped,order", [(False, 4.0), (True, 2.0)])
+def test_cantilever_converges_to_continuous_beam(lumped, order):
+    """Fine meshes converge to w_n = (b_n L)^2 sqrt(EI / (m L^4)) at the element's order (consistent mass
+    h^4, lumped h^2, measured on mode 3); 32 consistent elements reach 1e-5 on the first four modes."""
+    EI, m, L = 1e7 * ex.LBF * ex.IN**2, 0.01 * ex.LBF / ex.IN**2, 40 * ex.IN
+    exact = BETA_CANT**2 * np.sqrt(EI / (m * L**4))
+    errs = []
+    for ne in (8, 16, 32):
+        s = ex.uniform_beam(ne, L, EI, m, lumped=lumped, EA=1e6 * EI / L**2)
+        w = np.asarray(modal_jit(s, n_modes=8).omega)
+        w = w[::2]  # both bending planes give the same values (pairs equal to round-off)
+        errs.append(np.abs(w / exact - 1))
+    errs = np.array(errs)
+    rate = np.log2(errs[1, 2] / errs[2, 2])
+    assert abs(rate - order) < 0.3
+    assert np.max(errs[-1]) < (2e-5 if not lumped else 5e-3)
+
+
+def test_free_free_rigid_modes_carry_total_mass_and_inertia():
+    """Free-free beam: six zero eigenvalues whose effective masses sum (over the zero cluster) to the total
+    mass and to the inertia about the CM; elastic modes at (b L)^2 sqrt(EI/(m L^4)), b L = 4.7300, 7.8532."""
+    EI, m, L = 2.0, 0.5, 3.0
+    s = ex.uniform_beam(40, L, EI, m, bc="free", lumped=False, axis=(1.0, 1.0, 0.0), ref=(0.0, 0.0, 1.0),
+                        polar_inertia_per_length=0.01, origin=(0.3, -0.2, 0.1))
+    res = modal_jit(s)
+    w2 = np.asarray(res.omega2)
+    scale = np.max(np.abs(w2))
+    assert np.all(np.abs(w2[:6]) < 1e-9 * scale) and w2[6] > 1e6 * np.max(np.abs(w2[:6]))
+    cm = np.asarray(s.nodes).mean(0)
+    p = modal.participation(s, res, point=cm)
+    rigid = np.asarray(p["effective_mass"])[:6].sum(0)
+    total_mass = m * L
+    e = np.array([1.0, 1.0, 0.0]) / np.sqrt(2)
+    I_perp = m * L**3 / 12  # about an axis through the CM normal to the beam
+    I_axis = 0.01 * L  # polar inertia about the beam axis (x-y components of it)
+    I_ref = np.array([I_perp * (1 - e[0] ** 2) + I_axis * e[0] ** 2, I_perp * (1 - e[1] ** 2) + I_axis * e[1] ** 2,
+                      I_perp])
+    np.testing.assert_allclose(rigid[:3], total_mass, rtol=1e-10)
+    np.testing.assert_allclose(np.asarray(p["total"])[:3], total_mass, rtol=1e-12)
+    np.testing.assert_allclose(rigid[3:], I_ref, rtol=1e-9)
+    elastic = np.unique(np.round(np.asarray(res.omega[6:]), 5))
+    exact = BETA_FREE**2 * np.sqrt(EI / (m * L**4))
+    np.testing.assert_allclose(elastic[:2], exact[:2], rtol=1e-5)
+
+
+def test_orthogonality_and_effective_mass_completeness():
+    """phi^T M phi = I, phi^T K phi = diag(w^2); cantilever effective masses sum to the free mass (1e-10)."""
+    s = ex.uniform_beam(10, 2.0, 3.0, 1.5, lumped=False)
+    res = modal_jit(s)
+    K, M = asm.assemble(s)
+    red = asm.reduction(s, K)
+    Kr, Mr = asm.reduce_matrix(red, K), asm.reduce_matrix(red, M)
+    P = np.asarray(res.shapes)
+    np.testing.assert_allclose(P.T @ np.asarray(Mr) @ P, np.eye(P.shape[1]), atol=1e-10)
+    D = P.T @ np.asarray(Kr) @ P
+    np.testing.assert_allclose(D, np.diag(np.asarray(res.omega2)), atol=1e-8 * np.max(np.abs(D)))
+    p = modal.participation(s, res)
+    free_mass = 1.5 * 2.0 * (1 - 1 / 20)  # consistent mass: the clamped node keeps half an element's share
+    tot = np.asarray(p["total"])
+    np.testing.assert_allclose(np.asarray(p["effective_mass"]).sum(0), tot, rtol=1e-10)
+    assert abs(tot[0] / free_mass - 1) < 0.02
+
+
+def test_selection_by_participation_and_cluster_sums():
+    """Cantilever: the first bending pair carries 0.6131 of the beam mass as effective mass for base shear
+    (continuous value 8/b1^2 * ... = 0.61307; 1e-3 at 30 elements). The two planes' identical modes form one
+    cluster: the basis inside it is arbitrary (here the y/z split is 0.47/0.15), only the cluster sum is
+    meaningful, which is what cluster_sums returns. Selection picks the bending modes."""
+    s = ex.uniform_beam(30, 1.0, 1.0, 1.0, lumped=False)
+    res = modal_jit(s, n_modes=12)
+    p = modal.participation(s, res)
+    pct = np.asarray(p["percent"])
+    lab = modal.cluster_labels(res.omega2)
+    sums = np.asarray(modal.cluster_sums(p["effective_mass"], lab))
+    assert abs(sums[0, 1] / 0.61307 - 1) < 1e-3 and abs(sums[0, 2] / 0.61307 - 1) < 1e-3
+    sel = modal.select_modes(pct, threshold=10.0, columns=[1, 2])  # pairs: 61%, 19%, 6.5% of the mass
+    assert set(sel) == {0, 1, 2, 3}
