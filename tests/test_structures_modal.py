@@ -14,6 +14,14 @@ BETA_CANT = np.array([1.875104069, 4.694091133, 7.854757438, 10.99554073])  # co
 BETA_FREE = np.array([4.730040745, 7.853204624, 10.99560784])  # cos b cosh b = 1
 
 modal_jit = eqx.filter_jit(modal.modal_analysis)
+part_jit = eqx.filter_jit(modal.participation)
+
+
+@eqx.filter_jit
+def _reduced(s):
+    K, M = asm.assemble(s)
+    red = asm.reduction(s, K)
+    return asm.reduce_matrix(red, K), asm.reduce_matrix(red, M)
 
 
 def test_table_6_2_frequencies_and_shapes():
@@ -62,14 +70,14 @@ def test_free_free_rigid_modes_carry_total_mass_and_inertia():
     """Free-free beam: six zero eigenvalues whose effective masses sum (over the zero cluster) to the total
     mass and to the inertia about the CM; elastic modes at (b L)^2 sqrt(EI/(m L^4)), b L = 4.7300, 7.8532."""
     EI, m, L = 2.0, 0.5, 3.0
-    s = ex.uniform_beam(40, L, EI, m, bc="free", lumped=False, axis=(1.0, 1.0, 0.0), ref=(0.0, 0.0, 1.0),
+    s = ex.uniform_beam(24, L, EI, m, bc="free", lumped=False, axis=(1.0, 1.0, 0.0), ref=(0.0, 0.0, 1.0),
                         polar_inertia_per_length=0.01, origin=(0.3, -0.2, 0.1))
     res = modal_jit(s)
     w2 = np.asarray(res.omega2)
     scale = np.max(np.abs(w2))
     assert np.all(np.abs(w2[:6]) < 1e-9 * scale) and w2[6] > 1e6 * np.max(np.abs(w2[:6]))
     cm = np.asarray(s.nodes).mean(0)
-    p = modal.participation(s, res, point=cm)
+    p = part_jit(s, res, point=cm)
     rigid = np.asarray(p["effective_mass"])[:6].sum(0)
     total_mass = m * L
     e = np.array([1.0, 1.0, 0.0]) / np.sqrt(2)
@@ -89,14 +97,12 @@ def test_orthogonality_and_effective_mass_completeness():
     """phi^T M phi = I, phi^T K phi = diag(w^2); cantilever effective masses sum to the free mass (1e-10)."""
     s = ex.uniform_beam(10, 2.0, 3.0, 1.5, lumped=False)
     res = modal_jit(s)
-    K, M = asm.assemble(s)
-    red = asm.reduction(s, K)
-    Kr, Mr = asm.reduce_matrix(red, K), asm.reduce_matrix(red, M)
+    Kr, Mr = _reduced(s)
     P = np.asarray(res.shapes)
     np.testing.assert_allclose(P.T @ np.asarray(Mr) @ P, np.eye(P.shape[1]), atol=1e-10)
     D = P.T @ np.asarray(Kr) @ P
     np.testing.assert_allclose(D, np.diag(np.asarray(res.omega2)), atol=1e-8 * np.max(np.abs(D)))
-    p = modal.participation(s, res)
+    p = part_jit(s, res)
     free_mass = 1.5 * 2.0 * (1 - 1 / 20)  # consistent mass: the clamped node keeps half an element's share
     tot = np.asarray(p["total"])
     np.testing.assert_allclose(np.asarray(p["effective_mass"]).sum(0), tot, rtol=1e-10)
@@ -105,12 +111,12 @@ def test_orthogonality_and_effective_mass_completeness():
 
 def test_selection_by_participation_and_cluster_sums():
     """Cantilever: the first bending pair carries 0.6131 of the beam mass as effective mass for base shear
-    (continuous value 8/b1^2 * ... = 0.61307; 1e-3 at 30 elements). The two planes' identical modes form one
+    (continuous value 0.61307; 1e-3 at 20 elements). The two planes' identical modes form one
     cluster: the basis inside it is arbitrary (here the y/z split is 0.47/0.15), only the cluster sum is
     meaningful, which is what cluster_sums returns. Selection picks the bending modes."""
-    s = ex.uniform_beam(30, 1.0, 1.0, 1.0, lumped=False)
+    s = ex.uniform_beam(20, 1.0, 1.0, 1.0, lumped=False)
     res = modal_jit(s, n_modes=12)
-    p = modal.participation(s, res)
+    p = part_jit(s, res)
     pct = np.asarray(p["percent"])
     lab = modal.cluster_labels(res.omega2)
     sums = np.asarray(modal.cluster_sums(p["effective_mass"], lab))
