@@ -94,7 +94,8 @@ def test_free_free_rigid_modes_carry_total_mass_and_inertia():
 
 
 def test_orthogonality_and_effective_mass_completeness():
-    """phi^T M phi = I, phi^T K phi = diag(w^2); cantilever effective masses sum to the free mass (1e-10)."""
+    """phi^T M phi = I, phi^T K phi = diag(w^2); a lumped cantilever's effective masses sum to the mass of its
+    moving nodes (1e-10)."""
     s = ex.uniform_beam(10, 2.0, 3.0, 1.5, lumped=False)
     res = modal_jit(s)
     Kr, Mr = _reduced(s)
@@ -102,11 +103,14 @@ def test_orthogonality_and_effective_mass_completeness():
     np.testing.assert_allclose(P.T @ np.asarray(Mr) @ P, np.eye(P.shape[1]), atol=1e-10)
     D = P.T @ np.asarray(Kr) @ P
     np.testing.assert_allclose(D, np.diag(np.asarray(res.omega2)), atol=1e-8 * np.max(np.abs(D)))
+    # lumped model: the clamped node's lumped mass never moves; all other mass is carried by the modes
+    s = ex.uniform_beam(10, 2.0, 3.0, 1.5, lumped=True)
+    res = modal_jit(s)
     p = part_jit(s, res)
-    free_mass = 1.5 * 2.0 * (1 - 1 / 20)  # consistent mass: the clamped node keeps half an element's share
     tot = np.asarray(p["total"])
-    np.testing.assert_allclose(np.asarray(p["effective_mass"]).sum(0), tot, rtol=1e-10)
-    assert abs(tot[0] / free_mass - 1) < 0.02
+    root = 1.5 * 0.2 / 2  # half an element at the root
+    np.testing.assert_allclose(tot[:3], 3.0, rtol=1e-12)
+    np.testing.assert_allclose(np.asarray(p["effective_mass"]).sum(0)[:3], tot[:3] - root, rtol=1e-10)
 
 
 def test_selection_by_participation_and_cluster_sums():

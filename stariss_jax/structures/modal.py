@@ -155,6 +155,10 @@ def modal_analysis(s: "asm.Structure", n_modes=None, cluster_rtol=1e-8, extra_st
 def participation(s: "asm.Structure", res: ModalResult, point=(0.0, 0.0, 0.0)):
     """Participation of each mode in the six base motions about ``point`` (section 5.1.1.3).
 
+    The influence vectors are full-DOF rigid motions ``r`` (:func:`assembly.rigid_body_vectors`) and the
+    shapes are expanded to full DOFs (zero at the constraint), so ``L_n = phi_n^T M r`` includes the
+    consistent-mass coupling to the constrained node (the exact base-excitation load of a cantilever).
+
     Args:
         s: structure; res: its :class:`ModalResult`; point: (3,) constraint point [m] (the rotation axes
             pass through it).
@@ -163,18 +167,21 @@ def participation(s: "asm.Structure", res: ModalResult, point=(0.0, 0.0, 0.0)):
         dict with
           ``L``: (N, 6) modal participation factors ``phi^T M r`` [kg^1/2, kg^1/2 m],
           ``effective_mass``: (N, 6) ``L^2 / R_n`` [kg for translations, kg m^2 for rotations],
-          ``total``: (6,) ``r^T M r`` (mass of the free part, inertia about the axes through ``point``),
-          ``percent``: (N, 6) effective mass / total * 100 (the report's percent participation).
+          ``total``: (6,) ``r^T M r``: the whole model's mass and its inertias about the axes through
+          ``point`` (the report's ``M`` and ``I_x1``; the constrained node's own mass is included, so for a
+          cantilever the effective masses over all modes sum to ``total`` minus what never moves),
+          ``percent``: (N, 6) effective mass / total * 100 (the report's percent participation; 0 where
+          the total is 0).
         Columns: base translation x, y, z, base rotation about x, y, z.
     """
-    K, M = asm.assemble(s)
-    red = asm.reduction(s, K)
-    Mr = asm.reduce_matrix(red, M)
-    R = asm.rigid_body_vectors(s, point)[jnp.asarray(red.dofs)]  # (n_r, 6) influence vectors
-    L = res.shapes.T @ Mr @ R
+    _, M = asm.assemble(s)
+    R = asm.rigid_body_vectors(s, point)
+    L = res.full_shapes.T @ M @ R
     eff = L**2 / res.generalized_mass[:, None]
-    total = jnp.einsum("ik,ij,jk->k", R, Mr, R)
-    return {"L": L, "effective_mass": eff, "total": total, "percent": 100.0 * eff / total}
+    total = jnp.einsum("ik,ij,jk->k", R, M, R)
+    safe = jnp.where(total > 0, total, 1.0)
+    pct = jnp.where(total > 0, 100.0 * eff / safe, 0.0)
+    return {"L": L, "effective_mass": eff, "total": total, "percent": pct}
 
 
 def cluster_labels(omega2, rtol=1e-6, atol=None) -> np.ndarray:
