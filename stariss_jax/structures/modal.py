@@ -49,6 +49,7 @@ __all__ = [
     "select_modes",
     "cluster_sums",
     "cluster_labels",
+    "direct_response",
 ]
 
 
@@ -63,7 +64,8 @@ def eigh_safe(A, cluster_rtol=1e-8):
     Returns:
         ``(w, V)``: ascending eigenvalues (n,) and orthonormal eigenvectors (n, n) as columns.
     """
-    return jnp.linalg.eigh(A)
+    w, V = jnp.linalg.eigh(A)
+    return w, V
 
 
 @eigh_safe.defjvp
@@ -217,3 +219,13 @@ def select_modes(percent, threshold=1.0, max_modes=None, columns=None):
     if max_modes is not None and len(idx) > max_modes:
         idx = idx[np.argsort(-best[idx])[:max_modes]]
     return np.sort(idx)
+
+
+def direct_response(s: "asm.Structure", omega, force_full):
+    """Harmonic response ``u = T (K_r - w^2 M_r)^-1 T^T f`` (full DOFs) to a full-DOF force ``f`` (6n,) [N, N m]
+    at circular frequency ``omega`` [rad/s]: exact and differentiable with no eigen-decomposition (use it for
+    symmetry-breaking studies of clustered structures). Returns (6n,) [m, rad]."""
+    K, M = asm.assemble(s)
+    red = asm.reduction(s, K)
+    A = asm.reduce_matrix(red, K) - omega**2 * asm.reduce_matrix(red, M)
+    return red.T @ jnp.linalg.solve(A, red.T.T @ force_full)
