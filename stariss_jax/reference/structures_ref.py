@@ -16,7 +16,8 @@ import numpy as np
 import scipy.linalg as sl
 
 __all__ = ["beam_local_stiffness", "beam_local_geometric", "assemble_ref", "reduce_ref", "modes_ref",
-           "spin_matrices_ref", "gyroscopic_modes_ref", "participation_ref"]
+           "spin_matrices_ref", "gyroscopic_modes_ref", "participation_ref", "rigid_body_modes_ref",
+           "mass_properties_ref"]
 
 _NAMES = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -223,16 +224,33 @@ def modes_ref(spec, n_modes=None):
     return np.sqrt(np.clip(w2, 0, None)), T @ V
 
 
-def participation_ref(spec, full_shapes, point=np.zeros(3)):
-    """Effective masses (N, 6) and totals (6,) for base motions about ``point`` (section 5.1.1.3)."""
-    K, M = assemble_ref(spec)
-    X = np.asarray(spec["nodes"], float) - point
+def rigid_body_modes_ref(X, point=np.zeros(3)):
+    """(6n, 6) unit rigid translations x, y, z and rotations about axes through ``point``."""
+    X = np.asarray(X, float) - point
     n = len(X)
     R = np.zeros((6 * n, 6))
     for i in range(n):
         R[6 * i:6 * i + 3, :3] = np.eye(3)
         R[6 * i:6 * i + 3, 3:] = -_skew(X[i])
         R[6 * i + 3:6 * i + 6, 3:] = np.eye(3)
+    return R
+
+
+def mass_properties_ref(spec):
+    """``(mass, centre of mass (3,), inertia about the CM (3, 3))`` from the assembled mass matrix."""
+    _, M = assemble_ref(spec)
+    R = rigid_body_modes_ref(spec["nodes"])
+    S = R.T @ M @ R
+    m = S[0, 0]
+    c = np.array([S[1, 5], S[2, 3], S[0, 4]]) / m  # translation-rotation coupling m (e_j . (e_k x c))
+    Rc = rigid_body_modes_ref(spec["nodes"], c)
+    return m, c, (Rc.T @ M @ Rc)[3:, 3:]
+
+
+def participation_ref(spec, full_shapes, point=np.zeros(3)):
+    """Effective masses (N, 6) and totals (6,) for base motions about ``point`` (section 5.1.1.3)."""
+    K, M = assemble_ref(spec)
+    R = rigid_body_modes_ref(spec["nodes"], point)
     L = full_shapes.T @ M @ R
     gm = np.einsum("in,ij,jn->n", full_shapes, M, full_shapes)
     return L**2 / gm[:, None], np.einsum("ik,ij,jk->k", R, M, R)

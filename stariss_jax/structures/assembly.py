@@ -154,7 +154,8 @@ class PointMasses(eqx.Module):
 
 class Springs(eqx.Module):
     """Springs between node pairs (``j = -1``: to ground), diagonal in global axes: stiffness (n, 6) in
-    N/m for x, y, z and N m/rad for rx, ry, rz."""
+    N/m for x, y, z and N m/rad for rx, ry, rz. Like NASTRAN's CELAS they couple like DOFs directly, so
+    connect *coincident* nodes (a spring between distant nodes resists rigid rotation)."""
 
     conn: tuple = eqx.field(static=True)
     stiffness: jax.Array
