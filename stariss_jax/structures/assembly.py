@@ -13,6 +13,10 @@ vector by ``u = T q`` (:func:`reduction`), where ``T`` removes
    DOFs carry no mass (section 5 models lump all mass at translations, e.g. Table 6-2).
 
 Units: SI throughout (m, kg, N, s, rad). Citations: NASA CR-112145 section 5 (lines 3819-4934).
+
+:func:`assemble` and :func:`reduction` are wrapped in ``eqx.filter_jit``: they are pure, the wrapper only
+caches their compilation per topology (eager dispatch of the many small scatter operations costs seconds)
+and is transparent under the caller's ``jit``/``grad``/``vmap``.
 """
 
 from __future__ import annotations
@@ -224,6 +228,7 @@ def _dofs2(conn, six=True):
     return np.array([[6 * n + d for n in pair for d in range(k)] for pair in conn], dtype=int)
 
 
+@eqx.filter_jit
 def assemble(s: Structure, include_preload: bool = True):
     """Assemble the full (6n, 6n) stiffness ``K`` and mass ``M`` of ``s``.
 
@@ -340,6 +345,7 @@ def _free_dofs(s: Structure) -> tuple:
     return tuple(d for d in range(s.n_full) if d not in drop)
 
 
+@eqx.filter_jit
 def reduction(s: Structure, K_full=None) -> Reduction:
     """Build ``T`` for ``s``; ``K_full`` (6n, 6n) is the stiffness used for the condensation (default:
     :func:`assemble`'s). Condensation is exact for the modes only if the condensed DOFs are massless."""
