@@ -54,6 +54,7 @@ __all__ = [
     "gyroscopic_modes",
     "gyroscopic_modes_general",
     "spinning_modal_analysis",
+    "spin_sweep",
 ]
 
 
@@ -233,3 +234,11 @@ def spinning_modal_analysis(s: "asm.Structure", spin_rate, axis=(0.0, 0.0, 1.0),
     red = asm.reduction(s, Kp)
     r = lambda A: asm.reduce_matrix(red, A)  # noqa: E731
     return gyroscopic_modes(r(M), r(G), r(Kp), n_modes, cluster_rtol)
+
+
+def spin_sweep(s: "asm.Structure", spin_rates, n_modes, **kwargs):
+    """Frequencies [rad/s] (n_rates, n_modes) against spin rate: ``jax.vmap`` of
+    :func:`spinning_modal_analysis` over ``spin_rates`` (n_rates,) [rad/s]; ``kwargs`` as there.
+    Frequencies are sorted per rate, so a curve follows the k-th lowest mode (not a mode identity)."""
+    return jax.vmap(lambda o: spinning_modal_analysis(s, o, n_modes=n_modes, **kwargs).omega)(
+        jnp.asarray(spin_rates, dtype=float))
