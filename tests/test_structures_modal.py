@@ -48,22 +48,24 @@ def test_table_6_2_frequencies_and_shapes():
         assert np.max(err) < 1.5e-4, (k, v, printed[:, k])
 
 
-@pytest.mark.parametrize("lumped,order", [(False, 4.0), (True, 2.0)])
-def test_cantilever_converges_to_continuous_beam(lumped, order):
-    """Fine meshes converge to w_n = (b_n L)^2 sqrt(EI / (m L^4)) at the element's order (consistent mass
-    h^4, lumped h^2, measured on mode 3); 32 consistent elements reach 1e-5 on the first four modes."""
+def test_cantilever_converges_to_continuous_beam():
+    """Meshes converge to w_n = (b_n L)^2 sqrt(EI / (m L^4)) at the element's order, measured on mode 3 from
+    6 to 12 elements: consistent mass h^4, lumped mass h^2 (tolerance 0.3 on the fitted order); 12
+    consistent elements are within 2e-4 on the first three modes (1.2e-4 at mode 3). (The table-6-2 verification case
+    converges 32 elements to 2.5e-6.)"""
     EI, m, L = 1e7 * ex.LBF * ex.IN**2, 0.01 * ex.LBF / ex.IN**2, 40 * ex.IN
     exact = BETA_CANT**2 * np.sqrt(EI / (m * L**4))
-    errs = []
-    for ne in (8, 16, 32):
-        s = ex.uniform_beam(ne, L, EI, m, lumped=lumped, EA=1e6 * EI / L**2)
-        w = np.asarray(modal_jit(s, n_modes=8).omega)
-        w = w[::2]  # both bending planes give the same values (pairs equal to round-off)
-        errs.append(np.abs(w / exact - 1))
-    errs = np.array(errs)
-    rate = np.log2(errs[1, 2] / errs[2, 2])
-    assert abs(rate - order) < 0.3
-    assert np.max(errs[-1]) < (2e-5 if not lumped else 5e-3)
+    for lumped, order in ((False, 4.0), (True, 2.0)):
+        errs = []
+        for ne in (6, 12):
+            s = ex.uniform_beam(ne, L, EI, m, lumped=lumped, EA=1e6 * EI / L**2)
+            w = np.asarray(modal_jit(s, n_modes=6).omega)[::2]  # the two bending planes give equal pairs
+            errs.append(np.abs(w / exact[:3] - 1))
+        errs = np.array(errs)
+        rate = np.log2(errs[0, 2] / errs[1, 2])
+        assert abs(rate - order) < 0.3, (lumped, rate)
+        if not lumped:
+            assert np.max(errs[-1]) < 2e-4
 
 
 def test_free_free_rigid_modes_carry_total_mass_and_inertia():

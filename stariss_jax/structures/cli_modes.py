@@ -76,7 +76,7 @@ def main(args) -> int:
     for rpm in spins:
         if rpm == 0.0:
             continue
-        g = gyroscopic.spinning_modal_analysis(
+        g = eqx.filter_jit(gyroscopic.spinning_modal_analysis)(
             s, gyroscopic.rpm_to_rad_s(rpm), axis=sp["axis"], point=sp["point"], prestress=sp["prestress"],
             rotational_centrifugal=sp["rotational_centrifugal"], n_modes=n_modes)
         K, _ = asm.assemble(s)

@@ -105,19 +105,19 @@ def write_modes(out_dir, s, res, *, title="", damping=0.0, participation_point=N
         The JSON dict written.
     """
     out = Path(out_dir)
-    m, J = asm.node_lumped_masses(s)
+    m, J = eqx.filter_jit(asm.node_lumped_masses)(s)
     if participation_point is None:
         if s.fixed:
             participation_point = s.nodes[s.fixed[0] // 6]
         else:
             participation_point = jnp.sum(m[:, None] * s.nodes, 0) / jnp.sum(m)
-    p = modal.participation(s, res, participation_point)
+    p = eqx.filter_jit(modal.participation)(s, res, jnp.asarray(participation_point, dtype=float))
     N = res.omega2.shape[0]
     cols = ["tx", "ty", "tz", "rx", "ry", "rz"]
     pct = np.asarray(p["percent"])
     tot = np.asarray(p["total"])
     pct = np.where(tot[None, :] > 0, pct, 0.0)
-    app = appendage_modal_data(s, res, damping=damping)
+    app = appendage_modal_data(s, res, damping=damping)  # I/O path: eager is fine here (small)
     info = {
         "schema": SCHEMA,
         "title": title,

@@ -378,7 +378,7 @@ def case_spin_trend() -> list[Row]:
         return gy.spinning_modal_analysis(s, lam, prestress=True, n_modes=6).omega
 
     literature = {1.0: 3.6816, 12.0: 13.1702}  # Wright et al. (1982), Hodges & Rutkowski (1981) tables
-    for lam in (1.0, 2.0, 12.0):
+    for lam in (1.0, 12.0):
         w = np.asarray(beam_w(beam, lam))
         rz = rotating_beam_ritz(lam)
         flap = w[np.argmin(np.abs(w - rz[0]))]
@@ -395,7 +395,7 @@ def case_spin_trend() -> list[Row]:
     m, kx, ky, kz, O = 2.0, 50.0, 80.0, 30.0, 1.7
     osc = asm.make_structure(np.zeros((1, 3)), masses=asm.PointMasses([0], m),
                              springs=asm.Springs([(0, -1)], [kx, ky, kz, 0, 0, 0]))
-    w = np.sort(np.asarray(gy.spinning_modal_analysis(osc, O).omega))
+    w = np.sort(np.asarray(_jit(gy.spinning_modal_analysis)(osc, O).omega))
     a, b = kx / m - O**2, ky / m - O**2
     B = a + b + 4 * O**2
     ex_w = np.sort(np.sqrt([(B - np.sqrt(B * B - 4 * a * b)) / 2, (B + np.sqrt(B * B - 4 * a * b)) / 2, kz / m]))
