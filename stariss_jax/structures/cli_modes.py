@@ -15,7 +15,9 @@ __all__ = ["main", "plot_modes"]
 
 
 def plot_modes(out_dir, s, res, n_plot=4) -> list:
-    """Save ``mode_<k>.png`` (k = 1..n_plot): undeformed and deformed node positions (3-D scatter/lines)."""
+    """Save ``mode_<k>.png`` (k = 1..n_plot): undeformed (grey) and deformed (colour) nodes and elements,
+    2-D for line/planar structures (in-plane axis of largest extent against the DOF of largest motion), 3-D
+    otherwise; the largest displacement is drawn at 15% of the structure's size."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -39,6 +41,24 @@ def plot_modes(out_dir, s, res, n_plot=4) -> list:
         amp = 0.15 * span / max(float(np.abs(u).max()), 1e-300)
         Y = X + amp * u
         fig = plt.figure(figsize=(6, 4.5))
+        ext = np.ptp(X, axis=0)
+        if np.sum(ext > 1e-9 * span) <= 2:  # line or planar structure: a 2-D view is clearer
+            h = int(np.argmax(ext))
+            v = int(np.argmax(np.where(np.arange(3) == h, -1.0, np.abs(u).max(0))))
+            ax = fig.add_subplot()
+            for i, j in lines:
+                ax.plot(X[[i, j], h], X[[i, j], v], color="0.7", lw=0.8)
+                ax.plot(Y[[i, j], h], Y[[i, j], v], color="C0", lw=1.2)
+            ax.scatter(X[:, h], X[:, v], s=4, color="0.5")
+            ax.scatter(Y[:, h], Y[:, v], s=8, color="C3")
+            ax.set_xlabel("xyz"[h] + " [m]")
+            ax.set_ylabel("xyz"[v] + " [m]")
+            ax.set_title(f"mode {k + 1}: {f_hz[k]:.6g} Hz")
+            p = Path(out_dir) / f"mode_{k + 1}.png"
+            fig.savefig(p, dpi=90)
+            plt.close(fig)
+            paths.append(str(p))
+            continue
         ax = fig.add_subplot(projection="3d")
         for i, j in lines:
             ax.plot(*X[[i, j]].T, color="0.7", lw=0.8)
