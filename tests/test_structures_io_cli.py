@@ -99,8 +99,6 @@ def test_reference_does_not_import_jax():
     import subprocess
     import sys
 
-    code = ("import sys; import stariss_jax.reference.structures_ref as r; "
-            "print(any(m == 'jax' or m.startswith('jax.') for m in sys.modules))")
     # importing the package __init__ would import jax; load the module file directly instead
     code = ("import importlib.util, sys; spec = importlib.util.spec_from_file_location('ref', "
             f"{str(data_dir().parent / 'stariss_jax' / 'reference' / 'structures_ref.py')!r}); "
