@@ -1,5 +1,5 @@
-"""Modal analysis against Table 6-2 (NASA CR-112145 lines 5127-5153), continuous-beam closed forms, free-free
-rigid-body mass properties and orthogonality."""
+"""Modal analysis against continuous-beam closed forms, free-free rigid-body mass properties, orthogonality and
+participation (Table 6-2 of NASA CR-112145 is the verification case `table-6-2`)."""
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -24,28 +24,8 @@ def _reduced(s):
     return asm.reduce_matrix(red, K), asm.reduce_matrix(red, M)
 
 
-def test_table_6_2_frequencies_and_shapes():
-    """Inferred model (examples.table_6_2_cantilever) against NASTRAN's column.
-
-    Frequencies: printed to 6-7 digits; we reach 1e-6 (tolerance 2e-6). Shapes: 4 printed decimals
-    (tolerance 1.5e-4) except mode 3 point 2, printed 0.3389 where the model gives 0.3339 (and Gupta 0.3358):
-    an isolated digit, checked at 6e-3 only.
-    """
-    s = ex.table_6_2_cantilever()
-    res = modal_jit(s)
-    w = np.asarray(res.omega[:3])
-    ref = np.array(ex.TABLE_6_2["freq_rad_s"]["NASTRAN"])
-    assert np.max(np.abs(w / ref - 1)) < 2e-6
-    z = np.asarray(res.full_shapes).reshape(5, 6, -1)[1:, 2, :3]  # z of points 1..4
-    printed = np.array(ex.TABLE_6_2["shapes"]["NASTRAN"]).T
-    for k in range(3):
-        v = z[:, k] / z[np.argmax(np.abs(printed[:, k])), k] * np.max(np.abs(printed[:, k])) * np.sign(
-            printed[np.argmax(np.abs(printed[:, k])), k])
-        err = np.abs(v - printed[:, k])
-        if k == 2:
-            assert err[1] < 6e-3
-            err[1] = 0.0
-        assert np.max(err) < 1.5e-4, (k, v, printed[:, k])
+# Table 6-2 itself (frequencies 2e-6, 4-point shapes 1.5e-4, TOML model vs SciPy, fine mesh vs continuous) is
+# checked row by row by the verification case `table-6-2` (tests/test_structures_verify.py).
 
 
 def test_cantilever_converges_to_continuous_beam():
