@@ -56,7 +56,7 @@ class AppendageModes(eqx.Module):
 
 
 def appendage_modal_data(s: "asm.Structure", res: "modal.ModalResult", modes=None, damping=0.0,
-                         min_mass=0.0) -> AppendageModes:
+                         min_mass=0.0, origin=None) -> AppendageModes:
     """Mass points and cantilever mode shapes of ``s`` for the simulation (see module docstring).
 
     Args:
@@ -65,6 +65,9 @@ def appendage_modal_data(s: "asm.Structure", res: "modal.ModalResult", modes=Non
         modes: indices of the modes to keep (default all in ``res``), e.g. from :func:`modal.select_modes`.
         damping: scalar or (N,) modal damping ratio.
         min_mass: nodes with lumped mass <= this [kg] are left out (massless nodes always are).
+        origin: optional (3,) point [m] subtracted from the positions (e.g. the hinge/attachment point when
+            the simulation's appendage frame has its origin there); default: positions as in the structure
+            frame. Axes are not rotated: build the structure in the appendage frame's axes.
 
     Returns:
         :class:`AppendageModes` (differentiable in the member properties through ``res``).
@@ -77,7 +80,8 @@ def appendage_modal_data(s: "asm.Structure", res: "modal.ModalResult", modes=Non
     mk = m[keep]
     gm = jnp.einsum("k,kin,kin->n", mk, shapes, shapes)
     ids = tuple(s.node_ids[k] for k in keep) if s.node_ids else tuple(int(k) for k in keep)
-    return AppendageModes(masses=mk, positions=s.nodes[keep], shapes=shapes, omega=res.omega[modes],
+    pos = s.nodes[keep] if origin is None else s.nodes[keep] - jnp.asarray(origin, dtype=float)
+    return AppendageModes(masses=mk, positions=pos, shapes=shapes, omega=res.omega[modes],
                           damping=jnp.broadcast_to(jnp.asarray(damping, dtype=float), (len(modes),)),
                           generalized_mass=gm, node_ids=ids)
 
