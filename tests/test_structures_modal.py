@@ -2,9 +2,7 @@
 participation (Table 6-2 of NASA CR-112145 is the verification case `table-6-2`)."""
 
 import equinox as eqx
-import jax.numpy as jnp
 import numpy as np
-import pytest
 
 from stariss_jax.structures import assembly as asm
 from stariss_jax.structures import examples as ex

@@ -39,7 +39,7 @@ class AppendageModes(eqx.Module):
         masses: (n,) mass points [kg].
         positions: (n, 3) positions [m] in the appendage (structure) frame.
         shapes: (n, 3, N) translational mode shapes at the mass points, per unit modal coordinate
-            (mass-normalised on the full model) [m / (kg^1/2 m)... i.e. 1/sqrt(kg)].
+            (mass-normalised on the full model) [m/sqrt(kg)].
         omega: (N,) circular frequencies [rad/s].
         damping: (N,) modal damping ratios [-].
         generalized_mass: (N,) ``sum_k m_k |phi_k|^2`` of the point-mass model [-] (1 if nothing dropped).
@@ -127,7 +127,7 @@ def write_modes(out_dir, s, res, *, title="", damping=0.0, participation_point=N
         "title": title,
         "source": str(source),
         "units": {"frequencies_hz": "Hz", "omega": "rad/s", "positions": "m", "masses": "kg",
-                  "shapes": "mass-normalised (u = shape * modal coordinate; m per sqrt(kg), rad per sqrt(kg) m)",
+                  "shapes": "mass-normalised: u = shape * modal coordinate; translations m/sqrt(kg), rotations rad/(sqrt(kg) m)",
                   "effective_mass": "kg (translations), kg m^2 (rotations)"},
         "boundary": _boundary(s),
         "n_modes": int(N),

@@ -42,7 +42,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.structures import assembly as asm
-from stariss_jax.structures.elements import beam_frame, skew
+from stariss_jax.structures.elements import skew
 from stariss_jax.structures.modal import eigh_safe
 
 __all__ = [

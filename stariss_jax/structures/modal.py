@@ -90,8 +90,8 @@ class ModalResult(eqx.Module):
     Attributes:
         omega2: (N,) eigenvalues w^2 [rad^2/s^2] ascending (rigid-body modes ~0, may be slightly negative).
         shapes: (n_r, N) mass-normalised shapes in reduced coordinates (``shapes^T M shapes = I``).
-        full_shapes: (6n, N) shapes expanded to all node DOFs (``u = T q``), SI (m, rad per unit modal
-            coordinate kg^1/2... i.e. mass-normalised).
+        full_shapes: (6n, N) shapes expanded to all node DOFs (``u = T q``); translations m/sqrt(kg),
+            rotations rad/(sqrt(kg) m) per unit modal coordinate.
         generalized_mass: (N,) ``phi^T M phi`` (1 by construction; kept for the output schema).
         dofs: static full DOF index of each reduced coordinate.
     """
