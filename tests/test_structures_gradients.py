@@ -68,7 +68,7 @@ def test_cluster_sum_gradient_is_exact_where_plain_eigh_fails():
 
     res = lam(EI)
     assert abs(res[1] / res[0] - 1) < 1e-10  # a genuine cluster
-    cl = jax.jit(lambda e: lam(e)[0] + lam(e)[1])
+    cl = jax.jit(lambda e: jnp.sum(lam(e)[:2]))
     g = float(jax.grad(cl)(EI))
     fd = central_difference(cl, EI, 1e-5 * EI)
     assert np.isfinite(g) and abs(g / fd - 1) < 1e-6
