@@ -10,19 +10,31 @@ def _axpy(a, x, y):
     return jax.tree_util.tree_map(lambda xi, yi: yi + a * xi, x, y)
 
 
-def rk4_step(f, t, y, dt):
-    """One RK4 step of ``y' = f(t, y)`` for a pytree ``y``."""
-    k1 = f(t, y)
-    k2 = f(t + 0.5 * dt, _axpy(0.5 * dt, k1, y))
-    k3 = f(t + 0.5 * dt, _axpy(0.5 * dt, k2, y))
-    k4 = f(t + dt, _axpy(dt, k3, y))
+def rk4_step(f, t, y, dt, env=None):
+    """One RK4 step of ``y' = f(t, y)`` for a pytree ``y``.
+
+    With ``env`` (a pytree whose leaves have a leading axis of 3: values at ``t``, ``t + dt/2``, ``t + dt``), the
+    vector field is called as ``f(t, y, env_k)``: time-only inputs (the orbit frame) precomputed outside the
+    loop in one vectorised call.
+    """
+    if env is None:
+        g = lambda tt, yy, k: f(tt, yy)  # noqa: E731
+    else:
+        g = lambda tt, yy, k: f(tt, yy, jax.tree_util.tree_map(lambda a: a[k], env))  # noqa: E731
+    k1 = g(t, y, 0)
+    k2 = g(t + 0.5 * dt, _axpy(0.5 * dt, k1, y), 1)
+    k3 = g(t + 0.5 * dt, _axpy(0.5 * dt, k2, y), 1)
+    k4 = g(t + dt, _axpy(dt, k3, y), 2)
     return jax.tree_util.tree_map(
         lambda yi, a, b, c, d: yi + (dt / 6.0) * (a + 2.0 * b + 2.0 * c + d), y, k1, k2, k3, k4
     )
 
 
-def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0):
+def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0, env_fn=None):
     """Integrate from ``t0`` and return the states at ``t = t0 + k * save_every * dt``, k = 0..n_save.
+
+    ``env_fn(t) -> pytree`` (optional) gives time-only inputs; it is evaluated once, vectorised, at every stage
+    time of the grid, and ``f`` is then called as ``f(t, y, env)``.
 
     The inner loop over ``save_every`` steps is rematerialised in reverse mode (``jax.checkpoint``), so the
     memory of a gradient scales with the number of saved points, not of steps.
@@ -31,22 +43,31 @@ def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool =
         ``(ts (n_save + 1,), ys)`` with every leaf of ``ys`` stacked along a new leading axis.
     """
 
-    def inner(carry, _):
-        t, y = carry
-        return (t + dt, rk4_step(f, t, y, dt)), None
+    t0 = jnp.asarray(t0, dtype=jnp.float64)
+    envs = None
+    if env_fn is not None:
+        n = n_save * save_every
+        half = jax.vmap(env_fn)(t0 + 0.5 * dt * jnp.arange(2 * n + 1, dtype=jnp.float64))  # shared end points
+        envs = jax.tree_util.tree_map(
+            lambda a: jnp.stack([a[0:-1:2], a[1::2], a[2::2]], axis=1).reshape((n_save, save_every, 3) + a.shape[1:]),
+            half,
+        )
 
-    def block(carry):
-        return jax.lax.scan(inner, carry, None, length=save_every)[0]
+    def inner(carry, env):
+        t, y = carry
+        return (t + dt, rk4_step(f, t, y, dt, env)), None
+
+    def block(carry, env):
+        return jax.lax.scan(inner, carry, env, length=save_every)[0]
 
     if checkpoint:
         block = jax.checkpoint(block)
 
-    def outer(carry, _):
-        carry = block(carry)
+    def outer(carry, env):
+        carry = block(carry, env)
         return carry, carry[1]
 
-    t0 = jnp.asarray(t0, dtype=jnp.float64)
-    _, ys = jax.lax.scan(outer, (t0, y0), None, length=n_save)
+    _, ys = jax.lax.scan(outer, (t0, y0), envs, length=n_save)
     ys = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), y0, ys)
     ts = t0 + jnp.arange(n_save + 1) * (save_every * dt)
     return ts, ys

@@ -75,11 +75,14 @@ def free_indices(config: Config) -> tuple[np.ndarray, np.ndarray]:
     return free, locked
 
 
-def evaluate(t, state: State, params: Params, config: Config):
-    """Evaluate the model at one instant. Returns ``(state_dot, channels)``."""
+def evaluate(t, state: State, params: Params, config: Config, frame=None):
+    """Evaluate the model at one instant. Returns ``(state_dot, channels)``.
+
+    ``frame`` = ``orbit_frame(t, params, config)`` when the caller has precomputed it (RK4 grid), else None.
+    """
     C_is = dcm_from_quat(state.q_is)
     C_si = C_is.T
-    C_oi, w_oi_o = orbit_frame(t, params, config)
+    C_oi, w_oi_o = orbit_frame(t, params, config) if frame is None else frame
     g = params.guidance
     C_ci = commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, C_oi)
     phi_eps = attitude_error(C_si, C_ci)
@@ -177,9 +180,9 @@ def evaluate(t, state: State, params: Params, config: Config):
     return state_dot, channels
 
 
-def derivative(t, state: State, params: Params, config: Config) -> State:
-    """Time derivative of ``state`` (a ``State`` pytree of rates)."""
-    return evaluate(t, state, params, config)[0]
+def derivative(t, state: State, params: Params, config: Config, frame=None) -> State:
+    """Time derivative of ``state`` (a ``State`` pytree of rates); ``frame`` as in :func:`evaluate`."""
+    return evaluate(t, state, params, config, frame)[0]
 
 
 def diagnostics(t, state: State, params: Params, config: Config) -> dict:

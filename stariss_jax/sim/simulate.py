@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.integrate.rk4 import rk4_solve
-from stariss_jax.sim.dynamics import derivative, diagnostics
+from stariss_jax.sim.dynamics import derivative, diagnostics, orbit_frame
 from stariss_jax.sim.initial import initial_state
 from stariss_jax.sim.model import Config, Params, State
 from stariss_jax.sim.summary import summarize
@@ -43,8 +43,11 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0):
         y0 = initial_state(params, config)
     n_save = max(1, config.n_steps // config.save_every)
     if config.solver == "rk4":
-        f = lambda t, y: derivative(t, y, params, config)  # noqa: E731
-        ts, ys = rk4_solve(f, y0, config.dt, n_save, config.save_every, t0=t0)
+        # the orbit frame depends on time only: evaluate it once, vectorised, on the RK4 stage grid
+        f = lambda t, y, frame: derivative(t, y, params, config, frame)  # noqa: E731
+        ts, ys = rk4_solve(
+            f, y0, config.dt, n_save, config.save_every, t0=t0, env_fn=lambda t: orbit_frame(t, params, config)
+        )
         code = jnp.asarray(0)
         return ts, ys, code
     term = diffrax.ODETerm(lambda t, y, args: derivative(t, y, params, config))
