@@ -10,24 +10,36 @@ def _axpy(a, x, y):
     return jax.tree_util.tree_map(lambda xi, yi: yi + a * xi, x, y)
 
 
-def rk4_step(f, t, y, dt, env=None):
-    """One RK4 step of ``y' = f(t, y)`` for a pytree ``y``.
+_C = (0.0, 0.5, 0.5, 1.0)  # stage times (and the RK4 a_{i,i-1})
+_B = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
+_ENV = (0, 1, 1, 2)  # which precomputed time-only input each stage uses
 
+
+def rk4_step(f, t, y, dt, env=None):
+    """One classical RK4 step of ``y' = f(t, y)`` for a pytree ``y``.
+
+    The four stages run as a ``lax.scan`` so that ``f`` is traced (and compiled) once instead of four times.
     With ``env`` (a pytree whose leaves have a leading axis of 3: values at ``t``, ``t + dt/2``, ``t + dt``), the
-    vector field is called as ``f(t, y, env_k)``: time-only inputs (the orbit frame) precomputed outside the
-    loop in one vectorised call.
+    vector field is called as ``f(t, y, env_k)``: time-only inputs (the orbit frame) precomputed outside the loop.
     """
-    if env is None:
-        g = lambda tt, yy, k: f(tt, yy)  # noqa: E731
-    else:
-        g = lambda tt, yy, k: f(tt, yy, jax.tree_util.tree_map(lambda a: a[k], env))  # noqa: E731
-    k1 = g(t, y, 0)
-    k2 = g(t + 0.5 * dt, _axpy(0.5 * dt, k1, y), 1)
-    k3 = g(t + 0.5 * dt, _axpy(0.5 * dt, k2, y), 1)
-    k4 = g(t + dt, _axpy(dt, k3, y), 2)
-    return jax.tree_util.tree_map(
-        lambda yi, a, b, c, d: yi + (dt / 6.0) * (a + 2.0 * b + 2.0 * c + d), y, k1, k2, k3, k4
-    )
+    c = jnp.asarray(_C)
+    b = jnp.asarray(_B)
+    idx = jnp.asarray(_ENV)
+    zero = jax.tree_util.tree_map(jnp.zeros_like, y)
+
+    def stage(carry, i):
+        k_prev, acc = carry
+        y_i = _axpy(c[i] * dt, k_prev, y)
+        t_i = t + c[i] * dt
+        if env is None:
+            k = f(t_i, y_i)
+        else:
+            k = f(t_i, y_i, jax.tree_util.tree_map(lambda a: a[idx[i]], env))
+        acc = jax.tree_util.tree_map(lambda s, ki: s + b[i] * ki, acc, k)
+        return (k, acc), None
+
+    (_, acc), _ = jax.lax.scan(stage, (zero, zero), jnp.arange(4))
+    return jax.tree_util.tree_map(lambda yi, a: yi + dt * a, y, acc)
 
 
 def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0, env_fn=None):
