@@ -43,4 +43,5 @@ def test_sensitivity_matches_central_differences(objective, path, h):
     step = h * abs(x0)
     fd = (f(x0 + step) - f(x0 - step)) / (2 * step)
     assert abs(float(grads[path]) - fd) <= 1e-5 * abs(fd), (float(grads[path]), fd)
-    assert float(val) == pytest.approx(f(x0), rel=1e-12)
+    # the AD pass is compiled separately (checkpointed scans): same value up to summation-order round-off
+    assert float(val) == pytest.approx(f(x0), rel=1e-9)
