@@ -198,39 +198,16 @@ def params_from_dict(doc: dict) -> Params:
         _check_inertia(path, values[path])
     if not 0.0 <= float(values["orbit.eccentricity"]) < 1.0:
         raise CaseError("field 'orbit.eccentricity': must be in [0, 1)")
-    v = {k: jnp.asarray(x) for k, x in values.items()}
-    return Params(
-        station=StationParams(mass=v["station.mass"], inertia=v["station.inertia"], cg=v["station.cg"]),
-        drivers=DriverParams(
-            mass=v["drivers.mass"],
-            inertia=v["drivers.inertia"],
-            hinge=v["drivers.hinge"],
-            cg=v["drivers.cg"],
-            root=v["drivers.root"],
-            gear_ratio=v["drivers.gear_ratio"],
-        ),
-        arrays=RigidArrayParams(mass=v["arrays.mass"], inertia=v["arrays.inertia"], cg=v["arrays.cg"]),
-        acs=AcsParams(
-            k_attitude=v["acs.k_attitude"], k_rate=v["acs.k_rate"], tau_lag=v["acs.tau_lag"],
-            torque_limit=v["acs.torque_limit"],
-        ),
-        ocs=OcsParams(
-            k_angle=v["ocs.k_angle"], k_rate=v["ocs.k_rate"], tau_error=v["ocs.tau_error"],
-            tau_rate=v["ocs.tau_rate"], tau_torque=v["ocs.tau_torque"],
-        ),
-        orbit=OrbitParams(
-            altitude=v["orbit.altitude"], eccentricity=v["orbit.eccentricity"], inclination=v["orbit.inclination"],
-            raan=v["orbit.raan"], arg_perigee=v["orbit.arg_perigee"], u0=v["orbit.u0"],
-        ),
-        sun=SunParams(gamma=v["sun.gamma"], delta=v["sun.delta"]),
-        guidance=GuidanceParams(alpha_c=v["guidance.alpha_c"], beta_c=v["guidance.beta_c"], gamma_c=v["guidance.gamma_c"]),
-        initial=InitialParams(
-            attitude=v["initial.attitude"],
-            rate_offset=v["initial.rate_offset"],
-            driver_angles=v["initial.driver_angles"],
-            driver_rates=v["initial.driver_rates"],
-        ),
-    )
+    groups_of = {
+        "station": StationParams, "drivers": DriverParams, "arrays": RigidArrayParams, "acs": AcsParams,
+        "ocs": OcsParams, "orbit": OrbitParams, "sun": SunParams, "guidance": GuidanceParams,
+        "initial": InitialParams,
+    }
+    fields = {g: {} for g in groups_of}
+    for path, x in values.items():
+        g, key = path.split(".", 1)
+        fields[g][key] = jnp.asarray(x)
+    return Params(**{g: cls(**fields[g]) for g, cls in groups_of.items()})
 
 
 class Case:

@@ -16,6 +16,15 @@ def write_plots(out_dir, ts, ch: dict) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    def finish(fig, axes, name):
+        axes[-1].set_xlabel("t [s]")
+        for a in axes:
+            a.grid(True)
+        fig.tight_layout()
+        files.append(pdir / name)
+        fig.savefig(files[-1], dpi=100)
+        plt.close(fig)
+
     pdir = Path(out_dir) / "plots"
     pdir.mkdir(parents=True, exist_ok=True)
     files = []
@@ -27,14 +36,8 @@ def write_plots(out_dir, ts, ch: dict) -> list[Path]:
         ax[1].plot(t, np.asarray(ch["rate_error"])[:, k] * DEG, label=lab)
     ax[0].set_ylabel("attitude error [deg]")
     ax[1].set_ylabel("rate error [deg/s]")
-    ax[1].set_xlabel("t [s]")
     ax[0].legend()
-    ax[0].grid(True)
-    ax[1].grid(True)
-    fig.tight_layout()
-    files.append(pdir / "attitude_errors.png")
-    fig.savefig(files[-1], dpi=100)
-    plt.close(fig)
+    finish(fig, ax, "attitude_errors.png")
 
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     ang = np.asarray(ch["driver_angle"]) * DEG
@@ -45,14 +48,8 @@ def write_plots(out_dir, ts, ch: dict) -> list[Path]:
             ax[1].plot(t, err[:, J, k], label=f"driver {J + 1} {lab}")
     ax[0].set_ylabel("array angle [deg]")
     ax[1].set_ylabel("sun-tracking error [deg]")
-    ax[1].set_xlabel("t [s]")
     ax[0].legend(fontsize=7)
-    for a in ax:
-        a.grid(True)
-    fig.tight_layout()
-    files.append(pdir / "array_angles.png")
-    fig.savefig(files[-1], dpi=100)
-    plt.close(fig)
+    finish(fig, ax, "array_angles.png")
 
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     F = np.linalg.norm(np.asarray(ch["root_force"]), axis=-1)
@@ -62,12 +59,6 @@ def write_plots(out_dir, ts, ch: dict) -> list[Path]:
         ax[1].plot(t, M[:, J], label=f"array {J + 1}")
     ax[0].set_ylabel("|root force| [N]")
     ax[1].set_ylabel("|root moment| [N m]")
-    ax[1].set_xlabel("t [s]")
     ax[0].legend()
-    for a in ax:
-        a.grid(True)
-    fig.tight_layout()
-    files.append(pdir / "root_loads.png")
-    fig.savefig(files[-1], dpi=100)
-    plt.close(fig)
+    finish(fig, ax, "root_loads.png")
     return files
