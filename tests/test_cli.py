@@ -77,3 +77,15 @@ def test_sweep_and_sensitivity_commands(tmp_path, capsys):
 def test_python_dash_m_entry_point():
     res = subprocess.run([sys.executable, "-m", "stariss_jax", "cases"], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0 and "phase1-baseline" in res.stdout
+
+
+def test_verify_command(tmp_path, capsys):
+    out = tmp_path / "verify.json"
+    assert main(["verify", "phase1-reference", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "phase1-reference" in text and "passed, 0 failed" in text
+    rows = json.loads(out.read_text())
+    assert rows and set(rows[0]) == {"id", "quantity", "ours", "reference", "rel_err", "tol", "pass"}
+    assert all(r["pass"] for r in rows)
+    assert main(["verify", "no-such-case"]) == 2
+    assert "no-such-case" in capsys.readouterr().err
