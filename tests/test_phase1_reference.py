@@ -37,6 +37,10 @@ def _random_state(y0, rng, config):
         ocs_err=jnp.asarray(rng.normal(0, 1e-3, (2, 2))),
         ocs_rate=jnp.asarray(rng.normal(0, 1e-3, (2, 2))),
         ocs_torque=jnp.asarray(rng.normal(0, 5.0, (2, 2))),
+        eta=y0.eta,
+        eta_dot=y0.eta_dot,
+        syn=y0.syn,
+        syn_dot=y0.syn_dot,
     )
 
 
@@ -58,7 +62,7 @@ def test_instantaneous_dynamics_agree(locks, controlled):
     # Same state in both formulations -> accelerations, root loads, constraint torques, energy and momentum
     # agree to round-off. Tolerance 1e-10 relative: ~1e6 x machine epsilon allows for the 1/K_G^2 = 2e-8 scaling
     # of the reference's matrix (equilibrated before LU) and different summation orders.
-    name, sets = ("phase1-baseline", CONTROLLED_SETS) if controlled else ("phase1-free", ())
+    name, sets = ("phase1-rigid", CONTROLLED_SETS) if controlled else ("phase1-free", ())
     p, config = case(name, sets, locks=locks)
     rng = np.random.default_rng(7)
     ref, _ = reference_for(p, config)
@@ -107,7 +111,7 @@ def test_trajectory_free_200s():
 def test_trajectory_controlled_200s():
     # Proportional RCS + continuous OCS (sun tracking on): JAX Dopri8 (rtol 1e-12) vs reference DOP853.
     p, config, sol = jax_run(
-        "phase1-baseline", CONTROLLED_SETS, t_end=200.0, dt=0.05, save_every=100, solver="dopri8", rtol=1e-12, atol=1e-14
+        "phase1-rigid", CONTROLLED_SETS, t_end=200.0, dt=0.05, save_every=100, solver="dopri8", rtol=1e-12, atol=1e-14
     )
     assert bool(sol.ok)
     ref, y0 = reference_for(p, config)

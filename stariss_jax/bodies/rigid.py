@@ -219,11 +219,8 @@ def kinetic_energy(dyn: RigidDynamics, nu):
     return 0.5 * nu @ dyn.M @ nu
 
 
-def angular_momentum_i(bodies: BodySet, dyn: RigidDynamics, C_is, theta):
-    """Total angular momentum about the system mass centre, inertial components [N m s], (3,).
-
-    ``C_is`` (3, 3) maps station to inertial components; ``theta`` gives the driver frames.
-    """
+def angular_momentum_s(bodies: BodySet, dyn: RigidDynamics, theta):
+    """Angular momentum of the five bodies about their common mass centre, station components [N m s], (3,)."""
     m = bodies.mass
     p_cm = jnp.einsum("b,bi->i", m, dyn.p_s) / jnp.sum(m)
     v_cm = jnp.einsum("b,bi->i", m, dyn.V_s) / jnp.sum(m)
@@ -232,4 +229,12 @@ def angular_momentum_i(bodies: BodySet, dyn: RigidDynamics, C_is, theta):
     C_sb = [jnp.eye(3), driver_dcm(theta[0], 0).T, driver_dcm(theta[1], 1).T, driver_dcm(theta[0], 0).T, driver_dcm(theta[1], 1).T]
     for b in range(5):
         H_s = H_s + C_sb[b] @ (bodies.inertia[b] @ dyn.Om_b[b])
-    return C_is @ H_s
+    return H_s
+
+
+def angular_momentum_i(bodies: BodySet, dyn: RigidDynamics, C_is, theta):
+    """Total angular momentum about the system mass centre, inertial components [N m s], (3,).
+
+    ``C_is`` (3, 3) maps station to inertial components; ``theta`` gives the driver frames.
+    """
+    return C_is @ angular_momentum_s(bodies, dyn, theta)

@@ -20,10 +20,11 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from stariss_jax.bodies.flexible import FlexArrayParams
 from stariss_jax.bodies.rigid import DriverParams, RigidArrayParams, StationParams
 from stariss_jax.control.ocs_continuous import OcsParams
 from stariss_jax.control.simple_cmg import AcsParams
-from stariss_jax.paths import cases_dir
+from stariss_jax.paths import cases_dir, data_dir
 from stariss_jax.sim.model import Config, GuidanceParams, InitialParams, OrbitParams, Params, SunParams, get_path, set_path
 from stariss_jax.sim.units import UnitError, quantity_to_si
 
@@ -72,12 +73,40 @@ PARAM_SCHEMA: dict[str, tuple[str, tuple[int, ...], bool]] = {
     "initial.driver_rates": ("rad/s", (2, 2), False),
 }
 
+#: Parameter paths of flexible arrays (``config.array_model`` = ``"hybrid"`` or ``"synthetic"``): ``None`` shapes
+#: depend on the modal data (n points, N modes). Only the last four can be written in the case file or by
+#: ``--set``; the mass points, shapes and frequencies come from the file named by ``arrays.modal_data``.
+FLEX_ARRAY_SCHEMA: dict[str, tuple[str, tuple[int, ...] | None, bool]] = {
+    "arrays.point_position": ("m", None, False),
+    "arrays.point_mass": ("kg", None, True),
+    "arrays.shapes": ("m", None, False),
+    "arrays.frequency": ("rad/s", None, True),
+    "arrays.damping": ("1", None, False),
+    "arrays.stiffness_scale": ("1", (), True),
+    "arrays.synthetic_frequency": ("rad/s", (2, 6), True),
+    "arrays.synthetic_damping": ("1", (2, 6), True),
+}
+#: Defaults of the flexible-array case keys (synthetic modes: 4.1.4.2 asks sigma_s >> sigma_max, zeta_s > 0.71).
+FLEX_DEFAULTS = {"stiffness_scale": 1.0, "synthetic_frequency": "200 rad/s", "synthetic_damping": 0.8}
+
+
+def schema_for(params: Params) -> dict:
+    """The parameter schema of ``params``: :data:`PARAM_SCHEMA`, with the flexible-array paths when it has them."""
+    if isinstance(params.arrays, FlexArrayParams):
+        out = {k: v for k, v in PARAM_SCHEMA.items() if not k.startswith("arrays.")}
+        out.update(FLEX_ARRAY_SCHEMA)
+        return out
+    return dict(PARAM_SCHEMA)
+
+
 _CONFIG_TIME = {"dt", "t_end", "t_acquire"}
 _CONFIG_KEYS = {f.name for f in dataclasses.fields(Config)}
 _CONFIG_CHOICES = {
     "controller": ("simple_cmg", "rcs_proportional", "none"),
     "ocs": ("continuous", "none"),
     "solver": ("rk4", "tsit5", "dopri8", "kvaerno5"),
+    "array_model": ("rigid", "hybrid", "synthetic"),
+    "synthetic_integration": ("continuous", "zoh", "steady_state"),
     "orbit_model": ("circular", "brouwer"),
 }
 
@@ -98,15 +127,18 @@ def resolve_case(name_or_path: str) -> Path:
     raise FileNotFoundError(f"case '{name_or_path}' is neither a file nor a built-in case ({', '.join(cases)})")
 
 
-def _convert(path: str, value) -> np.ndarray:
-    unit, shape, positive = PARAM_SCHEMA[path]
+def _convert(path: str, value, schema=None) -> np.ndarray:
+    unit, shape, positive = (schema or PARAM_SCHEMA)[path]
     expect = None if unit == "1" else unit
     try:
         arr = quantity_to_si(value, path, expect)
     except UnitError as exc:
         raise CaseError(str(exc)) from exc
-    if arr.shape != shape:
-        raise CaseError(f"field '{path}': expected shape {shape}, got {arr.shape}")
+    if shape is not None and arr.shape != shape:
+        if shape == (2, 6) and arr.shape in ((), (6,)):  # one value (or one per synthetic mode) for both arrays
+            arr = np.broadcast_to(arr, shape).copy()
+        else:
+            raise CaseError(f"field '{path}': expected shape {shape}, got {arr.shape}")
     if positive and np.any(arr <= 0):
         raise CaseError(f"field '{path}': must be positive, got {arr.tolist()}")
     return arr
@@ -179,9 +211,15 @@ def _group(doc: dict, name: str) -> dict:
     return doc[name]
 
 
-def params_from_dict(doc: dict) -> Params:
-    """Build ``Params`` from a parsed case document (every field required, unknown fields rejected)."""
-    groups = sorted({p.split(".")[0] for p in PARAM_SCHEMA})
+def params_from_dict(doc: dict, base_dir: Path | None = None) -> Params:
+    """Build ``Params`` from a parsed case document (every field required, unknown fields rejected).
+
+    With ``config.array_model`` = ``"hybrid"``/``"synthetic"`` the ``[arrays]`` section describes flexible arrays
+    (:func:`flex_arrays_from`); file names in it are relative to ``base_dir`` (the case file's folder).
+    """
+    model = doc.get("config", {}).get("array_model", "rigid")
+    flex = model != "rigid"
+    groups = sorted({p.split(".")[0] for p in PARAM_SCHEMA} - ({"arrays"} if flex else set()))
     values: dict[str, np.ndarray] = {}
     for g in groups:
         table = _group(doc, g)
@@ -194,7 +232,7 @@ def params_from_dict(doc: dict) -> Params:
             if key not in table:
                 raise CaseError(f"field '{path}' is missing (unit {PARAM_SCHEMA[path][0]})")
             values[path] = _convert(path, table[key])
-    for path in ("station.inertia", "drivers.inertia", "arrays.inertia"):
+    for path in ("station.inertia", "drivers.inertia") + (() if flex else ("arrays.inertia",)):
         _check_inertia(path, values[path])
     if not 0.0 <= float(values["orbit.eccentricity"]) < 1.0:
         raise CaseError("field 'orbit.eccentricity': must be in [0, 1)")
@@ -207,7 +245,90 @@ def params_from_dict(doc: dict) -> Params:
     for path, x in values.items():
         g, key = path.split(".", 1)
         fields[g][key] = jnp.asarray(x)
-    return Params(**{g: cls(**fields[g]) for g, cls in groups_of.items()})
+    built = {g: cls(**fields[g]) for g, cls in groups_of.items() if not (flex and g == "arrays")}
+    if flex:
+        built["arrays"] = flex_arrays_from(_group(doc, "arrays"), base_dir or Path.cwd())
+    return Params(**built)
+
+
+def _npz_fields(path: Path) -> dict:
+    """Mass points and modes from an NPZ file: our format or the ``modes.npz`` of ``stariss-jax modes``."""
+    try:
+        d = np.load(path)
+    except Exception as exc:  # noqa: BLE001 - any read failure is a case error naming the field
+        raise CaseError(f"field 'arrays.modal_data': cannot read '{path}': {exc}") from exc
+    if "point_position" in d:
+        keys = {"point_position": "point_position", "point_mass": "point_mass", "shapes": "shapes",
+                "frequency": "frequency", "damping": "damping"}
+    elif "appendage_positions" in d:  # written by stariss_jax.structures.export.write_modes
+        keys = {"point_position": "appendage_positions", "point_mass": "appendage_masses",
+                "shapes": "appendage_shapes", "frequency": "omega", "damping": "damping"}
+    else:
+        raise CaseError(f"field 'arrays.modal_data': '{path}' has neither point_position nor appendage_positions")
+    return {k: np.asarray(d[v], dtype=float) for k, v in keys.items() if v in d}
+
+
+def flex_arrays_from(table: dict, base_dir: Path) -> FlexArrayParams:
+    """Flexible arrays from a case's ``[arrays]`` table (both arrays get the same modal data).
+
+    Keys: ``modal_data`` (NPZ path, relative to the case file or to the data folder; keys ``point_position``
+    (n, 3) [m], ``point_mass`` (n,) [kg], ``shapes`` (n, 3, N), ``frequency`` (N,) [rad/s], optional ``damping``
+    (N,); or a ``modes.npz`` of ``stariss-jax modes``), optional ``n_modes`` (keep the first N), ``damping``
+    (overrides the file's ratios), ``frame`` (3x3 matrix from the data frame to the driver frame, default
+    identity), ``stiffness_scale``, ``synthetic_frequency``, ``synthetic_damping``.
+    """
+    known = {"modal_data", "n_modes", "damping", "frame", "stiffness_scale", "synthetic_frequency", "synthetic_damping"}
+    for key in table:
+        if key not in known:
+            raise CaseError(f"field 'arrays.{key}': unknown key for flexible arrays (known: {sorted(known)})")
+    if "modal_data" not in table:
+        raise CaseError("field 'arrays.modal_data' is missing (NPZ file of mass points and cantilever modes)")
+    rel = Path(str(table["modal_data"]))
+    candidates = [base_dir / rel, data_dir() / rel]
+    found = next((c for c in candidates if c.is_file()), None)
+    if found is None:
+        raise CaseError(f"field 'arrays.modal_data': file '{rel}' not found (looked in {[str(c) for c in candidates]})")
+    f = _npz_fields(found)
+    n_modes = int(table.get("n_modes", f["frequency"].shape[0]))
+    if not 1 <= n_modes <= f["frequency"].shape[0]:
+        raise CaseError(f"field 'arrays.n_modes': must be in 1..{f['frequency'].shape[0]}, got {n_modes}")
+    pos, pm, shapes, freq = f["point_position"], f["point_mass"], f["shapes"][..., :n_modes], f["frequency"][:n_modes]
+    n = pm.shape[0]
+    for name, arr, shape in (("point_position", pos, (n, 3)), ("shapes", shapes, (n, 3, n_modes))):
+        if arr.shape != shape:
+            raise CaseError(f"field 'arrays.modal_data' ({found.name}): '{name}' has shape {arr.shape}, expected {shape}")
+    for name, arr in (("point_position", pos), ("point_mass", pm), ("shapes", shapes), ("frequency", freq)):
+        if not np.all(np.isfinite(arr)):
+            raise CaseError(f"field 'arrays.modal_data' ({found.name}): '{name}' has non-finite values")
+    if np.any(pm <= 0):
+        raise CaseError(f"field 'arrays.modal_data' ({found.name}): 'point_mass' must be positive")
+    if np.any(freq <= 0):
+        raise CaseError(f"field 'arrays.modal_data' ({found.name}): cantilever 'frequency' must be positive")
+    mu = np.einsum("k,kai,kai->i", pm, shapes, shapes)
+    if np.any(mu <= 0):
+        raise CaseError(f"field 'arrays.modal_data' ({found.name}): a mode shape has zero generalised mass")
+    if "damping" in table:
+        damping = np.broadcast_to(np.asarray(table["damping"], dtype=float), (n_modes,))
+    else:
+        damping = f.get("damping", np.zeros(n_modes))[:n_modes]
+    if np.any(np.asarray(damping) < 0):
+        raise CaseError("field 'arrays.damping': damping ratios must be >= 0")
+    if "frame" in table:
+        C = np.asarray(table["frame"], dtype=float)
+        if C.shape != (3, 3) or not np.allclose(C @ C.T, np.eye(3), atol=1e-9):
+            raise CaseError("field 'arrays.frame': expected a 3x3 rotation matrix (data frame -> driver frame)")
+        pos = pos @ C.T
+        shapes = np.einsum("ab,kbi->kai", C, shapes)
+    scalars = {}
+    for key in ("stiffness_scale", "synthetic_frequency", "synthetic_damping"):
+        scalars[key] = _convert(f"arrays.{key}", table.get(key, FLEX_DEFAULTS[key]), FLEX_ARRAY_SCHEMA)
+    two = lambda a: jnp.asarray(np.stack([a, a]))  # noqa: E731
+    return FlexArrayParams(
+        point_position=two(pos), point_mass=two(pm), shapes=two(shapes), frequency=two(freq),
+        damping=two(np.asarray(damping, dtype=float)), stiffness_scale=jnp.asarray(scalars["stiffness_scale"]),
+        synthetic_frequency=jnp.asarray(scalars["synthetic_frequency"]),
+        synthetic_damping=jnp.asarray(scalars["synthetic_damping"]),
+    )
 
 
 class Case:
@@ -229,8 +350,9 @@ def load_case(name_or_path: str) -> Case:
         doc = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{path}: malformed TOML: {exc}") from exc
-    params = params_from_dict(doc)
+    params = params_from_dict(doc, path.parent)
     config = _config_from(doc.get("config", {}))
+    check_consistent(params, config)
     name = doc.get("case", {}).get("name", path.stem)
     return Case(name, path, params, config, doc)
 
@@ -252,21 +374,34 @@ def apply_overrides(params: Params, config: Config, assignments: list[str]) -> t
         if path.startswith("config."):
             config = _config_from({path.split(".", 1)[1]: val}, config)
             continue
-        if path not in PARAM_SCHEMA:
-            raise CaseError(f"--set '{path}': unknown parameter path (see 'stariss-jax params CASE')")
-        unit = PARAM_SCHEMA[path][0]
+        schema = schema_for(params)
+        if path not in schema or schema[path][1] is None:
+            raise CaseError(f"--set '{path}': unknown or file-only parameter path (see 'stariss-jax params CASE')")
+        unit = schema[path][0]
         if isinstance(val, (int, float, list)) and not isinstance(val, bool):
             val = {"value": val, "unit": "" if unit == "1" else unit}
-        arr = _convert(path, val)
+        arr = _convert(path, val, schema)
         if path.endswith("inertia"):
             _check_inertia(path, arr)
         params = set_path(params, path, arr)
+    check_consistent(params, config)
     return params, config
+
+
+def check_consistent(params: Params, config: Config) -> None:
+    """Raise ``CaseError`` when ``config.array_model`` does not match the kind of ``params.arrays``."""
+    flex = isinstance(params.arrays, FlexArrayParams)
+    if flex != (config.array_model != "rigid"):
+        have = "flexible (modal data)" if flex else "rigid (mass, inertia, cg)"
+        raise CaseError(
+            f"field 'config.array_model': '{config.array_model}' does not match the case's [arrays] section, which "
+            f"describes {have} arrays; switch between rigid and flexible arrays in the case file"
+        )
 
 
 def describe_params(params: Params) -> list[tuple[str, object, str]]:
     """(path, value as nested list, SI unit) for every parameter path, in schema order."""
     rows = []
-    for path, (unit, _, _) in PARAM_SCHEMA.items():
+    for path, (unit, _, _) in schema_for(params).items():
         rows.append((path, np.asarray(get_path(params, path)).tolist(), unit))
     return rows

@@ -1,4 +1,4 @@
-"""The vector field of the Phase I system (rigid station, two 2-DOF drivers, rigid arrays) and its outputs.
+"""The vector field of the Phase I system (rigid station, two 2-DOF drivers, rigid or flexible arrays) and its outputs.
 
 ``derivative(t, state, params, config)`` is the pure function that every integrator calls;
 ``diagnostics(t, state, params, config)`` evaluates the same model and returns the output channels (loads,
@@ -7,11 +7,12 @@ constraint torques, errors, energy, momentum) at one instant. Both share :func:`
 
 from __future__ import annotations
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from stariss_jax.bodies import rigid
+from stariss_jax.bodies import flexible, rigid
 from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
 from stariss_jax.control.ocs_continuous import ocs_continuous
 from stariss_jax.control.rcs_proportional import rcs_proportional
@@ -47,25 +48,64 @@ def orbit_frame(t, params: Params, config: Config):
     return C_io.T, w_o
 
 
-def axis_inertia(params: Params, theta):
-    """Inertia of driver + array about each driver axis through its hinge (2, 2) [kg m^2]."""
-    d, a = params.drivers, params.arrays
+def axis_inertia(params: Params, theta, arrays_rigid=None):
+    """Inertia of driver + array about each driver axis through its hinge (2, 2) [kg m^2].
+
+    ``arrays_rigid`` = ``(mass (2,), cg (2, 3), inertia (2, 3, 3))`` of the (undeformed) arrays; ``None`` takes
+    them from a rigid ``params.arrays``.
+    """
+    d = params.drivers
+    if arrays_rigid is None:
+        a = params.arrays
+        arrays_rigid = (a.mass, a.cg, a.inertia)
+    a_mass, a_cg, a_inertia = arrays_rigid
     out = []
     for J in range(2):
         C_sJ = rigid.driver_dcm(theta[J], J).T
         axes = rigid.driver_axes_s(theta[J], J)
         rho_d = C_sJ @ d.cg[J]
-        rho_a = C_sJ @ (d.cg[J] + d.root[J] + a.cg[J])
+        rho_a = C_sJ @ (d.cg[J] + d.root[J] + a_cg[J])
         I_d = C_sJ @ d.inertia[J] @ C_sJ.T
-        I_a = C_sJ @ a.inertia[J] @ C_sJ.T
+        I_a = C_sJ @ a_inertia[J] @ C_sJ.T
         row = []
         for k in range(2):
             ax = axes[k]
             val = ax @ (I_d + I_a) @ ax
-            val = val + d.mass[J] * jnp.sum(jnp.cross(ax, rho_d) ** 2) + a.mass[J] * jnp.sum(jnp.cross(ax, rho_a) ** 2)
+            val = val + d.mass[J] * jnp.sum(jnp.cross(ax, rho_d) ** 2) + a_mass[J] * jnp.sum(jnp.cross(ax, rho_a) ** 2)
             row.append(val)
         out.append(jnp.stack(row))
     return jnp.stack(out)
+
+
+class Prepared(eqx.Module):
+    """Quantities that depend on ``params`` only, computed once per simulation (outside the time loop).
+
+    Attributes:
+        integrals: modal integrals of flexible arrays (``None`` for rigid arrays).
+        arrays_rigid: ``(mass, cg, inertia)`` of the undeformed arrays (see :func:`axis_inertia`).
+        zoh: ``(Ad (2, 6, 2, 2), Bd (2, 6, 2))`` synthetic-mode ZOH coefficients over one step, or ``None``.
+    """
+
+    integrals: flexible.ModalIntegrals | None
+    arrays_rigid: tuple
+    zoh: tuple | None
+
+
+def prepare(params: Params, config: Config) -> Prepared:
+    """Precompute the parameter-only quantities of :class:`Prepared` (differentiable in ``params``)."""
+    if config.array_model == "rigid":
+        a = params.arrays
+        return Prepared(integrals=None, arrays_rigid=(a.mass, a.cg, a.inertia), zoh=None)
+    integ = flexible.modal_integrals(params.arrays)
+    zoh = None
+    if config.array_model == "synthetic":
+        zoh = flexible.zoh_coefficients(params.arrays.synthetic_frequency, params.arrays.synthetic_damping, config.dt)
+    return Prepared(integrals=integ, arrays_rigid=flexible.rigid_equivalent(params.arrays), zoh=zoh)
+
+
+def _ghost_arrays() -> rigid.RigidArrayParams:
+    """Massless rigid arrays with their CG at the root: the rigid core then yields the root-point kinematics."""
+    return rigid.RigidArrayParams(mass=jnp.zeros(2), inertia=jnp.zeros((2, 3, 3)), cg=jnp.zeros((2, 3)))
 
 
 def free_indices(config: Config) -> tuple[np.ndarray, np.ndarray]:
@@ -75,11 +115,14 @@ def free_indices(config: Config) -> tuple[np.ndarray, np.ndarray]:
     return free, locked
 
 
-def evaluate(t, state: State, params: Params, config: Config, frame=None):
+def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: Prepared | None = None):
     """Evaluate the model at one instant. Returns ``(state_dot, channels)``.
 
-    ``frame`` = ``orbit_frame(t, params, config)`` when the caller has precomputed it (RK4 grid), else None.
+    ``frame`` = ``orbit_frame(t, params, config)`` when the caller has precomputed it (RK4 grid), else None;
+    ``prep`` = ``prepare(params, config)`` when precomputed (once per simulation), else None.
     """
+    if prep is None:
+        prep = prepare(params, config)
     C_is = dcm_from_quat(state.q_is)
     C_si = C_is.T
     C_oi, w_oi_o = orbit_frame(t, params, config) if frame is None else frame
@@ -110,56 +153,34 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None):
     z22 = jnp.zeros((2, 2))
     if config.ocs == "continuous":
         e_dot, r_dot, t_dot, drive = ocs_continuous(
-            arr_err, th_dot, state.ocs_err, state.ocs_rate, state.ocs_torque, axis_inertia(params, theta), params.ocs
+            arr_err, th_dot, state.ocs_err, state.ocs_rate, state.ocs_torque, axis_inertia(params, theta, prep.arrays_rigid), params.ocs
         )
     else:
         e_dot, r_dot, t_dot, drive = z22, z22, z22, z22
 
     drive = jnp.where(jnp.asarray(np.array(config.locks, dtype=bool)), 0.0, drive)  # a locked axis carries its lock
     nu = jnp.concatenate([state.v_s, state.w_s, state.u.reshape(-1)])
-    dyn = rigid.rigid_dynamics(params.station, params.drivers, params.arrays, theta, nu)
     q_app = jnp.concatenate([zeros3, torque_s, drive.reshape(-1)])
-    rhs = q_app - dyn.q_bias
-    free, locked = free_indices(config)
-    nu_dot_free = cholesky_solve(dyn.M[np.ix_(free, free)], rhs[free])
-    nu_dot = jnp.zeros(rigid.N_RIGID).at[free].set(nu_dot_free)
-    # generalised constraint forces on the locked speeds (4.1.3.3): M nu' = rhs + lambda
-    lam = jnp.zeros(4)
-    if locked.size:
-        lam_locked = dyn.M[locked] @ nu_dot - rhs[locked]
-        lam = lam.at[locked - 6].set(lam_locked)
-    lam = lam.reshape(2, 2)
-    constraint_torque = lam  # array-side axis torques [N m] (motor side: divide the roll column by K_G)
+    mech = _mechanics(state, params, config, prep, nu, q_app)
 
     state_dot = State(
         r_i=C_is @ state.v_s,
         q_is=quat_derivative(state.q_is, state.w_s),
-        v_s=nu_dot[0:3],
-        w_s=nu_dot[3:6],
+        v_s=mech["nu_dot"][0:3],
+        w_s=mech["nu_dot"][3:6],
         theta=th_dot,
-        u=nu_dot[6:10].reshape(2, 2),
+        u=mech["nu_dot"][6:10].reshape(2, 2),
         acs=acs_dot,
         ocs_err=e_dot,
         ocs_rate=r_dot,
         ocs_torque=t_dot,
+        eta=state.eta_dot,
+        eta_dot=mech["eta_ddot"],
+        syn=mech["syn_rate"],
+        syn_dot=mech["syn_ddot"],
     )
     # The translational kinematics: r_i' is the ECI velocity of the reference point relative to the orbiting
     # origin; v_s holds its station components, so r_i' = C_is v_s (the origin moves uniformly in zero G).
-
-    # interaction loads at the array roots: force and moment exerted by the driver on the array, driver axes
-    a = params.arrays
-    root_force, root_moment = [], []
-    for J in range(2):
-        b = 3 + J
-        acc_s = dyn.J_V[b] @ nu_dot + dyn.a0_s[b]
-        alpha_b = dyn.J_Om[b] @ nu_dot + dyn.alpha0_b[b]
-        C_Js = rigid.driver_dcm(theta[J], J)
-        F = a.mass[J] * (C_Js @ acc_s)
-        Om = dyn.Om_b[b]
-        Mo = a.inertia[J] @ alpha_b + jnp.cross(Om, a.inertia[J] @ Om) + jnp.cross(a.cg[J], F)
-        root_force.append(F)
-        root_moment.append(Mo)
-    bodies = rigid.body_set(params.station, params.drivers, params.arrays)
     channels = {
         "station_rate": state.w_s,
         "attitude_error": phi_eps,
@@ -171,20 +192,179 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None):
         "motor_torque": jnp.stack([drive[:, 0] / gear, drive[:, 1]], axis=1),
         "station_side_rate": jnp.stack([th_dot[:, 0] * gear, th_dot[:, 1]], axis=1),
         "control_torque": torque_s,
-        "root_force": jnp.stack(root_force),
-        "root_moment": jnp.stack(root_moment),
-        "constraint_torque": constraint_torque,
-        "angular_momentum": rigid.angular_momentum_i(bodies, dyn, C_is, theta),
-        "energy": rigid.kinetic_energy(dyn, nu),
+        "root_force": mech["root_force"],
+        "root_moment": mech["root_moment"],
+        "constraint_torque": mech["constraint_torque"],
+        "angular_momentum": C_is @ mech["momentum_s"],
+        "energy": mech["energy"],
     }
+    if config.array_model != "rigid":
+        channels["modal_coordinate"] = state.eta
     return state_dot, channels
 
 
-def derivative(t, state: State, params: Params, config: Config, frame=None) -> State:
-    """Time derivative of ``state`` (a ``State`` pytree of rates); ``frame`` as in :func:`evaluate`."""
-    return evaluate(t, state, params, config, frame)[0]
+def _solve_locked(M, rhs, config: Config):
+    """Solve ``M nu' = rhs + lambda`` with the locked rigid speeds held at zero acceleration.
+
+    Returns ``(nu_dot, lambda (2, 2))``: generalised accelerations (all speeds) and the constraint torques on the
+    four driver axes (array side; zero where an axis is free), 4.1.3.3.
+    """
+    n = M.shape[0]
+    free_r, locked = free_indices(config)
+    free = np.concatenate([free_r, np.arange(rigid.N_RIGID, n)])
+    nu_dot_free = cholesky_solve(M[np.ix_(free, free)], rhs[free])
+    nu_dot = jnp.zeros(n).at[free].set(nu_dot_free)
+    lam = jnp.zeros(4)
+    if locked.size:
+        lam = lam.at[locked - 6].set(M[locked] @ nu_dot - rhs[locked])
+    return nu_dot, lam.reshape(2, 2)
 
 
-def diagnostics(t, state: State, params: Params, config: Config) -> dict:
+def _base_maps(dyn: rigid.RigidDynamics, theta, J: int):
+    """Driver-frame base map of array ``J``: ``T`` (6, 10) with ``(a_root, alpha) = T nu' + a_b0``, and ``a_b0`` (6,).
+
+    Body ``3 + J`` of the rigid core is the array root point (massless ghost array), so its CG Jacobian is the
+    root's; the angular rows are the driver's (driver components).
+    """
+    b = 3 + J
+    C_Js = rigid.driver_dcm(theta[J], J)
+    T = jnp.concatenate([C_Js @ dyn.J_V[b], dyn.J_Om[b]], axis=0)
+    a_b0 = jnp.concatenate([C_Js @ dyn.a0_s[b], dyn.alpha0_b[b]])
+    return T, a_b0, C_Js
+
+
+def _mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, q_app) -> dict:
+    """Mass matrix, accelerations, root loads, momentum and energy for the configured array model."""
+    theta = state.theta
+    if config.array_model == "rigid":
+        dyn = rigid.rigid_dynamics(params.station, params.drivers, params.arrays, theta, nu)
+        rhs = q_app - dyn.q_bias
+        nu_dot, lam = _solve_locked(dyn.M, rhs, config)
+        a = params.arrays
+        root_force, root_moment = [], []
+        for J in range(2):
+            b = 3 + J
+            acc_s = dyn.J_V[b] @ nu_dot + dyn.a0_s[b]
+            alpha_b = dyn.J_Om[b] @ nu_dot + dyn.alpha0_b[b]
+            F = a.mass[J] * (rigid.driver_dcm(theta[J], J) @ acc_s)
+            Om = dyn.Om_b[b]
+            Mo = a.inertia[J] @ alpha_b + jnp.cross(Om, a.inertia[J] @ Om) + jnp.cross(a.cg[J], F)
+            root_force.append(F)
+            root_moment.append(Mo)
+        bodies = rigid.body_set(params.station, params.drivers, params.arrays)
+        H_s = rigid.angular_momentum_s(bodies, dyn, theta)
+        empty = jnp.zeros((2, 0))
+        return dict(
+            nu_dot=nu_dot, eta_ddot=empty, syn_rate=empty, syn_ddot=empty, root_force=jnp.stack(root_force),
+            root_moment=jnp.stack(root_moment), constraint_torque=lam, momentum_s=H_s,
+            energy=rigid.kinetic_energy(dyn, nu),
+        )
+
+    integ = prep.integrals
+    arr = params.arrays
+    s = arr.stiffness_scale
+    dyn = rigid.rigid_dynamics(params.station, params.drivers, _ghost_arrays(), theta, nu)
+    maps = [_base_maps(dyn, theta, J) for J in range(2)]
+    terms = [
+        flexible.appendage_terms(integ, J, state.eta[J], state.eta_dot[J], dyn.Om_b[3 + J], s) for J in range(2)
+    ]
+    N = state.eta.shape[1]
+    bodies = rigid.body_set(params.station, params.drivers, _ghost_arrays())
+    H_s = rigid.angular_momentum_s(bodies, dyn, theta)  # station + drivers, about their own mass centre
+    if config.array_model == "hybrid":
+        M = dyn.M
+        rhs_r = q_app - dyn.q_bias
+        blocks_re, rhs_e = [], []
+        for J in range(2):
+            T, a_b0, _ = maps[J]
+            tm = terms[J]
+            M = M + T.T @ tm.inertia6 @ T
+            rhs_r = rhs_r - T.T @ (tm.inertia6 @ a_b0 + tm.bias6)
+            blocks_re.append(T.T @ tm.coupling)
+            rhs_e.append(-(tm.coupling.T @ a_b0 + tm.bias_modal + tm.elastic))
+        Mee = jax.scipy.linalg.block_diag(integ.modal_mass[0], integ.modal_mass[1])
+        Mre = jnp.concatenate(blocks_re, axis=1)
+        M_full = jnp.block([[M, Mre], [Mre.T, Mee]])
+        rhs = jnp.concatenate([rhs_r] + rhs_e)
+        acc, lam = _solve_locked(M_full, rhs, config)
+        nu_dot = acc[: rigid.N_RIGID]
+        eta_ddot = acc[rigid.N_RIGID :].reshape(2, N)
+        loads = []
+        for J in range(2):
+            T, a_b0, _ = maps[J]
+            tm = terms[J]
+            a_b = T @ nu_dot + a_b0
+            loads.append(tm.inertia6 @ a_b + tm.coupling @ eta_ddot[J] + tm.bias6)
+        loads = jnp.stack(loads)
+        syn_rate = syn_ddot = jnp.zeros((2, 0))
+        energy = 0.5 * jnp.concatenate([nu, state.eta_dot.reshape(-1)]) @ M_full @ jnp.concatenate(
+            [nu, state.eta_dot.reshape(-1)]
+        ) + flexible.elastic_energy(integ, state.eta, s)
+    else:  # synthetic modes (4.1.4.2): the arrays act on the drivers through their modal forces only
+        syn_elastic = arr.synthetic_frequency**2 * state.syn + 2.0 * arr.synthetic_damping * arr.synthetic_frequency * state.syn_dot
+        rhs_r = q_app - dyn.q_bias
+        loads = []
+        for J in range(2):
+            T, _, _ = maps[J]
+            on_driver = integ.delta[J].T @ terms[J].elastic + integ.synthetic[J].T @ syn_elastic[J]
+            rhs_r = rhs_r + T.T @ on_driver
+            loads.append(-on_driver)
+        loads = jnp.stack(loads)
+        nu_dot, lam = _solve_locked(dyn.M, rhs_r, config)
+        eta_dd, syn_dd = [], []
+        for J in range(2):
+            T, a_b0, _ = maps[J]
+            tm = terms[J]
+            a_b = T @ nu_dot + a_b0
+            eta_dd.append(cholesky_solve(integ.modal_mass[J], -(tm.coupling.T @ a_b + tm.bias_modal + tm.elastic)))
+            syn_dd.append(-(integ.synthetic[J] @ a_b) - syn_elastic[J])
+        eta_ddot = jnp.stack(eta_dd)
+        if config.synthetic_integration == "continuous":
+            syn_rate, syn_ddot = state.syn_dot, jnp.stack(syn_dd)
+        else:  # advanced by the discrete update once per step (stariss_jax.sim.discrete)
+            syn_rate = syn_ddot = jnp.zeros_like(state.syn)
+        energy = (
+            rigid.kinetic_energy(dyn, nu)
+            + 0.5 * jnp.einsum("ji,jik,jk->", state.eta_dot, integ.modal_mass, state.eta_dot)
+            + flexible.elastic_energy(integ, state.eta, s)
+            + 0.5 * jnp.sum(state.syn_dot**2 + arr.synthetic_frequency**2 * state.syn**2)
+        )
+    # angular momentum of the whole system about its mass centre, station components
+    m_core = jnp.sum(bodies.mass)
+    p_core = jnp.einsum("b,bi->i", bodies.mass, dyn.p_s) / m_core
+    v_core = jnp.einsum("b,bi->i", bodies.mass, dyn.V_s) / m_core
+    masses, pos, vel = [m_core], [p_core], [v_core]
+    spins = []
+    for J in range(2):
+        _, _, C_Js = maps[J]
+        C_sJ = C_Js.T
+        tm = terms[J]
+        m = integ.mass[J]
+        V_root = C_Js @ dyn.V_s[3 + J]
+        Om = dyn.Om_b[3 + J]
+        L = m * V_root + jnp.cross(Om, tm.first) + integ.first[J][:, 1:] @ state.eta_dot[J]
+        H_root = jnp.cross(tm.first, V_root) + tm.inertia @ Om + tm.modal_momentum
+        c = tm.first / m
+        masses.append(m)
+        pos.append(dyn.p_s[3 + J] + C_sJ @ c)
+        vel.append(C_sJ @ (L / m))
+        spins.append(C_sJ @ (H_root - jnp.cross(c, L)))
+    masses = jnp.stack(masses)
+    pos, vel = jnp.stack(pos), jnp.stack(vel)
+    p_cm = jnp.einsum("b,bi->i", masses, pos) / jnp.sum(masses)
+    v_cm = jnp.einsum("b,bi->i", masses, vel) / jnp.sum(masses)
+    H_s = H_s + jnp.sum(masses[:, None] * jnp.cross(pos - p_cm, vel - v_cm), axis=0) + spins[0] + spins[1]
+    return dict(
+        nu_dot=nu_dot, eta_ddot=eta_ddot, syn_rate=syn_rate, syn_ddot=syn_ddot, root_force=loads[:, :3],
+        root_moment=loads[:, 3:], constraint_torque=lam, momentum_s=H_s, energy=energy,
+    )
+
+
+def derivative(t, state: State, params: Params, config: Config, frame=None, prep=None) -> State:
+    """Time derivative of ``state`` (a ``State`` pytree of rates); ``frame``, ``prep`` as in :func:`evaluate`."""
+    return evaluate(t, state, params, config, frame, prep)[0]
+
+
+def diagnostics(t, state: State, params: Params, config: Config, prep=None) -> dict:
     """Output channels at one instant (see :func:`evaluate`)."""
-    return evaluate(t, state, params, config)[1]
+    return evaluate(t, state, params, config, None, prep)[1]

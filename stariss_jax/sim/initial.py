@@ -39,6 +39,8 @@ def initial_state(params: Params, config: Config) -> State:
     rates = jnp.where(jnp.asarray(locked), 0.0, ini.driver_rates)
     u = rates
     z = jnp.zeros((2, 2))
+    n_modes = 0 if config.array_model == "rigid" else params.arrays.frequency.shape[1]
+    n_syn = 6 if config.array_model == "synthetic" else 0
     return State(
         r_i=jnp.zeros(3),
         q_is=q_is,
@@ -50,4 +52,8 @@ def initial_state(params: Params, config: Config) -> State:
         ocs_err=z,
         ocs_rate=z,
         ocs_torque=z,
+        eta=jnp.zeros((2, n_modes)),
+        eta_dot=jnp.zeros((2, n_modes)),
+        syn=jnp.zeros((2, n_syn)),
+        syn_dot=jnp.zeros((2, n_syn)),
     )

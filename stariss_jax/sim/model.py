@@ -15,6 +15,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from stariss_jax.bodies.flexible import FlexArrayParams
 from stariss_jax.bodies.rigid import DriverParams, RigidArrayParams, StationParams
 from stariss_jax.control.ocs_continuous import OcsParams
 from stariss_jax.control.simple_cmg import AcsParams
@@ -71,11 +72,15 @@ class InitialParams(eqx.Module):
 
 
 class Params(eqx.Module):
-    """All tunable quantities of a case (SI units). See ``stariss-jax params CASE`` for every path."""
+    """All tunable quantities of a case (SI units). See ``stariss-jax params CASE`` for every path.
+
+    ``arrays`` is a :class:`RigidArrayParams` for ``Config.array_model = "rigid"`` and a
+    :class:`~stariss_jax.bodies.flexible.FlexArrayParams` (mass points + cantilever modes) otherwise.
+    """
 
     station: StationParams
     drivers: DriverParams
-    arrays: RigidArrayParams
+    arrays: RigidArrayParams | FlexArrayParams
     acs: AcsParams
     ocs: OcsParams
     orbit: OrbitParams
@@ -96,6 +101,8 @@ class State(eqx.Module):
         u: driver axis rates (phi_J', psi_J'), array side [rad/s] (2, 2).
         acs: attitude-controller state (3,) (lagged attitude error of the simplified CMG) [rad].
         ocs_err, ocs_rate, ocs_torque: continuous-OCS filter states (2, 2) [rad, rad/s, N m].
+        eta, eta_dot: cantilever modal coordinates of the arrays and their rates (2, N) (N = 0 for rigid arrays).
+        syn, syn_dot: synthetic-mode coordinates and rates (2, 6) for ``array_model = "synthetic"``, else (2, 0).
     """
 
     r_i: jax.Array
@@ -108,6 +115,10 @@ class State(eqx.Module):
     ocs_err: jax.Array
     ocs_rate: jax.Array
     ocs_torque: jax.Array
+    eta: jax.Array
+    eta_dot: jax.Array
+    syn: jax.Array
+    syn_dot: jax.Array
 
 
 Controller = Literal["simple_cmg", "rcs_proportional", "none"]
@@ -132,6 +143,12 @@ class Config:
             (rk4) — diffrax saves on the same grid.
         rtol, atol: diffrax tolerances; max_steps: diffrax step budget.
         t_acquire: start of the "after acquisition" window of the summary [s].
+        array_model: ``"rigid"`` (rigid arrays, ``Params.arrays`` is a ``RigidArrayParams``), ``"hybrid"``
+            (flexible arrays in hybrid coordinates, exact rigid mass, 4.1.4 with Likins) or ``"synthetic"``
+            (the report's synthetic-mode completion, 4.1.4.2); see :mod:`stariss_jax.bodies.flexible`.
+        synthetic_integration: how the synthetic modes advance: ``"continuous"`` (with the rest of the state),
+            ``"zoh"`` (the report's zero-order-hold difference equation once per step) or ``"steady_state"``
+            (quasi-static, the report's steady-state option).
     """
 
     controller: Controller = "simple_cmg"
@@ -148,6 +165,8 @@ class Config:
     atol: float = 1e-10
     max_steps: int = 2_000_000
     t_acquire: float = 0.0
+    array_model: Literal["rigid", "hybrid", "synthetic"] = "rigid"
+    synthetic_integration: Literal["continuous", "zoh", "steady_state"] = "continuous"
 
     @property
     def n_steps(self) -> int:

@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.integrate.rk4 import rk4_solve
-from stariss_jax.sim.dynamics import derivative, diagnostics, orbit_frame
+from stariss_jax.sim.dynamics import derivative, diagnostics, orbit_frame, prepare
 from stariss_jax.sim.initial import initial_state
 from stariss_jax.sim.model import Config, Params, State
 from stariss_jax.sim.summary import summarize
@@ -38,19 +38,19 @@ class Solution(eqx.Module):
     result_code: jax.Array
 
 
-def _solve_states(params: Params, config: Config, y0: State | None, t0):
+def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
     if y0 is None:
         y0 = initial_state(params, config)
     n_save = max(1, config.n_steps // config.save_every)
     if config.solver == "rk4":
         # the orbit frame depends on time only: evaluate it once, vectorised, on the RK4 stage grid
-        f = lambda t, y, frame: derivative(t, y, params, config, frame)  # noqa: E731
+        f = lambda t, y, frame: derivative(t, y, params, config, frame, prep)  # noqa: E731
         ts, ys = rk4_solve(
             f, y0, config.dt, n_save, config.save_every, t0=t0, env_fn=lambda t: orbit_frame(t, params, config)
         )
         code = jnp.asarray(0)
         return ts, ys, code
-    term = diffrax.ODETerm(lambda t, y, args: derivative(t, y, params, config))
+    term = diffrax.ODETerm(lambda t, y, args: derivative(t, y, params, config, None, prep))
     solver = {
         "tsit5": diffrax.Tsit5,
         "dopri8": diffrax.Dopri8,
@@ -75,8 +75,9 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0):
 
 
 def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
-    ts, ys, code = _solve_states(params, config, y0, t0)
-    channels = jax.vmap(lambda t, y: diagnostics(t, y, params, config))(ts, ys)
+    prep = prepare(params, config)  # parameter-only quantities (modal integrals), once per simulation
+    ts, ys, code = _solve_states(params, config, y0, t0, prep)
+    channels = jax.vmap(lambda t, y: diagnostics(t, y, params, config, prep))(ts, ys)
     finite = jnp.all(jnp.stack([jnp.all(jnp.isfinite(leaf)) for leaf in jax.tree_util.tree_leaves(ys)]))
     ok = jnp.logical_and(code == 0, finite)
     return Solution(
