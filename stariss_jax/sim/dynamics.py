@@ -161,7 +161,7 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: 
     drive = jnp.where(jnp.asarray(np.array(config.locks, dtype=bool)), 0.0, drive)  # a locked axis carries its lock
     nu = jnp.concatenate([state.v_s, state.w_s, state.u.reshape(-1)])
     q_app = jnp.concatenate([zeros3, torque_s, drive.reshape(-1)])
-    mech = _mechanics(state, params, config, prep, nu, q_app)
+    mech = mechanics(state, params, config, prep, nu, q_app)
 
     state_dot = State(
         r_i=C_is @ state.v_s,
@@ -233,8 +233,22 @@ def _base_maps(dyn: rigid.RigidDynamics, theta, J: int):
     return T, a_b0, C_Js
 
 
-def _mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, q_app) -> dict:
-    """Mass matrix, accelerations, root loads, momentum and energy for the configured array model."""
+def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, q_app) -> dict:
+    """Accelerations, root loads, momentum and energy of the mechanical system for the configured array model.
+
+    Args:
+        state: the state (attitude, driver angles, modal coordinates and all rates).
+        prep: :func:`prepare` of ``params``.
+        nu: rigid generalised speeds (10,) (``(v_s, w_s, u)``, see :mod:`stariss_jax.bodies.rigid`).
+        q_app: applied generalised forces on the rigid speeds (10,): force on the station reference point and
+            torque on the station [N, N m] (station axes), then the four driver-axis torques [N m] (array side).
+
+    Returns:
+        dict with ``nu_dot`` (10,), ``eta_ddot`` (2, N), ``syn_rate``/``syn_ddot`` (2, 6 or 0), ``root_force`` and
+        ``root_moment`` (2, 3) (exerted by the driver on the array at its root, driver axes, moment about the
+        root) [N, N m], ``constraint_torque`` (2, 2) [N m], ``momentum_s`` (3,) (about the system mass centre,
+        station axes) [N m s] and ``energy`` (kinetic + strain) [J].
+    """
     theta = state.theta
     if config.array_model == "rigid":
         dyn = rigid.rigid_dynamics(params.station, params.drivers, params.arrays, theta, nu)
