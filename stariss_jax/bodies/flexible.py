@@ -85,7 +85,7 @@ class ModalIntegrals(eqx.Module):
         first: ``Zbar = sum m_k [r_k, Phi_k]`` (2, 3, N+1) [kg m]: column 0 is the first moment about the root,
             columns 1.. the report's A4 (transposed).
         second: ``Q`` (2, 3, 3, N+1, N+1) (see module docstring).
-        modal_mass: generalised mass ``Phi^T M Phi`` (2, N, N) [kg].
+        modal_mass: generalised mass ``Phi^T M Phi`` (2, N, N) [kg]; modal_mass_inv: its inverse (2, N, N).
         stiffness: modal stiffness ``diag(mu sigma^2)`` at ``stiffness_scale = 1`` (2, N) [N/m per unit].
         damping: modal damping ``diag(2 zeta sigma mu)`` at ``stiffness_scale = 1`` (2, N).
         delta: cantilever rows ``Delta'`` (2, N, 6): row i = (sum m Phi_i, sum m r x Phi_i), the force and moment
@@ -99,6 +99,7 @@ class ModalIntegrals(eqx.Module):
     first: jax.Array
     second: jax.Array
     modal_mass: jax.Array
+    modal_mass_inv: jax.Array
     stiffness: jax.Array
     damping: jax.Array
     delta: jax.Array
@@ -153,7 +154,7 @@ def modal_integrals(arrays: FlexArrayParams) -> ModalIntegrals:
         B00 = second[:, :, 0, 0]
         inertia = jnp.trace(B00) * jnp.eye(3) - B00
         rigid6 = spatial_inertia(mass, first[:, 0], inertia)
-        out.append((mass, first, second, modal_mass, stiffness, damping, delta, rigid6, synthetic_rows(rigid6, delta)))
+        out.append((mass, first, second, modal_mass, jnp.linalg.inv(modal_mass), stiffness, damping, delta, rigid6, synthetic_rows(rigid6, delta)))
     stacked = [jnp.stack(x) for x in zip(*out)]
     return ModalIntegrals(*stacked)
 

@@ -220,6 +220,31 @@ def _solve_locked(M, rhs, config: Config):
     return nu_dot, lam.reshape(2, 2)
 
 
+def _solve_hybrid(M_rr, M_re, Mee_inv, rhs_r, rhs_e, config: Config):
+    """Solve the hybrid-coordinate system ``[[M_rr, M_re], [M_re^T, M_ee]] (nu', eta'') = (rhs_r, rhs_e) + lambda``.
+
+    The modal block is block diagonal and constant (``Mee_inv`` (2, N, N) precomputed), so the solve eliminates
+    the modal accelerations (Schur complement on the free rigid speeds: one 10x10 Cholesky instead of a
+    (10 + 2N)-square one): ``(M_rr - sum_J M_re,J Mee_J^-1 M_re,J^T) nu' = rhs_r - sum_J M_re,J Mee_J^-1 rhs_e,J``
+    and ``eta''_J = Mee_J^-1 (rhs_e,J - M_re,J^T nu')``. Locked rigid speeds (4.1.3.3) are held at zero
+    acceleration; ``lambda`` (2, 2) are their constraint torques.
+
+    Args: M_rr (10, 10); M_re (2, 10, N); rhs_r (10,); rhs_e (2, N).
+    Returns: ``(nu_dot (10,), eta_ddot (2, N), lambda (2, 2))``.
+    """
+    G = jnp.einsum("jrn,jnm->jrm", M_re, Mee_inv)  # M_re Mee^-1  (2, 10, N)
+    S = M_rr - jnp.einsum("jrn,jsn->rs", G, M_re)
+    b = rhs_r - jnp.einsum("jrn,jn->r", G, rhs_e)
+    nu_dot, lam = _solve_locked(S, b, config)
+    # constraint torques come from the full (unreduced) equations of the locked rows
+    eta_ddot = jnp.einsum("jnm,jm->jn", Mee_inv, rhs_e - jnp.einsum("jrn,r->jn", M_re, nu_dot))
+    free_r, locked = free_indices(config)
+    if locked.size:
+        full = M_rr @ nu_dot + jnp.einsum("jrn,jn->r", M_re, eta_ddot) - rhs_r
+        lam = jnp.zeros(4).at[locked - 6].set(full[locked]).reshape(2, 2)
+    return nu_dot, eta_ddot, lam
+
+
 def _base_maps(dyn: rigid.RigidDynamics, theta, J: int):
     """Driver-frame base map of array ``J``: ``T`` (6, 10) with ``(a_root, alpha) = T nu' + a_b0``, and ``a_b0`` (6,).
 
@@ -296,13 +321,8 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
             rhs_r = rhs_r - T.T @ (tm.inertia6 @ a_b0 + tm.bias6)
             blocks_re.append(T.T @ tm.coupling)
             rhs_e.append(-(tm.coupling.T @ a_b0 + tm.bias_modal + tm.elastic))
-        Mee = jax.scipy.linalg.block_diag(integ.modal_mass[0], integ.modal_mass[1])
-        Mre = jnp.concatenate(blocks_re, axis=1)
-        M_full = jnp.block([[M, Mre], [Mre.T, Mee]])
-        rhs = jnp.concatenate([rhs_r] + rhs_e)
-        acc, lam = _solve_locked(M_full, rhs, config)
-        nu_dot = acc[: rigid.N_RIGID]
-        eta_ddot = acc[rigid.N_RIGID :].reshape(2, N)
+        Mre = jnp.stack(blocks_re)  # (2, 10, N)
+        nu_dot, eta_ddot, lam = _solve_hybrid(M, Mre, integ.modal_mass_inv, rhs_r, jnp.stack(rhs_e), config)
         loads = []
         for J in range(2):
             T, a_b0, _ = maps[J]
@@ -311,9 +331,12 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
             loads.append(tm.inertia6 @ a_b + tm.coupling @ eta_ddot[J] + tm.bias6)
         loads = jnp.stack(loads)
         syn_rate = syn_ddot = jnp.zeros((2, 0))
-        energy = 0.5 * jnp.concatenate([nu, state.eta_dot.reshape(-1)]) @ M_full @ jnp.concatenate(
-            [nu, state.eta_dot.reshape(-1)]
-        ) + flexible.elastic_energy(integ, state.eta, s)
+        energy = (
+            0.5 * nu @ M @ nu
+            + jnp.einsum("r,jri,ji->", nu, Mre, state.eta_dot)
+            + 0.5 * jnp.einsum("ji,jik,jk->", state.eta_dot, integ.modal_mass, state.eta_dot)
+            + flexible.elastic_energy(integ, state.eta, s)
+        )
     else:  # synthetic modes (4.1.4.2): the arrays act on the drivers through their modal forces only
         syn_elastic = arr.synthetic_frequency**2 * state.syn + 2.0 * arr.synthetic_damping * arr.synthetic_frequency * state.syn_dot
         rhs_r = q_app - dyn.q_bias
@@ -330,7 +353,7 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
             T, a_b0, _ = maps[J]
             tm = terms[J]
             a_b = T @ nu_dot + a_b0
-            eta_dd.append(cholesky_solve(integ.modal_mass[J], -(tm.coupling.T @ a_b + tm.bias_modal + tm.elastic)))
+            eta_dd.append(integ.modal_mass_inv[J] @ -(tm.coupling.T @ a_b + tm.bias_modal + tm.elastic))
             syn_dd.append(-(integ.synthetic[J] @ a_b) - syn_elastic[J])
         eta_ddot = jnp.stack(eta_dd)
         if config.synthetic_integration == "continuous":

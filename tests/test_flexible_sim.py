@@ -1,0 +1,91 @@
+"""Flexible arrays in the full simulation (issue 3): conservation, synthetic -> hybrid, gradients of root loads."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from phase1_helpers import case
+from stariss_jax.analysis import sensitivity
+from stariss_jax.sim.model import get_path, set_path
+from stariss_jax.sim.simulate import simulate
+
+SMOOTH = ("config.limiter_sharpness=4.0",)
+
+
+def test_free_flexible_system_conserves_momentum_and_energy():
+    """phase1-free-flexible (undamped arrays, no control, no external torque): the hybrid model is a
+    conservative mechanical system. Angular momentum about the system mass centre is conserved by RK4 to
+    round-off (it is a linear invariant of the exact equations only approximately for RK4, but here the drift is
+    set by the integration error of a first integral, ~dt^4): 1e-10 relative. Energy: RK4 at dt = 0.01 s has a
+    local error ~ (sigma dt)^5 / 120 per step for the highest mode (sigma = 25.9 rad/s, sigma dt = 0.26), i.e.
+    ~ 1e-5 relative of that mode's energy over 20000 steps but a much smaller fraction of the total; bound 1e-7.
+    """
+    p, config = case("phase1-free-flexible", t_end=200.0, dt=0.01, save_every=500)
+    sol = simulate(p, config)
+    assert bool(sol.ok)
+    H = np.asarray(sol.channels["angular_momentum"])
+    E = np.asarray(sol.channels["energy"])
+    eta = np.asarray(sol.states.eta)
+    assert np.abs(eta).max() > 1e-3  # the arrays really vibrate (driver and station rates excite them)
+    assert np.abs(H - H[0]).max() <= 1e-10 * np.linalg.norm(H[0])
+    assert np.abs(E - E[0]).max() <= 1e-7 * E[0]
+
+
+def _root_moment(name, sets, **cfg):
+    p, config = case(name, sets, **cfg)
+    sol = simulate(p, config)
+    assert bool(sol.ok)
+    return np.asarray(sol.ts), np.asarray(sol.channels["root_moment"])
+
+
+def test_synthetic_modes_tend_to_hybrid_coordinates():
+    """The report's synthetic-mode completion (4.1.4.2) approaches the exact hybrid model as the synthetic
+    frequencies grow: the root-moment difference falls roughly like 1 / sigma_s (the synthetic modes lag the
+    base by ~2 zeta / sigma_s) down to the floor set by the velocity-product terms of the rigid mass that the
+    report's linear loads omit (O(Om^2), tiny here).
+
+    Case: phase1-free-flexible (station moving, undamped arrays) with the drivers locked, continuous integration
+    of the synthetic modes at dt = 0.002 s (sigma_s dt <= 0.8, inside RK4's stability region at zeta = 0.8).
+    With free drivers the synthetic formulation is stiff: a synthetic mode is a spring between the light driver
+    and the heavy residual array inertia, so the coupled frequency is sigma_s sqrt(1 + I_res / I_driver) (~45
+    sigma_s for phase1's 50 slug ft^2 drivers), which is why the report advises putting part of the array's
+    inertia in the driver (4.1.4.3, line 1537) and integrates the synthetic modes by difference equations.
+    """
+    common = dict(t_end=20.0, dt=0.002, save_every=50, locks=((True, True), (True, True)))
+    _, M_h = _root_moment("phase1-free-flexible", (), **common)
+    scale = np.abs(M_h).max()
+    errs = []
+    for ws in (25.0, 50.0, 100.0, 200.0, 400.0):
+        _, M_s = _root_moment(
+            "phase1-free-flexible", ("config.array_model=synthetic", f"arrays.synthetic_frequency={ws}"), **common
+        )
+        errs.append(np.abs(M_s - M_h).max() / scale)
+    errs = np.array(errs)
+    assert np.all(np.diff(errs) < 0), errs  # monotone convergence
+    assert errs[-1] < 0.2 * errs[0], errs
+    assert errs[-1] < 0.05, errs
+
+
+@pytest.mark.parametrize("objective,path,h,tol", [
+    ("rms_root_moment_Nm", "arrays.stiffness_scale", 1e-3, 1e-5),
+    ("rms_root_moment_Nm", "ocs.tau_error", 1e-3, 1e-5),
+    ("max_root_moment_Nm", "arrays.stiffness_scale", 1e-4, 1e-4),
+    ("max_root_moment_Nm", "ocs.tau_error", 1e-4, 1e-4),
+])
+def test_root_moment_gradients_match_central_differences(objective, path, h, tol):
+    """Reverse-mode gradients through the flexible simulation against central differences.
+
+    RMS: smooth in the parameters; central differences with relative step 1e-3 have truncation error
+    ~ h^2 |f'''/f'| / 6 ~ 1e-7 and round-off ~ 1e-13 / 1e-3: 1e-5 relative (the issue's bound) tests AD.
+    Peak: differentiable where the maximising sample does not switch (true for small steps); the step must stay
+    inside that region, so the smaller step and 1e-4 (round-off / h ~ 1e-9, truncation ~ 1e-8).
+    """
+    p, config = case("phase1-baseline", SMOOTH, t_end=10.0, save_every=50)
+    val, grads = sensitivity(p, config, objective, [path])
+    x0 = float(get_path(p, path))
+    f = lambda x: float(simulate(set_path(p, path, x), config).summary[objective])  # noqa: E731
+    step = h * abs(x0)
+    fd = (f(x0 + step) - f(x0 - step)) / (2 * step)
+    assert abs(fd) > 0
+    assert abs(float(grads[path]) - fd) <= tol * abs(fd), (float(grads[path]), fd)
