@@ -143,7 +143,18 @@ def assemble_ref(spec):
             for p_, a_ in enumerate(c):
                 for q_, b_ in enumerate(c):
                     K[6 * a_:6 * a_ + 3, 6 * b_:6 * b_ + 3] += ks[p_, q_] * np.outer(nrm, nrm)
-                M[6 * a_:6 * a_ + 3, 6 * a_:6 * a_ + 3] += mm["mass_per_area"][e] * l1 * l2 / 4 * np.eye(3)
+                    # mass: corner-lumped, or consistent int N_a N_b dA (bilinear, same Gauss rule)
+                    if lumped:
+                        mab = l1 * l2 / 4 if p_ == q_ else 0.0
+                    else:
+                        mab = 0.0
+                        for xi in g:
+                            for eta in g:
+                                Na = (1 + xi * xi_n[p_]) * (1 + eta * eta_n[p_]) / 4
+                                Nb = (1 + xi * xi_n[q_]) * (1 + eta * eta_n[q_]) / 4
+                                mab += Na * Nb * (l1 * l2 / 4)
+                        # Gauss 2x2 integrates the biquadratic N_a N_b exactly
+                    M[6 * a_:6 * a_ + 3, 6 * b_:6 * b_ + 3] += mm["mass_per_area"][e] * mab * np.eye(3)
     pm = spec.get("masses")
     if pm is not None:
         for k_, i in enumerate(pm["nodes"]):

@@ -119,7 +119,8 @@ class Rods(eqx.Module):
 
 class Membranes(eqx.Module):
     """Ross tensioned membrane strip elements (Fig 5-4a): conn static 4-tuples (counter-clockwise, 1->2 along
-    the tension), tension_per_width (ne,) [N/m], mass_per_area (ne,) [kg/m^2] (lumped to corners)."""
+    the tension), tension_per_width (ne,) [N/m], mass_per_area (ne,) [kg/m^2] (corner-lumped, or consistent bilinear
+    when the structure's mass is consistent)."""
 
     conn: tuple = eqx.field(static=True)
     tension_per_width: jax.Array
@@ -264,7 +265,7 @@ def assemble(s: Structure, include_preload: bool = True):
         cidx = np.array(mm.conn)
         corners = X[cidx]  # (ne, 4, 3)
         km = jax.vmap(el.membrane_strip_stiffness)(corners, mm.tension_per_width)
-        ms = jax.vmap(el.membrane_strip_mass)(corners, mm.mass_per_area)
+        ms = jax.vmap(lambda c, m: el.membrane_strip_mass(c, m, s.lumped))(corners, mm.mass_per_area)
         idx = np.array([[6 * n + d for n in c for d in range(3)] for c in mm.conn], dtype=int)
         K, M = _scatter(K, idx, km), _scatter(M, idx, ms)
     if s.masses is not None and len(s.masses.nodes):

@@ -240,12 +240,26 @@ def membrane_strip_stiffness(corners, tension_per_width):
     return jnp.kron(tension_per_width * l2 / (6.0 * l1) * _ROSS, jnp.outer(n, n))
 
 
-def membrane_strip_mass(corners, mass_per_area):
-    """Lumped membrane mass (12, 12): a quarter of ``mass_per_area * l1 * l2`` on each corner's translations."""
+#: consistent bilinear mass pattern ``int N_a N_b dA / (l1 l2 / 36)`` for the counter-clockwise node order
+_BILINEAR_MASS = jnp.array(
+    [[4.0, 2.0, 1.0, 2.0], [2.0, 4.0, 2.0, 1.0], [1.0, 2.0, 4.0, 2.0], [2.0, 1.0, 2.0, 4.0]]
+)
+
+
+def membrane_strip_mass(corners, mass_per_area, lumped=True):
+    """Membrane mass (12, 12) on the 4 corners' translations, ``mu = mass_per_area`` [kg/m^2].
+
+    ``lumped``: a quarter of ``mu l1 l2`` on each corner (the report's nodal-weight convention, Table 5-1).
+    Consistent: ``mu l1 l2 / 36 [[4, 2, 1, 2], [2, 4, 2, 1], ...] (x) I3`` from the same bilinear shape
+    functions as the stiffness (nodes counter-clockwise); with it a strip's torsion (edges in antiphase) has
+    the continuum's string frequencies, whereas corner-lumped mass puts the mass at the edges and lowers them
+    by ``sqrt(3)`` (what the report's Tables 5-2/5-3 show).
+    """
     a = corners[1] - corners[0]
     b = corners[3] - corners[0]
     area = jnp.sqrt(jnp.sum(a * a)) * jnp.sqrt(jnp.sum(b * b))
-    return jnp.eye(12) * (mass_per_area * area / 4.0)
+    pattern = jnp.eye(4) / 4.0 if lumped else _BILINEAR_MASS / 36.0
+    return jnp.kron(mass_per_area * area * pattern, jnp.eye(3))
 
 
 def point_mass_matrix(mass, inertia):
