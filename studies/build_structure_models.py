@@ -1,0 +1,341 @@
+"""Write the report's structures as structure files (TOML) from the transcribed tables in ``data/structures``.
+
+Each builder reads the CSVs of one folder (report units), lays out nodes and elements as documented in that
+folder's README ("Model files" section), and returns the TOML content as a dict whose dimensional values carry
+the report's units (``"1489e6 lb*in^2"``, ``{value = [...], unit = "in"}``). ``main()`` writes them to
+``data/structures/<folder>/<case>.toml`` (generated files: edit this script, not the TOML). Read them with
+``stariss_jax.structures.io.load_structure`` or ``stariss-jax modes FILE.toml``.
+
+Run: ``python studies/build_structure_models.py``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from stariss_jax.data_tables import load_table
+
+G_IN = 386.088  # in/s^2, the report's g (mass = weight / g)
+DATA = Path(__file__).resolve().parents[1] / "data" / "structures"
+
+
+# --------------------------------------------------------------------------------------------------- TOML out
+def _val(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_val(x)}" for k, x in v.items()) + "}"
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_val(x) for x in v) + "]"
+    raise TypeError(type(v))
+
+
+def to_toml(d: dict, header: str = "") -> str:
+    """Minimal TOML writer: top-level scalars, tables and arrays of tables (lists of dicts)."""
+    out = [("# " + line).rstrip() for line in header.strip().splitlines()] + [""] if header else []
+    for k, v in d.items():
+        if not isinstance(v, dict) and not (isinstance(v, list) and v and isinstance(v[0], dict)):
+            out.append(f"{k} = {_val(v)}")
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out += ["", f"[{k}]"] + [f"{kk} = {_val(vv)}" for kk, vv in v.items()]
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
+            for t in v:
+                out += ["", f"[[{k}]]"]
+                for kk, vv in t.items():
+                    if kk.startswith("#"):
+                        out.append(f"# {vv}")
+                    else:
+                        out.append(f"{kk} = {_val(vv)}")
+    return "\n".join(out) + "\n"
+
+
+def _q(x, unit):
+    return {"value": np.round(np.asarray(x, float), 10).tolist() if np.ndim(x) else float(x), "unit": unit}
+
+
+# ------------------------------------------------------------------------------------------ Phase I rollup
+#: y of the 10 strip edge lines of the Phase I half wing (line j = 0 outermost .. 9 next to the boom) [in]
+PHASE1_LINES_Y = np.array([387.0, 315.0, 309.0, 237.0, 231.0, 159.0, 153.0, 81.0, 75.0, 3.0])
+#: X of the 9 stations (i = 0 outer support .. 8 inner support); boom root (node 100) at X = 0 [in]
+PHASE1_STATIONS_X = 1104.0 - 132.0 * np.arange(9)
+
+
+def phase1_out_of_plane(symmetric: bool, boom_factor: float = 0.5) -> dict:
+    """Phase I half wing, out of plane (section 5.1.1.1; README of ``phase1-rollup``, "Model files").
+
+    Node ids are Table 5-1's: 9j + i + 1 on strip edge line j at station i, 91 + i on the boom, 100 the root.
+    """
+    w = load_table("phase1-rollup/table_5_1_nodal_weights").printed["weight"]
+    mem = load_table("phase1-rollup/member_properties").printed
+    memb = load_table("phase1-rollup/membrane_properties").printed
+    ids, xyz = [], []
+    for j in range(10):
+        for i in range(9):
+            ids.append(9 * j + i + 1)
+            xyz.append([PHASE1_STATIONS_X[i], PHASE1_LINES_Y[j], 0.0])
+    for i in range(9):
+        ids.append(91 + i)
+        xyz.append([PHASE1_STATIONS_X[i], 0.0, 0.0])
+    ids.append(100)
+    xyz.append([0.0, 0.0, 0.0])
+    nid = lambda j, i: 9 * j + i + 1  # noqa: E731
+    membranes = [[nid(2 * s, i), nid(2 * s, i + 1), nid(2 * s + 1, i + 1), nid(2 * s + 1, i)]
+                 for s in range(5) for i in range(8)]
+    sup = []
+    for i, name in ((0, "outer support"), (8, "inner support")):
+        chain = [91 + i] + [nid(j, i) for j in range(9, -1, -1)]
+        sup.append({"#": f"{name} (X = {PHASE1_STATIONS_X[i]:.0f} in): beam along X2 from the boom to line 0;"
+                         " EIz = EI_x1 (out of plane), EIy = EI_x3 (in plane); GJ not printed (0: its DOF is"
+                         " not active)",
+                    "nodes": [[a, b] for a, b in zip(chain[:-1], chain[1:])],
+                    "EA": f"{mem['AE'][1]:g} lb", "EIz": f"{mem['EI_x1'][1]:g} lb*in^2",
+                    "EIy": f"{mem['EI_x3'][1]:g} lb*in^2", "GJ": "0 lb*in^2", "ref": [0, 0, 1]})
+    chain = [100] + [91 + i for i in range(8, -1, -1)]
+    f = boom_factor
+    p_comp = 5 * memb["tension_per_width"][0] / 12.0 * 72.0  # 5 strips x 12 lb per half wing
+    boom = {"#": f"boom along X1, {f} x the full-boom properties (half model); EIz = EI_x2 (out of plane, ref z ->"
+                 f" local y = Z), EIy = EI_x3; beam-column compression {p_comp:g} lb outboard of the inner support",
+            "nodes": [[a, b] for a, b in zip(chain[:-1], chain[1:])],
+            "EA": f"{f * mem['AE'][0]:g} lb", "EIz": f"{f * mem['EI_x2'][0]:g} lb*in^2",
+            "EIy": f"{f * mem['EI_x3'][0]:g} lb*in^2", "GJ": f"{f * mem['GJ'][0]:g} lb*in^2", "ref": [0, 0, 1],
+            "axial_force": _q([0.0] + [-p_comp] * 8, "lb")}
+    strip_nodes = [nid(j, i) for j in range(10) for i in range(1, 8)]
+    sup_nodes = [nid(j, i) for j in range(10) for i in (0, 8)]
+    d = {
+        "title": f"Phase I LMSC rollup array, half wing, out-of-plane {'symmetric' if symmetric else 'antisymmetric'}"
+                 " (NASA CR-112145 5.1.1, Table 5-1)",
+        "model": {"mass": "lumped", "condense_massless": True},
+        "nodes": {"ids": ids, "xyz": _q(xyz, "in")},
+        "membranes": [{"#": "Fig 5-4a with the factor l2; T = 2 lb/ft of width along the strips (line 3833)",
+                       "nodes": membranes, "tension_per_width": f"{memb['tension_per_width'][0]:g} lb/ft"}],
+        "beams": sup + [boom],
+        "masses": [{"#": "Table 5-1 weights / 386.088 in/s^2 (translations; only the out-of-plane one is active)",
+                    "nodes": list(range(1, 101)), "mass": _q(w / G_IN, "lb-s^2/in")}],
+        "boundary": {
+            "fixed": [{"node": 100, "dofs": "all"}],
+            "active": [{"nodes": strip_nodes, "dofs": "z"}, {"nodes": sup_nodes, "dofs": "z rx"},
+                       {"nodes": list(range(91, 100)), "dofs": "z ry" if symmetric else "rx"}],
+        },
+        "modes": {"n_modes": 80, "participation_point": _q([0.0, 0.0, 0.0], "in")},
+    }
+    return d
+
+
+# ------------------------------------------------------------------------------------- zero-G LMSC rollup
+#: boundary cases of the half-wing models (mirror plane Y = 0 through the boom centreline): active DOFs of
+#: (boom nodes, support nodes, strip beads); see the README of ``lmsc-zero-g-array``
+ARRAY_CASES = {
+    "in_plane_antisymmetric": ("y rz", "x y rz", "y"),
+    "in_plane_symmetric": ("x", "x y rz", "y"),
+    "out_of_plane_symmetric": ("z ry", "z rx ry", "z"),
+    "out_of_plane_antisymmetric": ("rx", "z rx ry", "z"),
+}
+
+
+def _member(mem, name, key):
+    rows = [k for k, m in enumerate(mem["member"]) if m == name]
+    return [mem.printed[key][k] for k in rows]
+
+
+def lmsc_zero_g(case: str, boom_factor: float = 0.5, boom_gj: float = 1.0e8) -> dict:
+    """Zero-G LMSC rollup array, half wing (section 5.2.3, Tables 5-18, 5-19; README "Model files").
+
+    Node ids are Table 5-19's (1..43, 43 the root); node 44 is the added massless inner-support extremity
+    (48, 369) in, the guy wire's anchor. ``boom_gj`` [lb-in^2] (not printed) is calibrated on the first
+    out-of-plane antisymmetric mode (Table 5-20, 0.0640 Hz).
+    """
+    nodes = load_table("lmsc-zero-g-array/table_5_19_nodes").printed
+    mem = load_table("lmsc-zero-g-array/table_5_18_members")
+    ten = load_table("lmsc-zero-g-array/tensions").printed
+    X, Y, W = nodes["X"], nodes["Y"], nodes["weight"]
+    ids = [int(n) for n in nodes["node"]] + [44]
+    xyz = np.c_[X, Y, nodes["Z"]].tolist() + [[48.0, 369.0, 0.0]]
+    at = {(float(x), float(y)): int(n) for n, x, y in zip(nodes["node"], X, Y)}
+    at[(48.0, 369.0)] = 44
+    xb = sorted({float(x) for x, y in zip(X, Y) if y == 0})  # 0, 48, 216, ..., 1056
+    lines = sorted({float(y) for y in Y if y > 0})
+    boom_chain = [at[(x, 0.0)] for x in xb]
+    (ae_b,), (ei_b,) = _member(mem, "extendible boom (full)", "AE"), _member(mem, "extendible boom (full)", "EI_y")
+    f = boom_factor
+    t = float(ten["strip_tension"][0])
+    boom = {"#": f"extendible boom along X, {f} x Table 5-18 (half model); EIy = EIz = EI_y = EI_z; GJ not printed:"
+                 f" {boom_gj:g} lb-in^2 calibrated (README); beam-column compression 5 x {t:g} lb outboard of X = 48",
+            "nodes": [[a, b] for a, b in zip(boom_chain[:-1], boom_chain[1:])],
+            "EA": f"{f * ae_b:g} lb", "EIy": f"{f * ei_b:g} lb*in^2", "EIz": f"{f * ei_b:g} lb*in^2",
+            "GJ": f"{f * boom_gj:g} lb*in^2", "ref": [0, 0, 1],
+            "axial_force": _q([0.0] + [-5 * t] * (len(boom_chain) - 2), "lb")}
+    beams = [boom]
+    ae_o, ei_xo, ei_zo = (_member(mem, "outer support", k) for k in ("AE", "EI_x", "EI_z"))
+    gj_o = _member(mem, "outer support", "GJ")[0]
+    ae_i, ei_xi, ei_zi, gj_i = (_member(mem, "inner support", k)[0] for k in ("AE", "EI_x", "EI_z", "GJ"))
+    for xs, name in ((1056.0, "outer"), (48.0, "inner")):
+        ys = [0.0] + lines + ([369.0] if name == "inner" else [])
+        chain = [at[(xs, y)] for y in ys]
+        conn = [[a, b] for a, b in zip(chain[:-1], chain[1:])]
+        if name == "outer":  # Table 5-18: stiffer for Y < 72 (the first element, Y 0..59)
+            ae = [ae_o[0]] + [ae_o[1]] * (len(conn) - 1)
+            eiz = [ei_zo[0]] + [ei_zo[1]] * (len(conn) - 1)
+            eix, gj = ei_xo[0], gj_o
+        else:
+            ae, eiz, eix, gj = [ae_i] * len(conn), [ei_zi] * len(conn), ei_xi, gj_i
+        beams.append({"#": f"{name} support along Y at X = {xs:g} in: EIz = EI_x (out of plane), EIy = EI_z (in plane)",
+                      "nodes": conn, "EA": _q(ae, "lb"), "EIz": f"{eix:g} lb*in^2", "EIy": _q(eiz, "lb*in^2"),
+                      "GJ": f"{gj:g} lb*in^2", "ref": [0, 0, 1]})
+    strings, beads, end_beads = [], [], []
+    for y in lines:
+        xs = sorted(float(x) for x, yy in zip(X, Y) if yy == y)
+        chain = [at[(x, y)] for x in xs]
+        strings += [[a, b] for a, b in zip(chain[:-1], chain[1:])]
+        beads += chain[1:-1]
+        end_beads.append(chain[1])
+    guy = ae_g = _member(mem, "guy wire", "AE")[0]
+    d = {
+        "title": f"Zero-G LMSC rollup array, half wing, {case.replace('_', ' ')} (NASA CR-112145 5.2.3,"
+                 " Tables 5-18, 5-19)",
+        "model": {"mass": "lumped", "condense_massless": True},
+        "nodes": {"ids": ids, "xyz": _q(xyz, "in")},
+        "beams": beams,
+        "strings": [{"#": f"membrane strips as strings: lateral stiffness from the tension {t:g} lb only (line 4768);"
+                          " no axial stiffness (bead X motion not modelled)",
+                     "nodes": strings, "tension": f"{t:g} lb"},
+                    {"#": f"guy wire, boom tip to the inner-support extremity (assumed (48, 369) in), tension-compression"
+                          f" bar at {ten['guy_wire_stiffness_factor'][0]:g} x AE (line 4768); pretension unknown: 0",
+                     "nodes": [[at[(1056.0, 0.0)], 44]], "EA": f"{ten['guy_wire_stiffness_factor'][0] * ae_g:g} lb"}],
+        "springs": [{"#": "Table 5-18 'membrane strip 3.33 lb/in': out-of-plane spring on the inner end bead of each"
+                          " strip (identified from Tables A-5/A-6, README)",
+                     "nodes": [[b, "ground"] for b in end_beads], "translation": {"value": [0.0, 0.0, 3.33],
+                                                                                  "unit": "lb/in"}}],
+        "masses": [{"#": "Table 5-19 weights / 386.088 in/s^2 (boom weights are half the actual: half model)",
+                    "nodes": [int(n) for n in nodes["node"]], "mass": _q(W / G_IN, "lb-s^2/in")}],
+        "boundary": {"fixed": [{"node": 43, "dofs": "all"}], "active": []},
+        "modes": {"n_modes": 50, "participation_point": _q([0.0, 0.0, 0.0], "in")},
+    }
+    del guy
+    b_act, s_act, d_act = ARRAY_CASES[case]
+    sup_nodes = sorted({n for c in beams[1:] for e in c["nodes"] for n in e} - set(boom_chain))
+    d["boundary"]["active"] = [{"nodes": boom_chain[1:], "dofs": b_act}, {"nodes": sup_nodes, "dofs": s_act},
+                               {"nodes": beads, "dofs": d_act}]
+    if "out_of_plane" not in case:
+        d["springs"] = []
+        del d["springs"]
+    return d
+
+
+# ------------------------------------------------------------------------------------ artificial-G array
+#: calibrated full-boom torsional stiffness of the LMSC extendible boom [lb-in^2] (Table 5-18 leaves GJ blank):
+#: the zero-G out-of-plane antisymmetric mode 1 = 0.0640 Hz (Table 5-20 / A-6) with the half model's GJ/2
+BOOM_GJ = 2.84e6
+#: estimated axial stiffness of one Kapton strip [lb]: E t w = 450 000 psi x 0.004 in x 72 in (Phase I film
+#: properties, lines 3909-3913, and the 72 in strip width); only the beads' X motion depends on it
+STRIP_EA = 450000.0 * 0.004 * 72.0
+
+
+def artificial_g_array(strip_ea: float = STRIP_EA) -> dict:
+    """Artificial-G LMSC array, whole wing, both sides of the boom (section 5.2.4, Tables A-14, A-15).
+
+    Node ids are Table A-14's (26 the root). Member properties of the zero-G array (Table 5-18, full boom),
+    4 strips at 340 lb (tensions.csv), active DOFs as counted by Table A-15 (README "Model files").
+    """
+    nodes = load_table("artificial-g-array/table_a_14_nodes").printed
+    a15 = load_table("artificial-g-array/table_a_15_model_data").printed
+    mem = load_table("lmsc-zero-g-array/table_5_18_members")
+    ten = load_table("artificial-g-array/tensions").printed
+    fac = load_table("lmsc-zero-g-array/tensions").printed["guy_wire_stiffness_factor"][0]
+    X, Y = nodes["X"], nodes["Y"]
+    ids = [int(n) for n in nodes["node"]]
+    at = {(float(x), float(y)): int(n) for n, x, y in zip(nodes["node"], X, Y)}
+    t = float(ten["strip_tension"][0])
+    (ae_b,), (ei_b,) = _member(mem, "extendible boom (full)", "AE"), _member(mem, "extendible boom (full)", "EI_y")
+    xb = sorted({float(x) for x, y in zip(X, Y) if y == 0})
+    bc = [at[(x, 0.0)] for x in xb]
+    boom = {"#": f"extendible boom along X (full, Table 5-18); GJ {BOOM_GJ:g} lb-in^2 calibrated on the zero-G array;"
+                 f" beam-column compression 4 x {t:g} lb outboard of X = 48 (boom entered with the beam-column"
+                 " effect, line 4847)",
+            "nodes": [[a, b] for a, b in zip(bc[:-1], bc[1:])], "EA": f"{ae_b:g} lb", "EIy": f"{ei_b:g} lb*in^2",
+            "EIz": f"{ei_b:g} lb*in^2", "GJ": f"{BOOM_GJ:g} lb*in^2", "ref": [0, 0, 1],
+            "axial_force": _q([0.0] + [-4 * t] * (len(bc) - 2), "lb")}
+    ae_o, ei_zo = _member(mem, "outer support", "AE"), _member(mem, "outer support", "EI_z")
+    ei_x, gj = _member(mem, "outer support", "EI_x")[0], _member(mem, "outer support", "GJ")[0]
+    ae_i, ei_zi = _member(mem, "inner support", "AE")[0], _member(mem, "inner support", "EI_z")[0]
+    beams = [boom]
+    for xs, name in ((1056.0, "outer"), (48.0, "inner")):
+        for sgn in (1.0, -1.0):
+            ys = [0.0, 58.5, 130.5] + ([369.0] if name == "inner" else [])
+            chain = [at[(xs, sgn * y)] for y in ys]
+            conn = [[a, b] for a, b in zip(chain[:-1], chain[1:])]
+            if name == "outer":  # Table 5-18: the outer support is stiffer for |Y| < 72 (first element)
+                ae, eiz = [ae_o[0]] + [ae_o[1]] * (len(conn) - 1), [ei_zo[0]] + [ei_zo[1]] * (len(conn) - 1)
+            else:
+                ae, eiz = [ae_i] * len(conn), [ei_zi] * len(conn)
+            beams.append({"#": f"{name} support at X = {xs:g} in, {'+' if sgn > 0 else '-'}Y side (Table 5-18)",
+                          "nodes": conn, "EA": _q(ae, "lb"), "EIz": f"{ei_x:g} lb*in^2", "EIy": _q(eiz, "lb*in^2"),
+                          "GJ": f"{gj:g} lb*in^2", "ref": [0, 0, 1]})
+    strings, beads = [], []
+    for y in (-130.5, -58.5, 58.5, 130.5):
+        chain = [at[(x, y)] for x in (48.0, 300.0, 552.0, 804.0, 1056.0)]
+        strings += [[a, b] for a, b in zip(chain[:-1], chain[1:])]
+        beads += chain[1:-1]
+    dofs = {3: "x y z", 5: "x y z rx rz", 6: "all"}
+    act: dict = {}
+    for n, nd in zip(a15["node"].astype(int), a15["n_dof"].astype(int)):
+        if nd:
+            act.setdefault(dofs[nd] if n != 22 else "x z rx ry rz", []).append(int(n))
+    d = {
+        "title": "Artificial-G LMSC rollup array, one wing (NASA CR-112145 5.2.4, Tables A-14, A-15)",
+        "model": {"mass": "lumped", "condense_massless": True},
+        "nodes": {"ids": ids, "xyz": _q(np.c_[X, Y, nodes["Z"]], "in")},
+        "beams": beams,
+        "strings": [{"#": f"4 strips at the spin tension {t:g} lb (held for all spin rates, line 4917), 3 beads each;"
+                          f" axial stiffness estimated {strip_ea:g} lb (E t w of the Phase I film, README)",
+                     "nodes": strings, "tension": f"{t:g} lb", "EA": f"{strip_ea:g} lb"},
+                    {"#": f"guy wires boom tip -> both inner-support extremities, {fac:g} x AE (as line 4768)",
+                     "nodes": [[21, 22], [21, 23]], "EA": f"{fac * _member(mem, 'guy wire', 'AE')[0]:g} lb"}],
+        "masses": [{"#": "Table A-14 masses (lb-s^2/in), translations",
+                    "nodes": ids, "mass": _q(nodes["mass"], "lb-s^2/in")}],
+        "boundary": {"fixed": [{"node": 26, "dofs": "all"}],
+                     "active": [{"nodes": v, "dofs": k} for k, v in act.items()]},
+        "spin": {"axis": [0.0, 0.0, 1.0], "point": _q([0.0, 0.0, 0.0], "in"), "prestress": False,
+                 "rotational_centrifugal": False},
+        "modes": {"n_modes": 50, "participation_point": _q([0.0, 0.0, 0.0], "in")},
+    }
+    return d
+
+
+BUILDERS = {
+    ("phase1-rollup", "out_of_plane_symmetric"): lambda: phase1_out_of_plane(True),
+    ("phase1-rollup", "out_of_plane_antisymmetric"): lambda: phase1_out_of_plane(False),
+    **{("lmsc-zero-g-array", c): (lambda c=c: lmsc_zero_g(c, boom_gj=BOOM_GJ)) for c in ARRAY_CASES},
+    ("artificial-g-array", "model"): artificial_g_array,
+}
+
+HEADER = """Generated by studies/build_structure_models.py from the CSVs of this folder (do not edit by hand).
+Sources, layout and every assumption: README.md of this folder, section "Model files". Units as in the report."""
+
+
+def main(only=None) -> list[Path]:
+    written = []
+    for (folder, case), build in BUILDERS.items():
+        if only and folder not in only:
+            continue
+        path = DATA / folder / f"{case}.toml"
+        path.write_text(to_toml(build(), HEADER))
+        written.append(path)
+    return written
+
+
+if __name__ == "__main__":
+    import sys
+
+    for p in main(sys.argv[1:] or None):
+        print(p)
