@@ -39,13 +39,18 @@ def _root_moment(name, sets, **cfg):
     return np.asarray(sol.ts), np.asarray(sol.channels["root_moment"])
 
 
+T_SETTLE = 2.0  # the synthetic modes start at zero, not at their quasi-static value: skip the start transient
+
+
 def test_synthetic_modes_tend_to_hybrid_coordinates():
     """The report's synthetic-mode completion (4.1.4.2) approaches the exact hybrid model as the synthetic
     frequencies grow: the root-moment difference falls roughly like 1 / sigma_s (the synthetic modes lag the
     base by ~2 zeta / sigma_s) down to the floor set by the velocity-product terms of the rigid mass that the
-    report's linear loads omit (O(Om^2), tiny here).
+    report's linear loads omit: the gyroscopic and centrifugal loads of the residual rigid mass, O(Om^2), tiny
+    for a controlled station (rates ~ orbital rate) but dominant for a free tumbling one, whose motion is entirely
+    gyroscopic (so this comparison is made on the controlled baseline, not on phase1-free-flexible).
 
-    Case: phase1-free-flexible (station moving, undamped arrays) with the drivers locked, continuous integration
+    Case: phase1-baseline (simplified CMG acquiring attitude, 12 damped modes per array) with the drivers locked, continuous integration
     of the synthetic modes at dt = 0.002 s (sigma_s dt <= 0.8, inside RK4's stability region at zeta = 0.8).
     With free drivers the synthetic formulation is stiff: a synthetic mode is a spring between the light driver
     and the heavy residual array inertia, so the coupled frequency is sigma_s sqrt(1 + I_res / I_driver) (~45
@@ -53,15 +58,18 @@ def test_synthetic_modes_tend_to_hybrid_coordinates():
     inertia in the driver (4.1.4.3, line 1537) and integrates the synthetic modes by difference equations.
     """
     common = dict(t_end=20.0, dt=0.002, save_every=50, locks=((True, True), (True, True)))
-    _, M_h = _root_moment("phase1-free-flexible", (), **common)
+    ts, M_h = _root_moment("phase1-baseline", (), **common)
+    late = ts >= T_SETTLE  # > 5 time constants 1 / (zeta_s sigma_s) of the slowest synthetic set (0.05 s)
+    M_h = M_h[late]
     scale = np.abs(M_h).max()
     errs = []
     for ws in (25.0, 50.0, 100.0, 200.0, 400.0):
         _, M_s = _root_moment(
-            "phase1-free-flexible", ("config.array_model=synthetic", f"arrays.synthetic_frequency={ws}"), **common
+            "phase1-baseline", ("config.array_model=synthetic", f"arrays.synthetic_frequency={ws}"), **common
         )
-        errs.append(np.abs(M_s - M_h).max() / scale)
+        errs.append(np.abs(M_s[late] - M_h).max() / scale)
     errs = np.array(errs)
+    print("synthetic vs hybrid, max root-moment difference / max root moment:", errs)
     assert np.all(np.diff(errs) < 0), errs  # monotone convergence
     assert errs[-1] < 0.2 * errs[0], errs
     assert errs[-1] < 0.05, errs
