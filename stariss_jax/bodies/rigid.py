@@ -12,8 +12,9 @@ uses the report's A1..A16 form, which makes the comparison a test):
   K_G = 6800) that the report's form carries.
 * Each body's CG velocity (station components) and angular velocity (own-frame components) are linear in
   ``nu``; Kane's equations give ``M(theta) nu' = Q_applied - Q_bias(theta, nu)`` with
-  ``M = sum m J_v^T J_v + J_w^T I J_w``. The velocity Jacobians come from ``jax.jacfwd`` and the
-  velocity-product terms from one ``jax.jvp`` along ``theta' (nu)``; no hand-derived coupling terms.
+  ``M = sum m J_v^T J_v + J_w^T I J_w``. The partial velocities and velocity-product terms are written out
+  (:func:`rigid_dynamics`); :func:`rigid_dynamics_autodiff` obtains them by ``jax.jacfwd`` / ``jax.jvp`` of the
+  body kinematics instead, and a test holds the two equal to round-off.
 * Driver frames (4.1.1.5): ``C_Js = D_J R3(psi_J) R1(phi_J)`` maps station to driver components, with
   ``D_1 = I`` and ``D_2 = diag(-1, 1, -1)`` (driver 2 mirrors driver 1). The roll-parallel axis is ``+X_s``
   for both drivers; the vane rotation is about ``D_J e_z`` in driver components, i.e. about ``+Z_A1`` for
@@ -191,7 +192,83 @@ class RigidDynamics(eqx.Module):
 
 
 def rigid_dynamics(station, drivers, arrays, theta, nu) -> RigidDynamics:
-    """Assemble Kane's equations of the rigid core (see module docstring)."""
+    """Assemble Kane's equations of the rigid core with hand-derived partial velocities (see module docstring).
+
+    Partial velocities (columns ``v``, ``w``, ``u_J0``, ``u_J1``) of a point at ``rho`` (driver frame) on driver
+    ``J``, ``p = h_J + C_sJ rho`` from the reference point: ``[E, -p~, C_sJ (a_0 x rho), C_sJ (a_1 x rho)]`` with
+    the roll-parallel axis ``a_0 = C_Js e_x`` and the vane axis ``a_1 = D_J e_z`` in driver components; partial
+    angular velocities of the driver ``[0, C_Js, a_0, a_1]``. Accelerations at zero ``nu'`` (station-frame
+    derivative plus transport ``w x V``): ``a0 = w x (C_sJ (w_r x rho)) + C_sJ (w_r x (w_r x rho) + w_r' x rho)
+    + w x V`` with ``w_r = u_J0 a_0 + u_J1 a_1`` and ``w_r' = -u_J0 u_J1 (a_1 x a_0)`` (``a_0`` turns with the
+    vane rotation); ``alpha0 = -w_r x (C_Js w) + w_r'``. :func:`rigid_dynamics_autodiff` derives the same terms
+    by ``jacfwd``/``jvp`` of :func:`body_kinematics` (tested equal to round-off).
+    """
+    bodies = body_set(station, drivers, arrays)
+    v, w, u = split_speeds(nu)
+    E = jnp.eye(3)
+    Z3 = jnp.zeros((3, 3))
+    z32 = jnp.zeros((3, 2))
+    p0 = station.cg
+    V0 = v + jnp.cross(w, p0)
+    p_l, V_l, Om_l, JV_l, JO_l, a_l, al_l = [p0], [V0], [w], [], [], [jnp.cross(w, V0)], [jnp.zeros(3)]
+    JV_l.append(jnp.concatenate([E, -skew(p0), z32, z32], axis=1))
+    JO_l.append(jnp.concatenate([Z3, E, z32, z32], axis=1))
+    pts, drv = [], []
+    for J in range(2):
+        C_Js = driver_dcm(theta[J], J)
+        C_sJ = C_Js.T
+        a0 = C_Js[:, 0]
+        a1 = jnp.asarray(MIRROR[J])[:, 2]
+        w_r = u[J, 0] * a0 + u[J, 1] * a1
+        w_r_dot = -u[J, 0] * u[J, 1] * jnp.cross(a1, a0)
+        Cw = C_Js @ w
+        Om = Cw + w_r
+        alpha0 = -jnp.cross(w_r, Cw) + w_r_dot
+        ax = jnp.stack([a0, a1], axis=1)  # (3, 2)
+        u_cols = [z32, z32]
+        u_cols[J] = ax
+        JO = jnp.concatenate([Z3, C_Js] + u_cols, axis=1)
+        drv.append((Om, JO, alpha0))
+        for rho in (drivers.cg[J], drivers.cg[J] + drivers.root[J] + arrays.cg[J]):
+            p = drivers.hinge[J] + C_sJ @ rho
+            rel = C_sJ @ jnp.cross(w_r, rho)
+            V = v + jnp.cross(w, p) + rel
+            acc = jnp.cross(w, rel) + C_sJ @ (jnp.cross(w_r, jnp.cross(w_r, rho)) + jnp.cross(w_r_dot, rho))
+            acc = acc + jnp.cross(w, V)
+            cols = [z32, z32]
+            cols[J] = C_sJ @ jnp.stack([jnp.cross(a0, rho), jnp.cross(a1, rho)], axis=1)
+            JV = jnp.concatenate([E, -skew(p)] + cols, axis=1)
+            pts.append((p, V, JV, acc))
+    order = [pts[0], pts[2], pts[1], pts[3]]  # driver 1, driver 2, array 1, array 2
+    for k, (p, V, JV, acc) in enumerate(order):
+        Om, JO, alpha0 = drv[k % 2]
+        p_l.append(p)
+        V_l.append(V)
+        Om_l.append(Om)
+        JV_l.append(JV)
+        JO_l.append(JO)
+        a_l.append(acc)
+        al_l.append(alpha0)
+    p_s, V_s, Om_b = jnp.stack(p_l), jnp.stack(V_l), jnp.stack(Om_l)
+    J_V, J_Om, a0_s, alpha0_b = jnp.stack(JV_l), jnp.stack(JO_l), jnp.stack(a_l), jnp.stack(al_l)
+    return _kane_sums(bodies, p_s, V_s, Om_b, J_V, J_Om, a0_s, alpha0_b)
+
+
+def _kane_sums(bodies, p_s, V_s, Om_b, J_V, J_Om, a0_s, alpha0_b) -> RigidDynamics:
+    """Mass matrix and velocity-product forces from the bodies' partial velocities and bias accelerations."""
+    m = bodies.mass
+    I = bodies.inertia
+    M = jnp.einsum("b,bin,bim->nm", m, J_V, J_V) + jnp.einsum("bin,bij,bjm->nm", J_Om, I, J_Om)
+    IOm = jnp.einsum("bij,bj->bi", I, Om_b)
+    q_bias = jnp.einsum("bin,b,bi->n", J_V, m, a0_s) + jnp.einsum(
+        "bin,bi->n", J_Om, jnp.einsum("bij,bj->bi", I, alpha0_b) + jnp.cross(Om_b, IOm)
+    )
+    return RigidDynamics(M=M, q_bias=q_bias, J_V=J_V, J_Om=J_Om, a0_s=a0_s, alpha0_b=alpha0_b, p_s=p_s, V_s=V_s, Om_b=Om_b)
+
+
+def rigid_dynamics_autodiff(station, drivers, arrays, theta, nu) -> RigidDynamics:
+    """The same assembly with the Jacobians by ``jax.jacfwd`` and the velocity-product terms by ``jax.jvp`` of
+    :func:`body_kinematics` (the issue-2 implementation; kept as an independent check of the hand derivation)."""
     bodies = body_set(station, drivers, arrays)
     _, w, u = split_speeds(nu)
 
@@ -203,15 +280,7 @@ def rigid_dynamics(station, drivers, arrays, theta, nu) -> RigidDynamics:
     th_dot = theta_rates(u)
     _, (_, dV, dOm) = jax.jvp(lambda th: kin(th, nu), (theta,), (th_dot,))
     a0_s = dV + jnp.cross(w, V_s)  # transport theorem: station-frame components of inertial acceleration
-    alpha0_b = dOm
-    m = bodies.mass
-    I = bodies.inertia
-    M = jnp.einsum("b,bin,bim->nm", m, J_V, J_V) + jnp.einsum("bin,bij,bjm->nm", J_Om, I, J_Om)
-    IOm = jnp.einsum("bij,bj->bi", I, Om_b)
-    q_bias = jnp.einsum("bin,b,bi->n", J_V, m, a0_s) + jnp.einsum(
-        "bin,bi->n", J_Om, jnp.einsum("bij,bj->bi", I, alpha0_b) + jnp.cross(Om_b, IOm)
-    )
-    return RigidDynamics(M=M, q_bias=q_bias, J_V=J_V, J_Om=J_Om, a0_s=a0_s, alpha0_b=alpha0_b, p_s=p_s, V_s=V_s, Om_b=Om_b)
+    return _kane_sums(bodies, p_s, V_s, Om_b, J_V, J_Om, a0_s, dOm)
 
 
 def kinetic_energy(dyn: RigidDynamics, nu):

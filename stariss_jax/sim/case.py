@@ -99,7 +99,7 @@ def schema_for(params: Params) -> dict:
     return dict(PARAM_SCHEMA)
 
 
-_CONFIG_TIME = {"dt", "t_end", "t_acquire"}
+_CONFIG_TIME = {"dt", "t_end", "t_acquire", "orbit_sample_dt"}
 _CONFIG_KEYS = {f.name for f in dataclasses.fields(Config)}
 _CONFIG_CHOICES = {
     "controller": ("simple_cmg", "rcs_proportional", "none"),

@@ -149,6 +149,9 @@ class Config:
         synthetic_integration: how the synthetic modes advance: ``"continuous"`` (with the rest of the state),
             ``"zoh"`` (the report's zero-order-hold difference equation once per step) or ``"steady_state"``
             (quasi-static, the report's steady-state option).
+        orbit_sample_dt: spacing [s] of the orbit-frame samples that the RK4 stages interpolate (cubic, error
+            < 1e-12 relative at 1 s in LEO, :mod:`stariss_jax.orbit.sampled`); 0 evaluates the orbit model at
+            every stage time.
     """
 
     controller: Controller = "simple_cmg"
@@ -167,6 +170,7 @@ class Config:
     t_acquire: float = 0.0
     array_model: Literal["rigid", "hybrid", "synthetic"] = "rigid"
     synthetic_integration: Literal["continuous", "zoh", "steady_state"] = "continuous"
+    orbit_sample_dt: float = 1.0
 
     @property
     def n_steps(self) -> int:

@@ -14,6 +14,7 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.integrate.rk4 import rk4_solve
+from stariss_jax.orbit.sampled import sampled_fn
 from stariss_jax.sim.dynamics import derivative, diagnostics, orbit_frame, prepare
 from stariss_jax.sim.initial import initial_state
 from stariss_jax.sim.model import Config, Params, State
@@ -45,9 +46,10 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
     if config.solver == "rk4":
         # the orbit frame depends on time only: evaluate it once, vectorised, on the RK4 stage grid
         f = lambda t, y, frame: derivative(t, y, params, config, frame, prep)  # noqa: E731
-        ts, ys = rk4_solve(
-            f, y0, config.dt, n_save, config.save_every, t0=t0, env_fn=lambda t: orbit_frame(t, params, config)
-        )
+        frame_fn = lambda t: orbit_frame(t, params, config)  # noqa: E731
+        if config.orbit_sample_dt > 0:
+            frame_fn = sampled_fn(frame_fn, t0, n_save * config.save_every * config.dt, config.orbit_sample_dt)
+        ts, ys = rk4_solve(f, y0, config.dt, n_save, config.save_every, t0=t0, env_fn=frame_fn)
         code = jnp.asarray(0)
         return ts, ys, code
     term = diffrax.ODETerm(lambda t, y, args: derivative(t, y, params, config, None, prep))
