@@ -312,11 +312,125 @@ def artificial_g_array(strip_ea: float = STRIP_EA) -> dict:
     return d
 
 
+# --------------------------------------------------------------------------------------------- NAR station
+#: calibrated bending rigidity of every module beam (core and the eight common modules) [lb-in^2]: NAR's
+#: Figure 5-48 is missing; fitted with NAR_GJ_CORE so that modes 8/9 (mean 2.27809 Hz) and 7 (1.557577 Hz,
+#: Table 5-15) are reproduced (README "Model files", calibration)
+NAR_EI_MODULE = 9.4964e11
+#: calibrated factor on the thin-shell torsional rigidity of the core-module beams (mode 7, ring torsion)
+NAR_GJ_CORE = 0.53920
+#: equivalent thin-walled cylinder of the modules: aluminium E, G [lb/in^2] and radius [in] (14 ft diameter,
+#: assumption); with EI = E pi r^3 t they give EA = 2 E pi r t, GJ = 2 G pi r^3 t, shear area GA = G pi r t
+SHELL_E, SHELL_G, SHELL_R = 1.0e7, 3.85e6, 84.0
+
+
+def _shell(ei: float, gj_factor: float = 1.0) -> dict:
+    t = ei / (SHELL_E * np.pi * SHELL_R**3)
+    ga = SHELL_G * np.pi * SHELL_R * t
+    return {"EA": f"{2 * SHELL_E * np.pi * SHELL_R * t:.6g} lb", "EIy": f"{ei:.6g} lb*in^2",
+            "EIz": f"{ei:.6g} lb*in^2", "GJ": f"{gj_factor * 2 * SHELL_G * np.pi * SHELL_R**3 * t:.6g} lb*in^2",
+            "GAy": f"{ga:.6g} lb", "GAz": f"{ga:.6g} lb"}
+
+
+def _power_boom(chain, what) -> dict:
+    pb = load_table("nar-zero-g-station/power_boom_rigidities").printed
+    return {"#": f"{what}: Figure 5-48 EI = {pb['EI'][0]:g} lb-in^2 (both planes), GJ = {pb['GJ'][0]:g} lb-in^2,"
+                 f" shear AG = {pb['AG'][0]:g} lb; EA not printed (1e12 lb, axially rigid: assumption)",
+            "nodes": [[a, b] for a, b in zip(chain[:-1], chain[1:])], "EA": "1e12 lb",
+            "EIy": f"{pb['EI'][0]:g} lb*in^2", "EIz": f"{pb['EI'][0]:g} lb*in^2", "GJ": f"{pb['GJ'][0]:g} lb*in^2",
+            "GAy": f"{pb['AG'][0]:g} lb", "GAz": f"{pb['AG'][0]:g} lb", "ref": [0, 0, 1]}
+
+
+def nar_zero_g_station(ei_module: float = NAR_EI_MODULE, gj_core: float = NAR_GJ_CORE) -> dict:
+    """Zero-G NAR modular station, free-free (section 5.2.1, Table 5-14, Figure 5-48; README "Model files").
+
+    Node ids are Table 5-14's. Core axis 24-22-21-23-27-31-35-39 (X = 0..480 in), power boom 39-43-47, eight
+    arms (one common module each) from the ring nodes 21 (X = 120) and 31 (X = 360) through the massless
+    docking-port nodes at 72 in to the module nodes at 132, 252, 372, 492 in.
+    """
+    n = load_table("nar-zero-g-station/table_5_14_nodes").printed
+    ids = [int(k) for k in n["node"]]
+    xyz = np.c_[n["X"], n["Y"], n["Z"]]
+    at = {tuple(p): i for i, p in zip(ids, xyz.tolist())}
+    core = [24, 22, 21, 23, 27, 31, 35, 39]
+    beams = [{"#": f"core module axis, thin-shell beam: EI {ei_module:.6g} lb-in^2 (calibrated), GJ x {gj_core:g}"
+                   " (calibrated), EA and GA from the same shell (README)",
+              "nodes": [[a, b] for a, b in zip(core[:-1], core[1:])], "ref": [0, 0, 1], **_shell(ei_module, gj_core)},
+             _power_boom([39, 43, 47], "power boom")]
+    arms = []
+    for x, ring in ((120.0, 21), (360.0, 31)):
+        for ax, name in ((1, "Y"), (2, "Z")):
+            for sg in (1.0, -1.0):
+                ch = [ring]
+                for r in (72.0, 132.0, 252.0, 372.0, 492.0):
+                    p = [x, 0.0, 0.0]
+                    p[ax] = sg * r
+                    ch.append(at[tuple(p)])
+                arms += [[a, b] for a, b in zip(ch[:-1], ch[1:])]
+    beams.append({"#": "eight arms (docking port + common module), the same thin-shell beam as the core (GJ x 1)",
+                  "nodes": arms, "ref": [1, 0, 0], **_shell(ei_module)})
+    return {
+        "title": "Zero-G NAR modular space station, free-free (NASA CR-112145 5.2.1, Table 5-14, Figure 5-48)",
+        "model": {"mass": "lumped", "condense_massless": True},
+        "nodes": {"ids": ids, "xyz": _q(xyz, "in")},
+        "beams": beams,
+        "masses": [{"#": "Table 5-14 masses (translations); module torsion inertias not printed: none",
+                    "nodes": ids, "mass": _q(n["mass"], "lb-s^2/in")}],
+        "modes": {"n_modes": 50, "participation_point": _q([0.0, 0.0, 0.0], "in")},
+    }
+
+
+# ------------------------------------------------------------------------------------ artificial-G station
+#: calibrated bending rigidity of the artificial-G power and extended booms [lb-in^2] (thin-shell ratios for
+#: EA, GJ, GA): the text says only that they differ from Figure 5-48 (line 4587); fitted to A-8 mode 7
+AG_EI_BOOM = 1.97459e11
+
+
+def artificial_g_station(ei_module: float = NAR_EI_MODULE, gj_core: float = NAR_GJ_CORE,
+                         ei_boom: float = AG_EI_BOOM) -> dict:
+    """Artificial-G station, free-free (section 5.2.2, Tables A-9, A-10; README "Model files").
+
+    Node ids are Table A-9's. Modules and core "similar to the zero-G modules" (line 4587): the NAR calibration
+    is reused unchanged. Power boom 14-15-16 and extended boom 16-17: "except for the power boom and extended
+    boom" (line 4587), so not Figure 5-48's; one thin-shell beam ``ei_boom`` calibrated on A-8 mode 7.
+    """
+    n = load_table("artificial-g-station/table_a_9_nodes").printed
+    a10 = load_table("artificial-g-station/table_a_10_model_data").printed
+    ids = [int(k) for k in n["node"]]
+    core = [11, 10, 9, 12, 13, 14]
+    arms = [[9, 7], [7, 5], [5, 3], [3, 1], [9, 8], [8, 6], [6, 4], [4, 2]]
+    inertia = np.nan_to_num(np.c_[a10["I_x"], a10["I_y"], a10["I_z"]])
+    massed = [i for i, m in zip(ids, n["mass"]) if m > 0]
+    keep = [k for k, m in enumerate(n["mass"]) if m > 0]
+    return {
+        "title": "Artificial-G space station, free-free (NASA CR-112145 5.2.2, Tables A-9, A-10)",
+        "model": {"mass": "lumped", "condense_massless": True},
+        "nodes": {"ids": ids, "xyz": _q(np.c_[n["X"], n["Y"], n["Z"]], "in")},
+        "beams": [{"#": "core axis X = 0..480 in, the NAR core beam (calibrated there, used unchanged)",
+                   "nodes": [[a, b] for a, b in zip(core[:-1], core[1:])], "ref": [0, 0, 1],
+                   **_shell(ei_module, gj_core)},
+                  {"#": "two common modules along +-Y from node 9 through the docking ports 7/8 (NAR arm beam)",
+                   "nodes": arms, "ref": [1, 0, 0], **_shell(ei_module)},
+                  {"#": f"power boom 14-15-16 and extended boom 16-17 (not Figure 5-48's, line 4587): thin-shell"
+                        f" beam EI {ei_boom:.6g} lb-in^2 calibrated on A-8 mode 7 (README)",
+                   "nodes": [[14, 15], [15, 16], [16, 17]], "ref": [0, 0, 1], **_shell(ei_boom)}],
+        "masses": [{"#": "Table A-9 masses and Table A-10 inertias (I_y of the modules about their axis Y,"
+                         " I_x of the core/boom nodes about X; '--' = 0)",
+                    "nodes": massed, "mass": _q(n["mass"][keep], "lb-s^2/in"),
+                    "inertia": _q(inertia[keep], "lb-s^2-in")}],
+        "spin": {"axis": [0.0, 0.0, 1.0], "point": _q([0.0, 0.0, 0.0], "in"), "prestress": False,
+                 "rotational_centrifugal": False},
+        "modes": {"n_modes": 50, "participation_point": _q([0.0, 0.0, 0.0], "in")},
+    }
+
+
 BUILDERS = {
     ("phase1-rollup", "out_of_plane_symmetric"): lambda: phase1_out_of_plane(True),
     ("phase1-rollup", "out_of_plane_antisymmetric"): lambda: phase1_out_of_plane(False),
     **{("lmsc-zero-g-array", c): (lambda c=c: lmsc_zero_g(c, boom_gj=BOOM_GJ)) for c in ARRAY_CASES},
     ("artificial-g-array", "model"): artificial_g_array,
+    ("nar-zero-g-station", "model"): nar_zero_g_station,
+    ("artificial-g-station", "model"): artificial_g_station,
 }
 
 HEADER = """Generated by studies/build_structure_models.py from the CSVs of this folder (do not edit by hand).
