@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import scipy.linalg
 
 from stariss_jax.data_tables import load_table
 from stariss_jax.structures import gyroscopic, io, modal
@@ -289,7 +290,7 @@ def rigid_generalized_masses(r) -> np.ndarray:
 
 def free_spin_frequencies(s, rpm, n_elastic, f_min=0.5):
     """Elastic frequencies [Hz] (len(rpm), n_elastic) of a free-free structure spinning about Z: the general
-    first-order eigenproblem (K - K_c is indefinite on the rigid-body modes, so the Hermitian form of
+    first-order eigenproblem (SciPy ``eigvals``) (K - K_c is indefinite on the rigid-body modes, so the Hermitian form of
     :func:`gyroscopic.gyroscopic_modes` does not apply); rigid-body roots (|w| < f_min Hz) dropped."""
     from stariss_jax.structures import assembly as asm
 
@@ -298,8 +299,11 @@ def free_spin_frequencies(s, rpm, n_elastic, f_min=0.5):
     out = []
     for o in gyroscopic.rpm_to_rad_s(np.asarray(rpm, float)):
         G, Kc = gyroscopic.structure_spin_matrices(s, o * np.array([0.0, 0.0, 1.0]), False)
-        lam, _ = gyroscopic.gyroscopic_modes_general(*(np.asarray(asm.reduce_matrix(red, A)) for A in (M, G, K + Kc)))
-        f = np.sort(np.imag(np.asarray(lam))[np.imag(np.asarray(lam)) > 0]) / (2 * np.pi)
+        Mr, Gr, Kr = (np.asarray(asm.reduce_matrix(red, A)) for A in (M, G, K + Kc))
+        n = len(Mr)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(Mr, Kr), -np.linalg.solve(Mr, Gr)]])
+        lam = scipy.linalg.eigvals(A)
+        f = np.sort(lam.imag[lam.imag > 0]) / (2 * np.pi)
         out.append(f[f > f_min][:n_elastic])
     return np.array(out)
 
@@ -357,14 +361,14 @@ def artificial_g_station() -> str:
     w = free_spin_frequencies(r["s"], rpm, 4)
     out += ["", "## Frequency against spin rate (Table 5-17)", "",
             "Ours: complex modes about Z (the centrifugal terms of A-12 are on X and Y), no spin pre-stress (line",
-            "4714), elastic mode k = our mode 6 + k at each spin rate (sorted). `plane` = dominant translation of",
+            "4714), general first-order eigenproblem (free-free), elastic mode k = our k-th root above 0.5 Hz (sorted). `plane` = dominant translation of",
             "our zero-spin mode.", "",
             "| elastic mode | NASTRAN 0 | Gupta 0 | 4 | 8 | 12 RPM | ours 0 | 4 | 8 | 12 RPM | plane (ours) |",
             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for i in range(4):
         g = [t517[c][i] for c in ("nastran_0rpm", "gupta_0rpm", "gupta_4rpm", "gupta_8rpm", "gupta_12rpm")]
         out.append(f"| {i + 1} | " + " | ".join(_fmt(v, 4) for v in g) + " | "
-                   + " | ".join(f"{v:.4f}" for v in w[:, 6 + i]) + f" | {'in (X-Y)' if r['plane'][6 + i] == 'in' else 'out (Z)'} |")
+                   + " | ".join(f"{v:.4f}" for v in w[:, i]) + f" | {'in (X-Y)' if r['plane'][6 + i] == 'in' else 'out (Z)'} |")
     return "\n".join(out) + "\n"
 
 

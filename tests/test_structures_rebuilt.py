@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "structures"
 
 
-@pytest.mark.parametrize("case", ["rebuild-phase1", "rebuild-lmsc-zero-g", "rebuild-artificial-g-array"])
+@pytest.mark.parametrize("case", ["rebuild-phase1", "rebuild-lmsc-zero-g", "rebuild-artificial-g-array",
+                                  "rebuild-nar-zero-g-station", "rebuild-artificial-g-station"])
 def test_rebuild_case_passes(case):
     rows = run_cases([case])
     bad = [(r.quantity, r.ours, r.reference, r.rel_err, r.tol) for r in rows if not r.passed]
@@ -58,3 +59,17 @@ def test_model_files_are_up_to_date():
 
     for (folder, case), build in b.BUILDERS.items():
         assert (DATA / folder / f"{case}.toml").read_text() == b.to_toml(build(), b.HEADER), (folder, case)
+
+
+def test_artificial_g_station_file_through_the_scipy_reference():
+    """The artificial-G station file (free-free, shear-flexible thin-shell beams, node rotary inertias on some
+    rotations, massless rotations condensed): JAX modes vs scipy.linalg.eigh of the reference assembly; the six
+    rigid-body roots are compared absolutely (1e-4 Hz), the elastic ones to 1e-8."""
+    spec = io.load_spec(DATA / "artificial-g-station" / "model.toml")
+    w_ref, _ = ref.modes_ref(spec)
+    f, _ = fe_frequencies("artificial-g-station", "model")
+    f_ref = w_ref / (2 * np.pi)
+    assert len(f) == len(f_ref)
+    np.testing.assert_allclose(f[:6], 0.0, atol=1e-4)
+    np.testing.assert_allclose(f_ref[:6], 0.0, atol=1e-4)
+    np.testing.assert_allclose(f[6:], f_ref[6:], rtol=1e-8)

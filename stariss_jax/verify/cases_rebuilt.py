@@ -139,3 +139,73 @@ def case_rebuild_artificial_g_array() -> list[Row]:
     rows.append(Row(cid, "in-plane mode 3 at 12 rpm vs sqrt(f0^2 - (12/60)^2) [Hz] (Table 5-22 law, 0.25 %)",
                     w[1, 2], np.sqrt(f3**2 - 0.2**2), 1e-2))
     return rows
+
+
+def _free_spin_elastic(folder: str, rpm, n: int, f_min: float = 0.5) -> np.ndarray:
+    """Elastic frequencies [Hz] (len(rpm), n) of a free-free file spinning about Z, no pre-stress, through the
+    general first-order eigenproblem (``K - K_c`` is indefinite on the rigid-body modes)."""
+    from stariss_jax.structures import assembly as asm
+    from stariss_jax.structures import gyroscopic, io
+
+    s, _ = io.load_structure(_data() / folder / "model.toml")
+    K, M = asm.assemble(s)
+    red = asm.reduction(s, K)
+    out = []
+    for o in gyroscopic.rpm_to_rad_s(np.asarray(rpm, float)):
+        G, Kc = gyroscopic.structure_spin_matrices(s, o * np.array([0.0, 0.0, 1.0]), False)
+        Mr, Gr, Kr = (np.asarray(asm.reduce_matrix(red, A)) for A in (M, G, K + Kc))
+        m = len(Mr)
+        A = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(Mr, Kr), -np.linalg.solve(Mr, Gr)]])
+        lam = np.linalg.eigvals(A)
+        f = np.sort(lam.imag[lam.imag > 0]) / (2 * np.pi)
+        out.append(f[f > f_min][:n])
+    return np.array(out)
+
+
+@register("rebuild-nar-zero-g-station", "zero-G NAR station structure file vs Tables 5-15/A-1 (free-free)")
+def case_rebuild_nar_station() -> list[Row]:
+    from stariss_jax.data_tables import load_table
+
+    cid = "rebuild-nar-zero-g-station"
+    t = load_table("nar-zero-g-station/table_5_15_a_1_modes").printed
+    fr, gr = t["frequency"], t["generalized_mass"]
+    f, _ = fe_frequencies("nar-zero-g-station", "model")
+    m = load_table("nar-zero-g-station/table_5_14_nodes").printed["mass"]
+    rows = [Row(cid, "rigid-body gen. mass (translation) = Table 5-14 total vs Table A-1 modes 1-3 [lb-s^2/in]",
+                float(np.sum(m)), gr[0], 1e-5),
+            Row(cid, "number of rigid-body modes (< 1e-3 Hz)", int(np.sum(f < 1e-3)), 6, 0.0),
+            # Table 5-15 (1.557577, Figure A-2 label 1.57 Hz) trusted over A-1 (1.957377): README
+            Row(cid, "mode 7 vs Table 5-15 (CALIBRATED: core torsion factor) [Hz]", f[6], fr[6], 1e-4)]
+    for k in (8, 9):
+        # CALIBRATED on the mean of the pair; each member within the pair's own 0.06 % split
+        rows.append(Row(cid, f"mode {k} vs Table A-1 (CALIBRATED: module EI, pair mean) [Hz]", f[k - 1], fr[k - 1],
+                        1e-3))
+    for k in (10, 11, 12, 13):
+        # predictions of the thin-shell model, 5-14 % low (comparison.md): 16 %
+        rows.append(Row(cid, f"mode {k} vs Table A-1 (prediction, 5-14 % low) [Hz]", f[k - 1], fr[k - 1], 0.16))
+    return rows
+
+
+@register("rebuild-artificial-g-station", "artificial-G station structure file vs Table A-8, Table 5-17 spin trend")
+def case_rebuild_artificial_g_station() -> list[Row]:
+    from stariss_jax.data_tables import load_table
+
+    cid = "rebuild-artificial-g-station"
+    fr = load_table("artificial-g-station/table_a_8_modes").printed["frequency"]
+    f, _ = fe_frequencies("artificial-g-station", "model")
+    rows = [Row(cid, "A-8 mode 7 (CALIBRATED: boom EI) [Hz]", f[6], fr[6], 1e-4),
+            # NAR module/core beams reused unchanged: the out-of-plane elastic mode 2 is a prediction (0.4 % low)
+            Row(cid, "A-8 mode 8 (prediction, NAR calibration transferred) [Hz]", f[7], fr[7], 1e-2)]
+    for k in (12, 13):
+        rows.append(Row(cid, f"A-8 mode {k} (prediction, 7-9 % low) [Hz]", f[k - 1], fr[k - 1], 0.1))
+    w = _free_spin_elastic("artificial-g-station", [0.0, 4.0, 12.0], 2)
+    # Table 5-17: elastic mode 2 (out of the spin plane) constant to 1e-4 Hz
+    rows.append(Row(cid, "elastic mode 2: rel change 0 -> 12 rpm (Table 5-17: < 1e-4)",
+                    float(abs(w[2, 1] / w[0, 1] - 1)), 0.0, 1e-4, scale=1.0))
+    # elastic mode 1 (in the spin plane) falls: 12/0 rpm ratio vs Gupta 2.2851 (12 rpm listing header, line 6769)
+    # / 2.2948 (0 rpm, Table 5-17); ours -0.44 % vs -0.42 %: 1e-3
+    rows.append(Row(cid, "elastic mode 1: 12/0 rpm frequency ratio vs Gupta 2.2851/2.2948", w[2, 0] / w[0, 0],
+                    2.2851 / 2.2948, 1e-3))
+    rows.append(Row(cid, "elastic mode 1: 4/0 rpm frequency ratio vs Table 5-17 2.2929/2.2948", w[1, 0] / w[0, 0],
+                    2.2929 / 2.2948, 1e-3))
+    return rows
