@@ -13,7 +13,7 @@ SMOOTH = ("config.limiter_sharpness=4.0",)  # gradients through the smooth torqu
 
 
 def test_sweep_equals_separate_runs():
-    p, config = case("phase1-baseline", **SHORT)
+    p, config = case("phase1-rigid", **SHORT)
     values = np.array([1.0, 2.0, 4.0])
     res = sweep(p, config, "acs.k_rate", values)
     for i, v in enumerate(values):
@@ -34,7 +34,7 @@ def test_sensitivity_matches_central_differences(objective, path, h):
     # < 1e-7 relative here, so 1e-5 relative (the bound) tests the AD gradient itself. The objective carries
     # ~1e-13 absolute round-off after 2000 RK4 steps; for tau_error (a small gradient) the FD value is stable to
     # 3e-8 between h = 1e-2 and 1e-3 but degrades at 1e-5, hence its larger step.
-    p, config = case("phase1-baseline", SMOOTH, **SHORT)
+    p, config = case("phase1-rigid", SMOOTH, **SHORT)
     val, grads = sensitivity(p, config, objective, [path])
     from stariss_jax.sim.model import get_path
 

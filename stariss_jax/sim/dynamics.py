@@ -200,6 +200,7 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: 
     }
     if config.array_model != "rigid":
         channels["modal_coordinate"] = state.eta
+        channels["base_acceleration"] = mech["base_acceleration"]
     return state_dot, channels
 
 
@@ -272,7 +273,9 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
         dict with ``nu_dot`` (10,), ``eta_ddot`` (2, N), ``syn_rate``/``syn_ddot`` (2, 6 or 0), ``root_force`` and
         ``root_moment`` (2, 3) (exerted by the driver on the array at its root, driver axes, moment about the
         root) [N, N m], ``constraint_torque`` (2, 2) [N m], ``momentum_s`` (3,) (about the system mass centre,
-        station axes) [N m s] and ``energy`` (kinetic + strain) [J].
+        station axes) [N m s] and ``energy`` (kinetic + strain) [J]; flexible arrays add ``base_acceleration``
+        (2, 6): inertial acceleration of each root and angular acceleration of its driver, driver axes
+        [m/s^2, rad/s^2].
     """
     theta = state.theta
     if config.array_model == "rigid":
@@ -323,11 +326,12 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
             rhs_e.append(-(tm.coupling.T @ a_b0 + tm.bias_modal + tm.elastic))
         Mre = jnp.stack(blocks_re)  # (2, 10, N)
         nu_dot, eta_ddot, lam = _solve_hybrid(M, Mre, integ.modal_mass_inv, rhs_r, jnp.stack(rhs_e), config)
-        loads = []
+        loads, base = [], []
         for J in range(2):
             T, a_b0, _ = maps[J]
             tm = terms[J]
             a_b = T @ nu_dot + a_b0
+            base.append(a_b)
             loads.append(tm.inertia6 @ a_b + tm.coupling @ eta_ddot[J] + tm.bias6)
         loads = jnp.stack(loads)
         syn_rate = syn_ddot = jnp.zeros((2, 0))
@@ -348,11 +352,12 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
             loads.append(-on_driver)
         loads = jnp.stack(loads)
         nu_dot, lam = _solve_locked(dyn.M, rhs_r, config)
-        eta_dd, syn_dd = [], []
+        eta_dd, syn_dd, base = [], [], []
         for J in range(2):
             T, a_b0, _ = maps[J]
             tm = terms[J]
             a_b = T @ nu_dot + a_b0
+            base.append(a_b)
             eta_dd.append(integ.modal_mass_inv[J] @ -(tm.coupling.T @ a_b + tm.bias_modal + tm.elastic))
             syn_dd.append(-(integ.synthetic[J] @ a_b) - syn_elastic[J])
         eta_ddot = jnp.stack(eta_dd)
@@ -394,6 +399,7 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
     return dict(
         nu_dot=nu_dot, eta_ddot=eta_ddot, syn_rate=syn_rate, syn_ddot=syn_ddot, root_force=loads[:, :3],
         root_moment=loads[:, 3:], constraint_torque=lam, momentum_s=H_s, energy=energy,
+        base_acceleration=jnp.stack(base),
     )
 
 
