@@ -53,6 +53,25 @@ _RIGID_FIELDS = (("R0", 3), ("R0d", 3), ("C0", 9), ("w0", 3), ("theta", 4), ("wh
 N_RIGID_STATE = sum(n for _, n in _RIGID_FIELDS)
 
 
+def _cross(a, b):
+    """Cross product along the last axis (broadcasting), without numpy.cross's overhead."""
+    a, b = np.asarray(a), np.asarray(b)
+    return np.stack(
+        [a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+         a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]],
+        axis=-1,
+    )
+
+
+def _tilde_n(a):
+    """Cross-product matrices of a stack of vectors (n, 3) -> (n, 3, 3)."""
+    z = np.zeros(a.shape[0])
+    return np.stack(
+        [np.stack([z, -a[:, 2], a[:, 1]], -1), np.stack([a[:, 2], z, -a[:, 0]], -1), np.stack([-a[:, 1], a[:, 0], z], -1)],
+        axis=1,
+    )
+
+
 @dataclasses.dataclass
 class FlexPoints:
     """Mass-point arrays (SI, driver axes): positions from the root (2, n, 3), masses (2, n), shapes (2, n, 3, N),
@@ -85,6 +104,8 @@ class FlexPointsReference(Phase1Reference):
         super().__init__(data)
         self.pts = points
         self.N = points.shapes.shape[-1]
+        # generalised masses mu_i = sum_k m_k |Phi_k,i|^2: they define the modal stiffness and damping laws
+        self.mu = np.einsum("jk,jkai,jkai->ji", points.mass, points.shapes, points.shapes)
 
     # ------------------------------------------------------------------ state layout
     def unpack(self, y):
@@ -136,7 +157,7 @@ class FlexPointsReference(Phase1Reference):
             w_rel = P @ wh
             Om = w0 + w_rel
             vane = C @ row2
-            al_rest = (wh[0] / KG) * wh[1] * np.cross(np.array([1.0, 0.0, 0.0]), vane) + np.cross(w0, w_rel)
+            al_rest = (wh[0] / KG) * wh[1] * _cross(np.array([1.0, 0.0, 0.0]), vane) + _cross(w0, w_rel)
             h = d.h[J]
             ah_rest = aO_rest + W0 @ W0 @ h
             cols = slice(6 + 2 * J, 8 + 2 * J)
@@ -149,27 +170,23 @@ class FlexPointsReference(Phase1Reference):
             Wm = np.zeros((3, nz))
             Wm[:, 3:6] = np.eye(3)
             Wm[:, cols] = P
-            a = ah_rest + np.cross(al_rest, e) + np.cross(Om, np.cross(Om, e))
+            a = ah_rest + _cross(al_rest, e) + _cross(Om, _cross(Om, e))
             out.append(dict(kind="rigid", m=d.m_d[J], p=h + e, V=V, a=a, I=C @ d.I_d[J] @ C.T, W=Wm, al=al_rest, Om=Om))
-            # mass points of array J, one by one
+            # mass points of array J (every point's own kinematics; the loops over points are array axes)
             m = pts.mass[J]
             n = m.size
             b = d.r_d[J] + d.l[J]
-            Vp = np.zeros((n, 3, nz))
-            ap = np.zeros((n, 3))
-            pp = np.zeros((n, 3))
             ecols = slice(10 + J * N, 10 + (J + 1) * N)
-            eta, etad = s["eta"][J], s["etad"][J]
-            for k in range(n):
-                Phi = pts.shapes[J, k]  # (3, N)
-                ek = C @ (b + pts.position[J, k] + Phi @ eta)
-                vrel = C @ (Phi @ etad)  # deformation velocity relative to the driver frame
-                Vp[k, :, 0:3] = np.eye(3)
-                Vp[k, :, 3:6] = -tilde(R0 + h + ek)
-                Vp[k, :, cols] = -tilde(ek) @ P
-                Vp[k, :, ecols] = C @ Phi
-                ap[k] = ah_rest + np.cross(al_rest, ek) + np.cross(Om, np.cross(Om, ek)) + 2.0 * np.cross(Om, vrel)
-                pp[k] = h + ek
+            Phi = pts.shapes[J]  # (n, 3, N)
+            ek = (b + pts.position[J] + Phi @ s["eta"][J]) @ C.T  # (n, 3) from the hinge
+            vrel = (Phi @ s["etad"][J]) @ C.T  # deformation velocity relative to the driver frame
+            Vp = np.zeros((n, 3, nz))
+            Vp[:, :, 0:3] = np.eye(3)
+            Vp[:, :, 3:6] = -_tilde_n(R0 + h + ek)
+            Vp[:, :, cols] = -_tilde_n(ek) @ P
+            Vp[:, :, ecols] = np.einsum("ab,kbi->kai", C, Phi)
+            ap = ah_rest + _cross(al_rest, ek) + _cross(Om, _cross(Om, ek)) + 2.0 * _cross(Om, vrel)
+            pp = h + ek
             out.append(dict(kind="points", J=J, m=m, p=pp, V=Vp, a=ap, C=C))
         return out
 
@@ -179,7 +196,7 @@ class FlexPointsReference(Phase1Reference):
         sc = pts.stiffness_scale
         Q = np.zeros((2, self.N))
         for J in range(2):
-            mu = np.einsum("k,kai,kai->i", pts.mass[J], pts.shapes[J], pts.shapes[J])
+            mu = self.mu[J]
             sig, zeta = pts.frequency[J], pts.damping[J]
             Q[J] = -(sc * mu * sig**2 * s["eta"][J] + np.sqrt(sc) * 2.0 * zeta * sig * mu * s["etad"][J])
         return Q
@@ -194,12 +211,12 @@ class FlexPointsReference(Phase1Reference):
         for bd in bodies:
             if bd["kind"] == "rigid":
                 M += bd["m"] * bd["V"].T @ bd["V"] + bd["W"].T @ bd["I"] @ bd["W"]
-                f += bd["m"] * bd["V"].T @ bd["a"] + bd["W"].T @ (bd["I"] @ bd["al"] + np.cross(bd["Om"], bd["I"] @ bd["Om"]))
-            else:
-                for k in range(bd["m"].size):  # sum the particle inertia forces
-                    Vk = bd["V"][k]
-                    M += bd["m"][k] * Vk.T @ Vk
-                    f += bd["m"][k] * Vk.T @ bd["a"][k]
+                f += bd["m"] * bd["V"].T @ bd["a"] + bd["W"].T @ (bd["I"] @ bd["al"] + _cross(bd["Om"], bd["I"] @ bd["Om"]))
+            else:  # sum of the particle inertia forces
+                Vm = (bd["V"] * bd["m"][:, None, None]).reshape(-1, nz)  # rows: m_k times each point's V_k
+                Vk = bd["V"].reshape(-1, nz)
+                M += Vm.T @ Vk
+                f += Vm.T @ bd["a"].reshape(-1)
         Q = np.zeros(nz)
         Q[3:6] = T_cmg
         for J in range(2):
@@ -254,16 +271,14 @@ class FlexPointsReference(Phase1Reference):
                 E += 0.5 * bd["m"] * v @ v + 0.5 * Om @ bd["I"] @ Om
             else:
                 J, C = bd["J"], bd["C"]
-                F, Mo = np.zeros(3), np.zeros(3)
-                for k in range(bd["m"].size):
-                    mk = bd["m"][k]
-                    a_k = C.T @ (bd["V"][k] @ z + bd["a"][k])  # inertial acceleration, driver axes
-                    rho = pts.position[J, k] + pts.shapes[J, k] @ s["eta"][J]
-                    F += mk * a_k
-                    Mo += mk * np.cross(rho, a_k)
-                    v = bd["V"][k] @ u
-                    rows.append((mk, bd["p"][k], v))
-                    E += 0.5 * mk * v @ v
+                m = bd["m"]
+                a_k = (np.einsum("kai,i->ka", bd["V"], z) + bd["a"]) @ C  # inertial accelerations, driver axes
+                rho = pts.position[J] + pts.shapes[J] @ s["eta"][J]
+                F = m @ a_k
+                Mo = m @ _cross(rho, a_k)
+                v = np.einsum("kai,i->ka", bd["V"], u)
+                rows.extend(zip(m, bd["p"], v))
+                E += 0.5 * np.sum(m * np.sum(v * v, axis=1))
                 root_F[J], root_M[J] = F, Mo
         for m, p, v in rows:
             mt += m
@@ -272,10 +287,10 @@ class FlexPointsReference(Phase1Reference):
         pc, vc = mp / mt, mv / mt
         H = spin.copy()
         for m, p, v in rows:
-            H += m * np.cross(p - pc, v - vc)
+            H += m * _cross(p - pc, v - vc)
         sc = pts.stiffness_scale
         for J in range(2):
-            mu = np.einsum("k,kai,kai->i", pts.mass[J], pts.shapes[J], pts.shapes[J])
+            mu = self.mu[J]
             E += 0.5 * sc * np.sum(mu * pts.frequency[J] ** 2 * s["eta"][J] ** 2)
         return dict(
             root_force=root_F, root_moment=root_M, constraint_torque=lam, energy=E, angular_momentum=s["C0"] @ H,
