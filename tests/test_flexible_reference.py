@@ -15,9 +15,9 @@ import pytest
 from phase1_helpers import case
 from stariss_jax.frames.rotations import dcm_from_quat
 from stariss_jax.reference.flex_points import FlexPointsReference, _cross, flex_data_from_params
-from stariss_jax.sim.dynamics import evaluate
+from stariss_jax.sim.dynamics import evaluate, prepare
 from stariss_jax.sim.initial import initial_state
-from stariss_jax.sim.simulate import simulate
+from stariss_jax.sim.simulate import _solve_states
 
 LOCKS = [
     ((False, False), (False, False)),
@@ -207,6 +207,7 @@ def test_reference_free_flexible_conserves_momentum_and_energy():
     assert np.abs(E - E[0]).max() < 1e-9 * E[0]
 
 
+@pytest.mark.slow
 def test_trajectory_baseline_200s():
     # phase1-baseline (simplified CMG with its exact limiter, continuous OCS sun tracking, flexible arrays with
     # 12 damped modes each), circular orbit, 200 s, the same fixed-step RK4 on both sides. dt = 0.025 s: the
@@ -214,25 +215,31 @@ def test_trajectory_baseline_200s():
     # different variables for attitude (quaternion vs direction cosines) and translation (r_i vs R0), whose RK4
     # truncation errors differ by O((w dt)^5) with w ~ 1e-3 rad/s, i.e. nothing; everything else is the same
     # discrete map up to round-off, so 1e-8 relative is the issue's bound with a wide margin.
-    p, config = case("phase1-baseline", dt=0.025, t_end=200.0, save_every=200)
-    sol = simulate(p, config)
-    assert bool(sol.ok)
+    p, config = case("phase1-baseline", dt=0.025, t_end=200.0, save_every=2000)
+    # the simulate code path's RK4 states (stariss_jax.sim.simulate._solve_states: orbit frame on the stage grid,
+    # prepared modal integrals) without the output channels, which are evaluated below at the 5 saved points only
+    # (compiling them along with the run doubles the compile time)
+    ts_j, ys_j, _ = jax.jit(lambda: _solve_states(p, config, None, 0.0, prepare(p, config)))()
+    assert all(bool(jnp.all(jnp.isfinite(x))) for x in jax.tree_util.tree_leaves(ys_j))
     ref = _reference(p, config)
     ini = p.initial
     y0 = ref.initial(np.asarray(ini.attitude), np.asarray(ini.rate_offset), np.asarray(ini.driver_angles),
                      np.asarray(ini.driver_rates), config.drivers_start_on_sun)
     ts, ys = ref.rk4(y0, config.dt, config.n_steps, config.save_every)
-    np.testing.assert_allclose(np.asarray(sol.ts), ts, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(np.asarray(ts_j), ts, rtol=0, atol=1e-9)
     st = [ref.unpack(y) for y in ys]
     KG = np.asarray(p.drivers.gear_ratio)
-    jx = sol.states
-    _close(jx.w_s, np.stack([s["w0"] for s in st]), 1e-8, "w_s")
-    _close(jx.theta, np.stack([s["theta"] for s in st]), 1e-8, "theta")
-    _close(jx.u, np.stack([np.stack([s["what"][:, 0] / KG, s["what"][:, 1]], 1) for s in st]), 1e-8, "u")
-    _close(jx.eta, np.stack([s["eta"] for s in st]), 1e-8, "eta")
-    _close(jx.eta_dot, np.stack([s["etad"] for s in st]), 1e-8, "eta'")
-    C = np.asarray(jax.vmap(dcm_from_quat)(jx.q_is))
-    _close(C, np.stack([s["C0"] for s in st]), 1e-8, "C_is")
+    errs = {}
+    errs["w_s"] = _close(ys_j.w_s, np.stack([s["w0"] for s in st]), 1e-8, "w_s")
+    errs["theta"] = _close(ys_j.theta, np.stack([s["theta"] for s in st]), 1e-8, "theta")
+    u_ref = np.stack([np.stack([s["what"][:, 0] / KG, s["what"][:, 1]], 1) for s in st])
+    errs["u"] = _close(ys_j.u, u_ref, 1e-8, "u")
+    errs["eta"] = _close(ys_j.eta, np.stack([s["eta"] for s in st]), 1e-8, "eta")
+    errs["eta_dot"] = _close(ys_j.eta_dot, np.stack([s["etad"] for s in st]), 1e-8, "eta'")
+    C = np.asarray(jax.vmap(dcm_from_quat)(ys_j.q_is))
+    errs["C_is"] = _close(C, np.stack([s["C0"] for s in st]), 1e-8, "C_is")
+    ch = [evaluate(float(ts_j[k]), jax.tree_util.tree_map(lambda a: a[k], ys_j), p, config)[1] for k in range(len(ts))]
     outs = [ref.outputs(t, y) for t, y in zip(ts, ys)]
     for key in ("root_force", "root_moment", "control_torque", "drive_torque"):
-        _close(sol.channels[key], np.stack([o[key] for o in outs]), 1e-8, key)
+        errs[key] = _close(np.stack([c[key] for c in ch]), np.stack([o[key] for o in outs]), 1e-8, key)
+    print("relative errors after 200 s:", {k: f"{v:.1e}" for k, v in errs.items()})

@@ -298,22 +298,86 @@ class FlexPointsReference(Phase1Reference):
         )
 
     # ------------------------------------------------------------------ integration
-    def rk4(self, y0, dt, n_steps, save_every, t0=0.0):
+    def rk4(self, y0, dt, n_steps, save_every, t0=0.0, attitude="dcm"):
         """Classical fixed-step RK4 (the integrator of the JAX ``solver = "rk4"``). Returns ``(ts, ys)`` saved
-        every ``save_every`` steps, including the start."""
+        every ``save_every`` steps, including the start.
+
+        ``attitude = "dcm"`` advances the nine direction cosines with the rest of the state; ``"quaternion"``
+        advances a scalar-first quaternion ``q' = q (0, w0) / 2`` instead (the direction cosines of each stage
+        are those of the stage quaternion, normalised), which is the discrete map of an integrator that carries
+        the attitude as a quaternion. The two maps agree to the integrator's truncation error only.
+        """
         y, t = np.array(y0, dtype=float), float(t0)
         ts, ys = [t], [y.copy()]
+        cs = slice(6, 15)  # C0 in the state layout
+        if attitude == "dcm":
+            f = self.rhs
+        elif attitude == "quaternion":
+            def f(t_, y_):
+                yd = self.rhs(t_, y_)
+                yd[cs] = 0.0
+                return yd
+
+            q = quat_from_dcm(y[cs].reshape(3, 3))
+        else:
+            raise ValueError(f"attitude: {attitude!r}")
         for i in range(n_steps):
-            k1 = self.rhs(t, y)
-            k2 = self.rhs(t + 0.5 * dt, y + 0.5 * dt * k1)
-            k3 = self.rhs(t + 0.5 * dt, y + 0.5 * dt * k2)
-            k4 = self.rhs(t + dt, y + dt * k3)
-            y = y + dt * (k1 / 6.0 + k2 / 3.0 + k3 / 3.0 + k4 / 6.0)
+            if attitude == "quaternion":
+                y[cs] = dcm_from_quat(q).reshape(-1)
+                ks, qs, yi, qi = [], [], y, q
+                for c in (0.0, 0.5, 0.5, 1.0):
+                    if ks:
+                        yi = y + c * dt * ks[-1]
+                        qi = q + c * dt * qs[-1]
+                        yi[cs] = dcm_from_quat(qi).reshape(-1)
+                    k = f(t + c * dt, yi)
+                    ks.append(k)
+                    qs.append(quat_rate(qi, self.unpack(yi)["w0"]))
+                q = q + dt * (qs[0] / 6.0 + qs[1] / 3.0 + qs[2] / 3.0 + qs[3] / 6.0)
+            else:
+                ks = [f(t, y)]
+                ks.append(f(t + 0.5 * dt, y + 0.5 * dt * ks[0]))
+                ks.append(f(t + 0.5 * dt, y + 0.5 * dt * ks[1]))
+                ks.append(f(t + dt, y + dt * ks[2]))
+            y = y + dt * (ks[0] / 6.0 + ks[1] / 3.0 + ks[2] / 3.0 + ks[3] / 6.0)
             t = t0 + (i + 1) * dt
+            if attitude == "quaternion":
+                y[cs] = dcm_from_quat(q).reshape(-1)
             if (i + 1) % save_every == 0:
                 ts.append(t)
                 ys.append(y.copy())
         return np.array(ts), np.array(ys)
+
+
+def quat_rate(q, w):
+    """``q' = q (0, w) / 2`` for a scalar-first quaternion (body -> reference) and body rate ``w``."""
+    q0, v = q[0], q[1:]
+    return 0.5 * np.concatenate([[-v @ w], q0 * w + np.cross(v, w)])
+
+
+def dcm_from_quat(q):
+    """Body -> reference direction cosines of the normalised scalar-first quaternion ``q``."""
+    q = q / np.linalg.norm(q)
+    q0, v = q[0], q[1:]
+    return (q0 * q0 - v @ v) * np.eye(3) + 2.0 * np.outer(v, v) + 2.0 * q0 * tilde(v)
+
+
+def quat_from_dcm(C):
+    """Scalar-first quaternion of body -> reference direction cosines ``C`` (largest-component branch)."""
+    tr = np.trace(C)
+    k = int(np.argmax([tr, C[0, 0], C[1, 1], C[2, 2]]))
+    if k == 0:
+        q0 = 0.5 * np.sqrt(1.0 + tr)
+        q = np.array([q0, (C[2, 1] - C[1, 2]) / (4 * q0), (C[0, 2] - C[2, 0]) / (4 * q0), (C[1, 0] - C[0, 1]) / (4 * q0)])
+    else:
+        i, j, l = (k - 1, k % 3, (k + 1) % 3)
+        qi = 0.5 * np.sqrt(1.0 + 2.0 * C[i, i] - tr)
+        q = np.zeros(4)
+        q[1 + i] = qi
+        q[0] = (C[l, j] - C[j, l]) / (4 * qi)
+        q[1 + j] = (C[j, i] + C[i, j]) / (4 * qi)
+        q[1 + l] = (C[l, i] + C[i, l]) / (4 * qi)
+    return q
 
 
 def flex_data_from_params(params, config):
