@@ -211,21 +211,20 @@ def test_reference_free_flexible_conserves_momentum_and_energy():
 def test_trajectory_baseline_200s():
     # phase1-baseline (simplified CMG with its exact limiter, continuous OCS sun tracking, flexible arrays with
     # 12 damped modes each), circular orbit, 200 s, the same fixed-step RK4 on both sides. dt = 0.025 s: the
-    # 0.01 s CMG lag and motor lag need dt < 0.028 s for RK4 stability (dt = 0.05 s diverges). The two integrate
-    # different variables for attitude (quaternion vs direction cosines) and translation (r_i vs R0), whose RK4
-    # truncation errors differ by O((w dt)^5) with w ~ 1e-3 rad/s, i.e. nothing; everything else is the same
-    # discrete map up to round-off, so 1e-8 relative is the issue's bound with a wide margin.
-    p, config = case("phase1-baseline", dt=0.025, t_end=200.0, save_every=2000)
-    # the simulate code path's RK4 states (stariss_jax.sim.simulate._solve_states: orbit frame on the stage grid,
-    # prepared modal integrals) without the output channels, which are evaluated below at the 5 saved points only
-    # (compiling them along with the run doubles the compile time)
+    # 0.01 s CMG lag and motor lag need dt < 0.028 s for RK4 stability (dt = 0.05 s diverges). The reference
+    # carries its attitude as a quaternion in this run (FlexPointsReference.rk4(attitude="quaternion")), so both
+    # apply the same discrete map and differ by round-off only (observed <= ~1e-11 relative). With its own nine
+    # direction cosines the RK4 truncation errors of the two attitude variables differ, and the CMG's lead
+    # (gain I k_rate / tau_lag ~ 8e8 N m/rad) amplifies that to ~1e-7 relative in the acquisition transient at
+    # dt = 0.025 s; halving dt divides it by ~70 (~dt^6): a discretisation difference, not a model one.
+    p, config = case("phase1-baseline", dt=0.025, t_end=200.0, save_every=200)
     ts_j, ys_j, _ = jax.jit(lambda: _solve_states(p, config, None, 0.0, prepare(p, config)))()
     assert all(bool(jnp.all(jnp.isfinite(x))) for x in jax.tree_util.tree_leaves(ys_j))
     ref = _reference(p, config)
     ini = p.initial
     y0 = ref.initial(np.asarray(ini.attitude), np.asarray(ini.rate_offset), np.asarray(ini.driver_angles),
                      np.asarray(ini.driver_rates), config.drivers_start_on_sun)
-    ts, ys = ref.rk4(y0, config.dt, config.n_steps, config.save_every)
+    ts, ys = ref.rk4(y0, config.dt, config.n_steps, config.save_every, attitude="quaternion")
     np.testing.assert_allclose(np.asarray(ts_j), ts, rtol=0, atol=1e-9)
     st = [ref.unpack(y) for y in ys]
     KG = np.asarray(p.drivers.gear_ratio)
@@ -238,8 +237,9 @@ def test_trajectory_baseline_200s():
     errs["eta_dot"] = _close(ys_j.eta_dot, np.stack([s["etad"] for s in st]), 1e-8, "eta'")
     C = np.asarray(jax.vmap(dcm_from_quat)(ys_j.q_is))
     errs["C_is"] = _close(C, np.stack([s["C0"] for s in st]), 1e-8, "C_is")
-    ch = [evaluate(float(ts_j[k]), jax.tree_util.tree_map(lambda a: a[k], ys_j), p, config)[1] for k in range(len(ts))]
-    outs = [ref.outputs(t, y) for t, y in zip(ts, ys)]
+    every = range(0, len(ts), 10)
+    ch = [evaluate(float(ts_j[k]), jax.tree_util.tree_map(lambda a: a[k], ys_j), p, config)[1] for k in every]
+    outs = [ref.outputs(ts[k], ys[k]) for k in every]
     for key in ("root_force", "root_moment", "control_torque", "drive_torque"):
         errs[key] = _close(np.stack([c[key] for c in ch]), np.stack([o[key] for o in outs]), 1e-8, key)
     print("relative errors after 200 s:", {k: f"{v:.1e}" for k, v in errs.items()})
