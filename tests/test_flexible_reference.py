@@ -24,6 +24,8 @@ LOCKS = [
     ((True, False), (False, True)),
     ((True, True), (True, True)),
 ]
+#: stiffness scale per lock pattern (s and sqrt(s) enter the elastic and damping forces)
+SCALES = [1.0, 1.7, 0.6]
 
 
 def _reference(p, config):
@@ -66,21 +68,26 @@ def _to_reference_state(ref, y, p):
     ))
 
 
+_WORST = {}
+
+
 def _close(a, b, tol, what):
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     err = np.abs(a - b).max() / max(np.abs(b).max(), 1e-300)
+    _WORST[what] = max(_WORST.get(what, 0.0), err)
     assert err < tol, f"{what}: relative error {err:.3e} >= {tol:.0e}"
     return err
 
 
-@pytest.mark.parametrize("locks", LOCKS)
-def test_instantaneous_dynamics_agree(locks):
+@pytest.mark.parametrize("locks,scale", list(zip(LOCKS, SCALES)))
+def test_instantaneous_dynamics_agree(locks, scale):
     # Same state in both -> every state derivative, the root loads, constraint torques, energy and momentum agree
     # to round-off (observed <= ~1e-13). Bound 1e-10 relative: the reference solves a system whose w_hat columns
     # carry 1/K_G (condition ~K_G^2 = 4.6e7 before its Jacobi equilibration), and the two sum ~150 terms in
     # different orders; 1e-10 leaves that margin while any missing or wrong physical term (a Coriolis term of
     # a 0.2/s modal rate, a deflection-dependent inertia of eta = 0.05) shows at >= 1e-4.
-    p, config = case("phase1-baseline", locks=locks)
+    p, config = case("phase1-baseline", (f"arrays.stiffness_scale={scale}",), locks=locks)
+    assert float(p.arrays.stiffness_scale) == scale and float(np.abs(np.asarray(p.arrays.damping)).min()) > 0
     ref = _reference(p, config)
     y0 = initial_state(p, config)
     rng = np.random.default_rng(11)
@@ -110,6 +117,7 @@ def test_instantaneous_dynamics_agree(locks):
             keys.append("constraint_torque")
         for key in keys:
             _close(ch[key], out[key], 1e-10, key)
+    print("worst relative errors so far:", {k: f"{v:.0e}" for k, v in _WORST.items()})
 
 
 def test_reference_reduces_to_rigid_arrays():
@@ -243,3 +251,19 @@ def test_trajectory_baseline_200s():
     for key in ("root_force", "root_moment", "control_torque", "drive_torque"):
         errs[key] = _close(np.stack([c[key] for c in ch]), np.stack([o[key] for o in outs]), 1e-8, key)
     print("relative errors after 200 s:", {k: f"{v:.1e}" for k, v in errs.items()})
+
+
+def test_reference_is_independent_of_the_jax_core():
+    # the reference module imports NumPy, SciPy and the rest of stariss_jax.reference only
+    import ast
+    import inspect
+
+    import stariss_jax.reference.flex_points as mod
+
+    tree = ast.parse(inspect.getsource(mod))
+    names = [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
+    names += [n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module]
+    for name in names:
+        assert name.split(".")[0] in ("numpy", "scipy", "dataclasses", "__future__") or name.startswith(
+            "stariss_jax.reference"
+        ), name
