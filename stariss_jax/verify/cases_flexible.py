@@ -93,8 +93,8 @@ def linearised(n_modes):
     whole of ``mechanics`` gives the same to round-off but takes ~8x longer to compile.) ``prepare`` (the modal
     integrals) is traced inside the one ``jit`` per ``n_modes``.
 
-    Returns dict: ``A_eta`` (10 + 2N, 2N), ``A_q`` (10 + 2N, 10), ``params``, ``config``, ``data``, ``acc`` (the
-    jitted ``acc(params, eta (2N,), q_app (10,))``).
+    Returns dict: ``A_eta`` (10 + 2N + 12, 2N), ``A_q`` (10 + 2N + 12, 10) (rows: ``nu'``, ``eta''``, then the
+    linearised ``root_force`` (2, 3) and ``root_moment`` (2, 3) outputs), ``params``, ``config``, ``data``.
     """
     if n_modes in _LIN_CACHE:
         return _LIN_CACHE[n_modes]
@@ -110,7 +110,8 @@ def linearised(n_modes):
         prep = prepare(params, config)
         st = _state(params, config, eta_flat.reshape(2, N), jnp.zeros((2, N)))
         out = mechanics(st, params, config, prep, jnp.zeros(10), q)
-        return jnp.concatenate([out["nu_dot"], out["eta_ddot"].reshape(-1)])
+        return jnp.concatenate([out["nu_dot"], out["eta_ddot"].reshape(-1), out["root_force"].reshape(-1),
+                                out["root_moment"].reshape(-1)])
 
     f = jax.jit(acc)
     z_e, z_q = jnp.zeros(2 * N), jnp.zeros(10)
@@ -120,7 +121,7 @@ def linearised(n_modes):
     A_eta = np.stack([(np.asarray(f(p, h * I_e[i], z_q)) - np.asarray(f(p, -h * I_e[i], z_q))) / (2 * h)
                       for i in range(2 * N)], axis=1)
     A_q = np.stack([np.asarray(f(p, z_e, I_q[i])) - a0 for i in range(10)], axis=1)
-    res = dict(A_eta=A_eta, A_q=A_q, params=p, config=config, data=data, acc=f)
+    res = dict(A_eta=A_eta, A_q=A_q, params=p, config=config, data=data)
     _LIN_CACHE[n_modes] = res
     return res
 
@@ -139,7 +140,7 @@ def coupled_modes(n_modes):
     """
     lin = linearised(n_modes)
     N = n_modes
-    A_re, A_ee = lin["A_eta"][:10], lin["A_eta"][10:]
+    A_re, A_ee = lin["A_eta"][:10], lin["A_eta"][10 : 10 + 2 * N]
     lam, X = np.linalg.eig(A_ee)
     lam, X = lam.real, X.real
     order = np.argsort(-lam)
@@ -181,22 +182,25 @@ def step_shear_modal(n_modes, t, force=1.0):
     + b_e F`` from rest. Shear recovery: the sum of the inertial forces ``m_k a_k`` (``Y_s``) of the mass points
     outboard of the quarter-span section, i.e. the transverse force the inboard beam exerts on the outboard part
     (no external force acts outboard). The point acceleration is ``a_root + alpha x r_k + Phi_k eta''``
-    (velocity products vanish in the linear response). Returns ``(V (2, n_t) [N], root_force_y (2, n_t))`` for
-    arrays 1, 2 (equal by symmetry); the root force is the same sum over all points.
+    (velocity products vanish in the linear response). Returns dict: ``V`` (2, n_t) [N] for arrays 1, 2 (equal
+    by symmetry), ``R`` (2, n_t) the same sum over all points, ``R_mech`` (2, n_t) the ``root_force`` (``Y_A``)
+    output of :func:`mechanics`, ``a_centre`` (n_t,) the centre acceleration (``Y_s``) [m/s^2].
     """
     lin = linearised(n_modes)
     N = n_modes
-    A_re, A_ee = lin["A_eta"][:10], lin["A_eta"][10:]
+    ne = 10 + 2 * N
+    A_re, A_ee, A_R = lin["A_eta"][:10], lin["A_eta"][10:ne], lin["A_eta"][ne : ne + 3]
     b = lin["A_q"][:, 1] * force
     lam, X = np.linalg.eig(A_ee)
     lam, X = lam.real, X.real
-    c = np.linalg.solve(X, b[10:])
+    c = np.linalg.solve(X, b[10:ne])
     w2 = -lam
     t = np.asarray(t)
     z = c[:, None] * (1.0 - np.cos(np.sqrt(w2)[:, None] * t[None, :])) / w2[:, None]
     eta = X @ z
-    eta_dd = A_ee @ eta + b[10:, None]
+    eta_dd = A_ee @ eta + b[10:ne, None]
     nu_dd = A_re @ eta + b[:10, None]
+    R_mech = (lin["A_eta"][ne : ne + 6] @ eta + b[ne : ne + 6, None]).reshape(2, 3, -1)[:, 1]  # root_force Y_A
     d = lin["data"]
     pos, shp, m = d["point_position"], d["shapes"], d["point_mass"]
     out = pos[:, 2] > QUARTER
@@ -207,7 +211,7 @@ def step_shear_modal(n_modes, t, force=1.0):
             a = _transverse(pos, shp, J, nu_dd[0:3, i], nu_dd[3:6, i], e[J])
             V[J, i] = np.sum(m[out] * a[out])
             R[J, i] = np.sum(m * a)
-    return V, R
+    return dict(V=V, R=R, R_mech=R_mech, a_centre=nu_dd[1])
 
 
 def fe_free_free_beam(n_half=75):
@@ -361,7 +365,7 @@ SIGMA_LP = np.sqrt(2 * np.log(100.0)) / (39.78 * W_FF1)  # gain 1e-2 at the 5th 
 def free_free_step(n_half=51):
     """Quarter-span shear of the N-mode model (N = 1..5) vs the all-mode FE direct integration.
 
-    Returns dict with ``t``, ``V`` {N: (2, n_t)}, ``R`` {N: root force}, ``V_fe`` (2, n_t), ``V_fe_coarse``
+    Returns dict with ``t``, ``V`` {N: (2, n_t)}, ``R`` {N: the dict of :func:`step_shear_modal`}, ``V_fe`` (2, n_t), ``V_fe_coarse``
     (the 25-element-per-half FE), the low-passed RMS errors ``err`` {N} and ``err_raw`` {N} over the window
     ``[0, T1 / 2]`` (T1 the first free-free period) normalised by ``F / 4``, the mesh difference ``err_mesh``.
     """
@@ -375,7 +379,8 @@ def free_free_step(n_half=51):
     rms = lambda x: float(np.sqrt(np.mean(x[sel] ** 2)) / 0.25)  # noqa: E731
     V, R, err, err_raw = {}, {}, {}, {}
     for N in range(1, 6):
-        V[N], R[N] = step_shear_modal(N, t)
+        R[N] = step_shear_modal(N, t)
+        V[N] = R[N]["V"]
         err[N] = rms(lp(V[N][0]) - ref_lp)
         err_raw[N] = rms(V[N][0] - V_fe[0])
     return dict(t=t, V=V, R=R, V_fe=V_fe, V_fe_coarse=V_c, err=err, err_raw=err_raw,
@@ -515,9 +520,9 @@ def _table_6_1_rows(cid="table-6-1"):
             ex = bm.free_free_shape(r["s"] / (2 * L_HALF), bm.FREE_FREE_BETA[2 * k])
             m = r["mass"]
             mac = (d @ (m * ex)) ** 2 / ((d @ (m * d)) * (ex @ (m * ex)))
-            # the highest retained mode of a Ritz basis is the poorest (1 - MAC up to 3.5e-2 at N = 5);
-            # the others 1 - MAC <= 1.2e-3
-            tol = 5e-2 if k == N - 1 else 2e-3
+            # Ritz convergence: the highest retained modes are the poorest. Observed 1 - MAC: highest mode
+            # 6e-4..3.5e-2, second highest 6e-6..2.6e-3, the rest <= 2.4e-4; bounds 5e-2 / 5e-3 / 5e-4
+            tol = 5e-2 if k == N - 1 else (5e-3 if k == N - 2 else 5e-4)
             rows.append(Row(cid, f"{N}-mode, symmetric mode {k + 1} shape: mass-weighted MAC vs exact free-free",
                             mac, 1.0, tol))
         if N == 5:
@@ -555,14 +560,18 @@ def case_free_free_step() -> list[Row]:
     for N in (1, 5):  # unfiltered: dominated by the all-mode reference's high-frequency content (informative)
         rows.append(Row(cid, f"{N}-mode raw shear RMS error (unfiltered; high modes of the FE dominate) [F/4]",
                         r["err_raw"][N], 0.0, 0.6, scale=1.0))
+    m_c = linearised(5)["data"]["centre_mass"]
     for N in (1, 5):
-        # momentum balance of the centre: R_1 + R_2 + m_c a_c = F; R_J = F/2 within the centre-mass fraction
-        dev = float(np.abs(r["R"][N] - 0.5).max() / 0.5)
-        rows.append(Row(cid, f"{N}-mode root force / (F/2) - 1, max over window (centre mass 2% of beam)", dev, 0.0,
-                        0.3, scale=1.0))
+        s = r["R"][N]
+        # mechanics' root_force output = the sum of m a over all points of the array (kinematic recovery)
+        rows.append(Row(cid, f"{N}-mode root_force output vs sum of point inertial forces, max abs [F]",
+                        float(np.abs(s["R_mech"] - s["R"]).max()), 0.0, 1e-9, scale=1.0))
+        # Newton on the centre body: R_1 + R_2 + m_c a_c = F (the step, 1 N)
+        rows.append(Row(cid, f"{N}-mode centre balance R_1 + R_2 + m_c a_c - F, max abs [F]",
+                        float(np.abs(s["R_mech"].sum(0) + m_c * s["a_centre"] - 1.0).max()), 0.0, 1e-9, scale=1.0))
     # the full nonlinear mechanics in our RK4 loop reproduces the linear modal response (3 modes)
     t, V = step_shear_rk4(3, 5e-4, 1124)
-    Vl, _ = step_shear_modal(3, t)
+    Vl = step_shear_modal(3, t)["V"]
     rows.append(Row(cid, "3-mode shear: RK4 over full mechanics vs linear modal solution, max abs [F]",
                     float(np.abs(V - Vl).max()), 0.0, 1e-6, scale=1.0))
     rows.append(Row(cid, "shear symmetry array 1 vs array 2 (5 modes), max abs [F]",
