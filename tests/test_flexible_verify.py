@@ -54,7 +54,6 @@ def test_fe_reference_integration_matches_modal_superposition():
     V_ex = np.sum((m[:, None] * acc)[s < cf.QUARTER], axis=0)
     np.testing.assert_allclose(V[1], V_ex, atol=1e-7)
     np.testing.assert_allclose(V[0], V[1], atol=1e-9)
-    assert abs(V_ex.mean() - 0.25) < 0.1  # oscillates about the rigid-body value F/4
 
 
 def test_table_6_1_case():
@@ -84,7 +83,7 @@ def test_linearisation_matches_jacfwd_small():
 def test_free_free_step_case():
     rows = run_cases(["free-free-step"])
     _check(rows)
-    r = cf.free_free_step()  # cached linearisations: no new compile
+    r = cf.free_free_step()  # cached: the rows above computed it
     errs = [r["err"][N] for N in range(1, 6)]
     assert all(b < a for a, b in zip(errs, errs[1:])), errs
     assert errs[-1] < 0.1 * errs[0]

@@ -369,6 +369,8 @@ def free_free_step(n_half=51):
     (the 25-element-per-half FE), the low-passed RMS errors ``err`` {N} and ``err_raw`` {N} over the window
     ``[0, T1 / 2]`` (T1 the first free-free period) normalised by ``F / 4``, the mesh difference ``err_mesh``.
     """
+    if n_half in _STEP_CACHE:
+        return _STEP_CACHE[n_half]
     t = np.linspace(0.0, 0.5 * T_WINDOW, N_SAMPLES)   # T_WINDOW / 2 = one fundamental period
     dt = t[1] - t[0]
     V_fe = step_shear_fe(t, n_half, rtol=1e-9)
@@ -383,8 +385,13 @@ def free_free_step(n_half=51):
         V[N] = R[N]["V"]
         err[N] = rms(lp(V[N][0]) - ref_lp)
         err_raw[N] = rms(V[N][0] - V_fe[0])
-    return dict(t=t, V=V, R=R, V_fe=V_fe, V_fe_coarse=V_c, err=err, err_raw=err_raw,
-                err_mesh=rms(lp(V_c[0]) - ref_lp))
+    res = dict(t=t, V=V, R=R, V_fe=V_fe, V_fe_coarse=V_c, err=err, err_raw=err_raw,
+               err_mesh=rms(lp(V_c[0]) - ref_lp))
+    _STEP_CACHE[n_half] = res
+    return res
+
+
+_STEP_CACHE: dict = {}
 
 
 # -------------------------------------------------------------------------------------- rigid-appendage-step
