@@ -56,7 +56,8 @@ def planar_beam(n_modes, *, centre_eps=EPS_CENTRE):
     eps_I = centre_eps * m_beam * (2 * L_HALF) ** 2
     station = rigid.StationParams(mass=jnp.asarray(2 * data["root_mass"] + eps_m / 3), inertia=eps_I / 3 * jnp.eye(3),
                                   cg=jnp.zeros(3))
-    drivers = rigid.DriverParams(mass=jnp.full(2, eps_m / 3), inertia=jnp.broadcast_to(eps_I / 3 * jnp.eye(3), (2, 3, 3)),
+    drivers = rigid.DriverParams(mass=jnp.full(2, eps_m / 3),
+                                 inertia=jnp.broadcast_to(eps_I / 3 * jnp.eye(3), (2, 3, 3)),
                                  hinge=jnp.zeros((2, 3)), cg=jnp.zeros((2, 3)), root=jnp.zeros((2, 3)),
                                  gear_ratio=jnp.ones(2))
     p = eqx.tree_at(lambda q: (q.station, q.drivers, q.arrays), base.params, (station, drivers, arrays))
@@ -170,7 +171,7 @@ def _transverse(pos, shp, J, t, th, eta):
 
 
 # -------------------------------------------------------------------------------------------- free-free-step
-T_WINDOW = 2 * 2 * np.pi / W_FF1   # two periods of the first free-free symmetric mode [s]
+T1 = 2 * np.pi / W_FF1            # period of the first free-free symmetric mode [s]
 N_SAMPLES = 2001
 QUARTER = 0.5 * L_HALF             # quarter span of the whole beam = mid-span of each cantilever [m from root]
 
@@ -333,7 +334,7 @@ def step_shear_rk4(n_modes, dt, n_steps, force=1.0):
         def f(y):
             nu, eta, eta_d = unpack(y)
             mech = mechanics(_state(params, config, eta, eta_d), params, config, prep, nu, q)
-            return jnp.concatenate([nu[:10] * 0.0 + mech["nu_dot"], eta_d.reshape(-1), mech["eta_ddot"].reshape(-1)])
+            return jnp.concatenate([mech["nu_dot"], eta_d.reshape(-1), mech["eta_ddot"].reshape(-1)])
 
         ys, ks = _rk4_scan(f, jnp.zeros(10 + 4 * N), dt, n_steps)
 
@@ -359,23 +360,24 @@ def step_shear_rk4(n_modes, dt, n_steps, force=1.0):
     return np.arange(n_steps) * dt, V
 
 
-SIGMA_LP = np.sqrt(2 * np.log(100.0)) / (39.78 * W_FF1)  # gain 1e-2 at the 5th symmetric free-free frequency [s]
+W_FF5 = (29.84513021 / (2 * L_HALF)) ** 2 * np.sqrt(EI / M_LEN)  # 5th symmetric free-free frequency [rad/s]
+SIGMA_LP = np.sqrt(2 * np.log(100.0)) / W_FF5  # Gaussian low-pass with gain 1e-2 at W_FF5 [s]
 
 
 def free_free_step(n_half=51):
     """Quarter-span shear of the N-mode model (N = 1..5) vs the all-mode FE direct integration.
 
-    Returns dict with ``t``, ``V`` {N: (2, n_t)}, ``R`` {N: the dict of :func:`step_shear_modal`}, ``V_fe`` (2, n_t), ``V_fe_coarse``
-    (the 25-element-per-half FE), the low-passed RMS errors ``err`` {N} and ``err_raw`` {N} over the window
+    Returns dict with ``t``, ``V`` {N: (2, n_t)}, ``R`` {N: the dict of :func:`step_shear_modal`}, ``V_fe``
+    (2, n_t), ``V_fe_coarse`` (the 25-element-per-half FE), the low-passed RMS errors ``err`` {N} and ``err_raw`` {N} over the window
     ``[0, T1 / 2]`` (T1 the first free-free period) normalised by ``F / 4``, the mesh difference ``err_mesh``.
     """
     if n_half in _STEP_CACHE:
         return _STEP_CACHE[n_half]
-    t = np.linspace(0.0, 0.5 * T_WINDOW, N_SAMPLES)   # T_WINDOW / 2 = one fundamental period
+    t = np.linspace(0.0, T1, N_SAMPLES)                # one fundamental period
     dt = t[1] - t[0]
     V_fe = step_shear_fe(t, n_half, rtol=1e-9)
     V_c = step_shear_fe(t, 25, rtol=1e-9)
-    sel = t <= 0.25 * T_WINDOW                           # the first half period T1 / 2
+    sel = t <= 0.5 * T1                                  # the comparison window: the first half period
     lp = lambda x: gaussian_lowpass(x, dt, SIGMA_LP)     # noqa: E731
     ref_lp = lp(V_fe[0])
     rms = lambda x: float(np.sqrt(np.mean(x[sel] ** 2)) / 0.25)  # noqa: E731
@@ -438,7 +440,8 @@ def rigid_step_closed_form(params, theta, force, torque, t):
     Ic = sum(I[b] + m[b] * (d[b] @ d[b] * np.eye(3) - np.outer(d[b], d[b])) for b in range(5))
     alpha = np.linalg.solve(Ic, np.cross(-c, force) + torque)
     w = alpha * t
-    if t > 0 and np.linalg.norm(np.cross(alpha, Ic @ alpha)) > 1e-12 * np.linalg.norm(Ic @ alpha) * np.linalg.norm(alpha):
+    ha = Ic @ alpha
+    if t > 0 and np.linalg.norm(np.cross(alpha, ha)) > 1e-12 * np.linalg.norm(ha) * np.linalg.norm(alpha):
         raise ValueError("closed form for t > 0 needs the moment axis to be principal")
     FJ, MJ = [], []
     for J in range(2):
@@ -513,7 +516,8 @@ def _table_6_1_rows(cid="table-6-1"):
         wa = r["omega"][~r["symmetric"]] / W_FF1
         # continuous Rayleigh-Ritz of the same N cantilever modes (independent: closed-form integrals, NumPy)
         Mh = np.block([[np.ones((1, 1)), L_cont[None, :N]], [L_cont[:N, None], np.eye(N)]])
-        wc = np.sqrt(np.sort(eigh(np.diag(np.r_[0.0, beta[:N] ** 4]), Mh, eigvals_only=True))[1:]) / (4.730040745**2 / 4)
+        w2c = eigh(np.diag(np.r_[0.0, beta[:N] ** 4]), Mh, eigvals_only=True)
+        wc = np.sqrt(np.sort(w2c)[1:]) / (4.730040745**2 / 4)
         for k, v in enumerate(_TABLE_6_1["coupled"][N]):
             # errata: an exact recomputation matches the printed coupled columns within 0.3%; target 0.5%
             rows.append(Row(cid, f"{N}-mode cantilevers + rigid centre, symmetric mode {k + 1} ratio vs Table 6-1",
