@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from stariss_jax.verify.registry import Row, register
+from stariss_jax.verify.registry import Row, register, table_6_1
 
 # uniform beam, SI (ratios are invariant): half-length (cantilever) l, mass per length, bending stiffness
 L_HALF, M_LEN, EI = 1.0, 1.0, 1.0
@@ -28,11 +28,7 @@ N_POINTS = 25            # mass points per cantilever (report, line 4967)
 EPS_CENTRE = 1e-6        # centre (station + drivers) mass/inertia beyond the lumped root mass, / (beam mass)
 W_FF1 = (4.730040745 / (2 * L_HALF)) ** 2 * np.sqrt(EI / M_LEN)   # first free-free frequency, length 2l [rad/s]
 
-_TABLE_6_1 = {  # lines 4951-4963
-    "free_free": [1.000, 5.404, 13.344, 24.814, 39.812],
-    "coupled": {1: [1.0101], 2: [1.0006, 5.548], 3: [1.0003, 5.420, 13.749], 4: [1.0000, 5.408, 13.410, 25.584],
-                5: [1.0000, 5.405, 13.367, 24.965, 41.030]},
-}
+_TABLE_6_1 = table_6_1()  # data/verification/table_6_1.csv (lines 4951-4963)
 
 
 def planar_beam(n_modes, *, centre_eps=EPS_CENTRE):

@@ -12,7 +12,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from stariss_jax.verify.registry import Row, register
+from stariss_jax.verify.registry import Row, register, table_6_1
 
 _BETA_CANT = np.array([1.875104069, 4.694091133, 7.854757438, 10.99554073, 14.13716839])
 _BETA_FREE_SYM = np.array([4.730040745, 10.99560784, 17.27875966, 23.56194490, 29.84513021])
@@ -123,12 +123,7 @@ def table_6_1_fe(n_elements=20):
             "half_mass": mh}
 
 
-_TABLE_6_1 = {  # lines 4951-4963
-    "free_free": [1.000, 5.404, 13.344, 24.814, 39.812],
-    "cantilever": [0.632, 3.958, 11.074, 21.652, 35.861],
-    "coupled": {1: [1.0101], 2: [1.0006, 5.548], 3: [1.0003, 5.420, 13.749], 4: [1.0000, 5.408, 13.410, 25.584],
-                5: [1.0000, 5.405, 13.367, 24.965, 41.030]},
-}
+_TABLE_6_1 = table_6_1()  # data/verification/table_6_1.csv (lines 4951-4963)
 
 
 @register("table-6-1-fe", "Table 6-1 from FE cantilever modes + rigid centre (hybrid coordinates)")

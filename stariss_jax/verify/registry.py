@@ -97,3 +97,17 @@ def run_cases(ids: list[str] | None = None) -> list[Row]:
     for i in ids:
         rows.extend(_CASES[i][0]())
     return rows
+
+
+def table_6_1() -> dict:
+    """Table 6-1 of the report (``data/verification/table_6_1.csv``, lines 4951-4963) as
+    ``{"free_free": [5], "cantilever": [5], "coupled": {N: [N values]}}`` (frequency ratios, symmetric modes)."""
+    import csv
+
+    from stariss_jax.paths import data_dir
+
+    with open(data_dir() / "verification" / "table_6_1.csv") as fh:
+        rows = list(csv.reader(line for line in fh if not line.startswith("#")))[1:]
+    cols = list(zip(*rows))
+    coupled = {n: [float(v) for v in cols[2 + n] if v] for n in range(1, 6)}
+    return {"free_free": [float(v) for v in cols[1]], "cantilever": [float(v) for v in cols[2]], "coupled": coupled}
