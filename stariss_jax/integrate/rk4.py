@@ -42,11 +42,18 @@ def rk4_step(f, t, y, dt, env=None):
     return jax.tree_util.tree_map(lambda yi, a: yi + dt * a, y, acc)
 
 
-def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0, env_fn=None):
+def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0, env_fn=None,
+              discrete=None):
     """Integrate from ``t0`` and return the states at ``t = t0 + k * save_every * dt``, k = 0..n_save.
 
     ``env_fn(t) -> pytree`` (optional) gives time-only inputs; it is evaluated once, vectorised, at every stage
     time of the grid, and ``f`` is then called as ``f(t, y, env)``.
+
+    ``discrete(t, y) -> y`` (optional; ``discrete(t, y, env_t)`` when ``env_fn`` is given, ``env_t`` = the
+    time-only inputs at ``t``) is applied at the start of every step, before the stages: latches and other
+    discrete logic that must stay exact (stick/slip, jet on/off). The vector field sees the latches constant
+    within a step, so RK4 keeps its order between events; switching instants are quantised to the step. Saved
+    states are those before the update of the step that starts there.
 
     The inner loop over ``save_every`` steps is rematerialised in reverse mode (``jax.checkpoint``), so the
     memory of a gradient scales with the number of saved points, not of steps.
@@ -67,6 +74,8 @@ def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool =
 
     def inner(carry, env):
         t, y = carry
+        if discrete is not None:
+            y = discrete(t, y) if env is None else discrete(t, y, jax.tree_util.tree_map(lambda a: a[0], env))
         return (t + dt, rk4_step(f, t, y, dt, env)), None
 
     def block(carry, env):

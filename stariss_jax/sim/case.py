@@ -24,6 +24,7 @@ from stariss_jax.bodies.rigid import DriverParams, RigidArrayParams, StationPara
 from stariss_jax.control.ocs_continuous import OcsParams
 from stariss_jax.control.simple_cmg import AcsParams
 from stariss_jax.paths import cases_dir
+from stariss_jax.sim import actuators
 from stariss_jax.sim.model import Config, GuidanceParams, InitialParams, OrbitParams, Params, SunParams, get_path, set_path
 from stariss_jax.sim.units import UnitError, quantity_to_si
 
@@ -72,11 +73,61 @@ PARAM_SCHEMA: dict[str, tuple[str, tuple[int, ...], bool]] = {
     "initial.driver_rates": ("rad/s", (2, 2), False),
 }
 
+# Full actuators (issue 5). These sections are optional: a missing section or field takes the default of
+# stariss_jax.sim.actuators (report values, or documented assumptions: docs/control.md, data/control/).
+_CMG3PM_SCHEMA = {
+    "h": ("N*m*s", (), True), "j_inner": ("kg*m^2", (), True), "j_outer": ("kg*m^2", (), True),
+    "j_inner_y": ("kg*m^2", (), True), "j_inner_z": ("kg*m^2", (), True),
+    "k_m1": ("N*m*s/rad", (), True), "k_m2": ("N*m*s/rad", (), True),
+    "k_torque_loop": ("1/s", (), True), "k_antiwindup": ("1/s", (), False), "k_p": ("1/s", (), False),
+    "k_ah": ("1/s", (), False), "eps_sr": ("1", (), False), "mu_sr": ("1", (), False), "sr_dither": ("1", (), False),
+    "sr_dither_freq": ("rad/s", (), False), "rate_max_inner": ("rad/s", (), True),
+    "rate_max_outer": ("rad/s", (), True), "gamma_max": ("rad", (), True), "k_limit": ("1/s", (), True),
+    "t_stick_inner": ("N*m", (), False), "t_run_inner": ("N*m", (), False), "t_stick_outer": ("N*m", (), False),
+    "t_run_outer": ("N*m", (), False), "skew": ("rad", (3,), False), "desat_band": ("1", (), False),
+    "k_desat": ("1/s", (), False), "sharpness_fric": ("s/rad", (), True), "v_stribeck": ("rad/s", (), True),
+    "sharpness_rate": ("s/rad", (), True),
+}
+
+
+def _jets_schema(n):
+    return {
+        "positions": ("m", (n, 3), False), "directions": ("1", (n, 3), False), "thrust": ("N", (n,), True),
+        "channel_map": ("1", (n, 6), False), "cg_s": ("m", (3,), False), "k1": ("1", (3,), False),
+        "k2": ("1/s", (3,), False), "e_db": ("rad/s", (3,), False), "k_cmd": ("rad/s/N/m", (3,), False),
+        "min_on_time": ("s", (), False), "isp": ("s", (), True), "sharpness": ("s/rad", (), True),
+    }
+
+
+_WOBBLE_SCHEMA = {
+    "h": ("N*m*s", (), True), "j_gimbal": ("kg*m^2", (), True), "k_motor": ("N*m*s/rad", (), True),
+    "k_lag": ("1/s", (), False), "rate_max": ("rad/s", (), True), "eps_rate": ("rad/s", (), True),
+    "sharpness_rate": ("s/rad", (), True),
+}
+_OCS_BB_SCHEMA = {
+    "deadband": ("rad", (), False), "tau_gen": ("s", (), True), "amp_a": ("V", (), False), "scale_g": ("1", (), False),
+    "motor_gain": ("N*m/V", (), True), "back_emf": ("V*s/rad", (), False), "gear_ratio": ("1", (), True),
+    "coulomb": ("N*m", (), False), "sharpness_err": ("1/rad", (), True), "sharpness_fric": ("s/rad", (), True),
+}
+#: optional groups -> (schema, default factory)
+OPTIONAL_GROUPS = {
+    "cmg3pm": (_CMG3PM_SCHEMA, actuators.default_cmg3pm),
+    "rcs16": (_jets_schema(16), actuators.default_rcs16),
+    "rcs6": (_jets_schema(6), actuators.default_rcs6),
+    "wobble": (_WOBBLE_SCHEMA, actuators.default_wobble),
+    "ocs_bb": (_OCS_BB_SCHEMA, actuators.default_ocs_bb),
+}
+_REQUIRED_GROUPS = sorted({p.split(".")[0] for p in PARAM_SCHEMA})
+for _g, (_schema, _) in OPTIONAL_GROUPS.items():
+    for _k, _v in _schema.items():
+        PARAM_SCHEMA[f"{_g}.{_k}"] = _v
+
 _CONFIG_TIME = {"dt", "t_end", "t_acquire"}
 _CONFIG_KEYS = {f.name for f in dataclasses.fields(Config)}
 _CONFIG_CHOICES = {
-    "controller": ("simple_cmg", "rcs_proportional", "none"),
-    "ocs": ("continuous", "none"),
+    "controller": ("simple_cmg", "rcs_proportional", "cmg3pm", "jets16", "jets6", "none"),
+    "ocs": ("continuous", "bangbang", "none"),
+    "cmg_desat": ("none", "rcs16", "rcs6"),
     "solver": ("rk4", "tsit5", "dopri8", "kvaerno5"),
     "orbit_model": ("circular", "brouwer"),
 }
@@ -149,11 +200,11 @@ def _config_from(table: dict, base: Config | None = None) -> Config:
             if not isinstance(val, int) or val < 1:
                 raise CaseError(f"field 'config.{key}': expected a positive integer, got {val!r}")
             kw[key] = val
-        elif key == "drivers_start_on_sun":
+        elif key in ("drivers_start_on_sun", "wobble_damper"):
             if not isinstance(val, bool):
                 raise CaseError(f"field 'config.{key}': expected true/false")
             kw[key] = val
-        else:  # rtol, atol, limiter_sharpness
+        else:  # rtol, atol, limiter_sharpness, actuator_sharpness
             if not isinstance(val, (int, float)) or isinstance(val, bool):
                 raise CaseError(f"field 'config.{key}': expected a number, got {val!r}")
             kw[key] = float(val)
@@ -169,6 +220,14 @@ def _validate_config(cfg: Config) -> None:
         raise CaseError("field 'config.t_end': must be positive")
     if cfg.t_end < cfg.dt * cfg.save_every:
         raise CaseError("field 'config.t_end': shorter than one output interval (dt * save_every)")
+    if cfg.solver != "rk4" and actuators.needs_discrete(cfg):
+        raise CaseError(
+            f"field 'config.solver': '{cfg.solver}' cannot integrate the exact forms of controller "
+            f"'{cfg.controller}' / ocs '{cfg.ocs}' (latches updated once per fixed step): use 'rk4', or set "
+            "config.actuator_sharpness for the smooth forms"
+        )
+    if cfg.actuator_sharpness is not None and cfg.actuator_sharpness <= 0:
+        raise CaseError("field 'config.actuator_sharpness': must be positive")
 
 
 def _group(doc: dict, name: str) -> dict:
@@ -181,7 +240,7 @@ def _group(doc: dict, name: str) -> dict:
 
 def params_from_dict(doc: dict) -> Params:
     """Build ``Params`` from a parsed case document (every field required, unknown fields rejected)."""
-    groups = sorted({p.split(".")[0] for p in PARAM_SCHEMA})
+    groups = _REQUIRED_GROUPS
     values: dict[str, np.ndarray] = {}
     for g in groups:
         table = _group(doc, g)
@@ -207,7 +266,32 @@ def params_from_dict(doc: dict) -> Params:
     for path, x in values.items():
         g, key = path.split(".", 1)
         fields[g][key] = jnp.asarray(x)
-    return Params(**{g: cls(**fields[g]) for g, cls in groups_of.items()})
+    built = {g: cls(**fields[g]) for g, cls in groups_of.items()}
+    for g in OPTIONAL_GROUPS:
+        built[g] = _optional_group(doc, g)
+    return Params(**built)
+
+
+def _optional_group(doc: dict, g: str):
+    """An actuator group: defaults, with the fields the case gives replaced (units converted, shapes checked).
+    For the jet groups, a changed geometry without an explicit ``channel_map`` gets its channel map recomputed."""
+    schema, default = OPTIONAL_GROUPS[g]
+    obj = default()
+    table = doc.get(g, {})
+    if not isinstance(table, dict):
+        raise CaseError(f"field '{g}': expected a table")
+    for key in table:
+        if key not in schema:
+            raise CaseError(f"field '{g}.{key}': unknown key (known: {sorted(schema)})")
+    for key, val in table.items():
+        obj = set_path(obj, key, _convert(f"{g}.{key}", val))
+    if g in ("rcs16", "rcs6") and "channel_map" not in table and table.keys() & {"positions", "directions", "thrust", "cg_s"}:
+        try:
+            cmap = actuators.channel_map_for(obj.positions, obj.directions, obj.thrust, obj.cg_s, pairs=g == "rcs16")
+        except ValueError as exc:
+            raise CaseError(f"field '{g}': jet geometry gives no channel map: {exc}") from exc
+        obj = set_path(obj, "channel_map", cmap)
+    return obj
 
 
 class Case:

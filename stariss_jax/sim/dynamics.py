@@ -13,15 +13,13 @@ import numpy as np
 
 from stariss_jax.bodies import rigid
 from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
-from stariss_jax.control.ocs_continuous import ocs_continuous
-from stariss_jax.control.rcs_proportional import rcs_proportional
-from stariss_jax.control.simple_cmg import simple_cmg
 from stariss_jax.frames.rotations import dcm_from_quat, quat_derivative
 from stariss_jax.linalg import cholesky_solve
 from stariss_jax.orbit.circular import circular_orbit_state
 from stariss_jax.orbit.constants import DEFAULT_EARTH
 from stariss_jax.orbit.rtn import orbit_rtn, rtn_frame
 from stariss_jax.orbit.sun import sun_vector_report
+from stariss_jax.sim import actuators
 from stariss_jax.sim.model import Config, Params, State
 
 
@@ -89,16 +87,9 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None):
     w_ref_s = C_si @ (C_oi.T @ w_oi_o)
     rate_err = state.w_s - w_ref_s
 
-    inertia_diag = jnp.diagonal(params.station.inertia)
-    zeros3 = jnp.zeros(3)
-    if config.controller == "simple_cmg":
-        torque_s, acs_dot = simple_cmg(phi_eps, state.acs, inertia_diag, params.acs, config.limiter_sharpness)
-    elif config.controller == "rcs_proportional":
-        torque_s, acs_dot = rcs_proportional(phi_eps, rate_err, inertia_diag, params.acs), zeros3
-    elif config.controller == "none":
-        torque_s, acs_dot = zeros3, zeros3
-    else:  # pragma: no cover - Config is validated at load
-        raise ValueError(f"config.controller: unknown controller {config.controller!r}")
+    # station actuators (config.controller, cmg_desat, wobble_damper): stariss_jax/sim/actuators.py
+    st_act = actuators.station_actuation(t, state, params, config, phi_eps, rate_err)
+    torque_s, acs_dot = st_act.torque_s, st_act.acs_dot
 
     theta = state.theta
     gear = params.drivers.gear_ratio
@@ -107,18 +98,14 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None):
     normals = jnp.stack([rigid.driver_dcm(theta[J], J).T[:, 1] for J in range(2)])
     axes = jnp.stack([rigid.driver_axes_s(theta[J], J) for J in range(2)])
     arr_err = array_errors(sun_s, normals, axes)
-    z22 = jnp.zeros((2, 2))
-    if config.ocs == "continuous":
-        e_dot, r_dot, t_dot, drive = ocs_continuous(
-            arr_err, th_dot, state.ocs_err, state.ocs_rate, state.ocs_torque, axis_inertia(params, theta), params.ocs
-        )
-    else:
-        e_dot, r_dot, t_dot, drive = z22, z22, z22, z22
+    # array drives (config.ocs): stariss_jax/sim/actuators.py
+    ad = actuators.array_drive(t, state, params, config, arr_err, th_dot, lambda: axis_inertia(params, theta))
+    e_dot, r_dot, t_dot, drive = ad.ocs_err_dot, ad.ocs_rate_dot, ad.ocs_torque_dot, ad.drive
 
     drive = jnp.where(jnp.asarray(np.array(config.locks, dtype=bool)), 0.0, drive)  # a locked axis carries its lock
     nu = jnp.concatenate([state.v_s, state.w_s, state.u.reshape(-1)])
     dyn = rigid.rigid_dynamics(params.station, params.drivers, params.arrays, theta, nu)
-    q_app = jnp.concatenate([zeros3, torque_s, drive.reshape(-1)])
+    q_app = jnp.concatenate([st_act.force_s, torque_s, drive.reshape(-1)])  # actuators: jet force on v_s
     rhs = q_app - dyn.q_bias
     free, locked = free_indices(config)
     nu_dot_free = cholesky_solve(dyn.M[np.ix_(free, free)], rhs[free])
@@ -142,6 +129,7 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None):
         ocs_err=e_dot,
         ocs_rate=r_dot,
         ocs_torque=t_dot,
+        act=actuators.merge_rates(st_act, ad),
     )
     # The translational kinematics: r_i' is the ECI velocity of the reference point relative to the orbiting
     # origin; v_s holds its station components, so r_i' = C_is v_s (the origin moves uniformly in zero G).
@@ -174,8 +162,11 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None):
         "root_force": jnp.stack(root_force),
         "root_moment": jnp.stack(root_moment),
         "constraint_torque": constraint_torque,
-        "angular_momentum": rigid.angular_momentum_i(bodies, dyn, C_is, theta),
+        # actuators: + device momentum (CMG rotors and gimbals, wobble wheel), so that the total is conserved
+        "angular_momentum": rigid.angular_momentum_i(bodies, dyn, C_is, theta) + C_is @ st_act.momentum_s,
         "energy": rigid.kinetic_energy(dyn, nu),
+        **st_act.channels,
+        **ad.channels,
     }
     return state_dot, channels
 

@@ -7,6 +7,7 @@ import numpy as np
 
 from stariss_jax.frames.rotations import dcm_station_from_rtn, quat_from_dcm
 from stariss_jax.orbit.sun import sun_vector_report
+from stariss_jax.sim.actuators import initial_actuator_state
 from stariss_jax.sim.dynamics import orbit_frame
 from stariss_jax.sim.model import Config, Params, State
 
@@ -50,4 +51,5 @@ def initial_state(params: Params, config: Config) -> State:
         ocs_err=z,
         ocs_rate=z,
         ocs_torque=z,
+        act=initial_actuator_state(),
     )

@@ -16,8 +16,13 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.bodies.rigid import DriverParams, RigidArrayParams, StationParams
+from stariss_jax.control.cmg3pm import CMG3PMParams
+from stariss_jax.control.jets import JetsParams
+from stariss_jax.control.ocs_bangbang import OCSBangBangParams
 from stariss_jax.control.ocs_continuous import OcsParams
 from stariss_jax.control.simple_cmg import AcsParams
+from stariss_jax.control.wobble import WobbleParams
+from stariss_jax.sim.actuators import ActuatorState
 
 
 class OrbitParams(eqx.Module):
@@ -82,6 +87,12 @@ class Params(eqx.Module):
     sun: SunParams
     guidance: GuidanceParams
     initial: InitialParams
+    # full actuators (issue 5; optional case sections, defaults in stariss_jax.sim.actuators)
+    cmg3pm: CMG3PMParams
+    rcs16: JetsParams
+    rcs6: JetsParams
+    wobble: WobbleParams
+    ocs_bb: OCSBangBangParams
 
 
 class State(eqx.Module):
@@ -96,6 +107,7 @@ class State(eqx.Module):
         u: driver axis rates (phi_J', psi_J'), array side [rad/s] (2, 2).
         acs: attitude-controller state (3,) (lagged attitude error of the simplified CMG) [rad].
         ocs_err, ocs_rate, ocs_torque: continuous-OCS filter states (2, 2) [rad, rad/s, N m].
+        act: full-actuator states (3PM CMG, jets, wobble damper, bang-bang OCS), :class:`ActuatorState`.
     """
 
     r_i: jax.Array
@@ -108,9 +120,10 @@ class State(eqx.Module):
     ocs_err: jax.Array
     ocs_rate: jax.Array
     ocs_torque: jax.Array
+    act: ActuatorState
 
 
-Controller = Literal["simple_cmg", "rcs_proportional", "none"]
+Controller = Literal["simple_cmg", "rcs_proportional", "cmg3pm", "jets16", "jets6", "none"]
 Solver = Literal["rk4", "tsit5", "dopri8", "kvaerno5"]
 
 
@@ -119,10 +132,18 @@ class Config:
     """Static configuration (hashable; changing it retraces).
 
     Attributes:
-        controller: station attitude control: ``"simple_cmg"`` (Fig 3-2), ``"rcs_proportional"`` (4.1.5.3.2) or
-            ``"none"``.
+        controller: station attitude control: ``"simple_cmg"`` (Fig 3-2), ``"rcs_proportional"`` (4.1.5.3.2),
+            ``"cmg3pm"`` (GE three-parallel-mount CMG, 4.1.5.3.1), ``"jets16"`` (16-jet RCS, Fig 3-4),
+            ``"jets6"`` (six-thruster RCS, 3.1.2) or ``"none"``.
         orbit_model: ``"brouwer"`` (Brouwer-Lyddane, 4.1.6; default) or ``"circular"`` (Keplerian).
-        ocs: ``"continuous"`` (4.1.5.4) or ``"none"`` (drivers free or locked, no drive torque).
+        ocs: ``"continuous"`` (4.1.5.4), ``"bangbang"`` (Ball Brothers drive, 3.2.2) or ``"none"`` (drivers free
+            or locked, no drive torque).
+        wobble_damper: add the wobble damper (Fig 3-3) to the station actuators.
+        cmg_desat: with ``controller = "cmg3pm"``: ``"rcs16"``/``"rcs6"`` jets unload the CMG momentum above
+            ``cmg3pm.desat_band``, ``"none"`` (default) no unloading.
+        actuator_sharpness: ``None`` (default) for the exact forms of the full actuators (latches updated once
+            per RK4 step, :mod:`stariss_jax.sim.discrete`), a float ``s`` for their smooth forms with every
+            sharpness parameter multiplied by ``s`` (for gradients; diffrax solvers need it).
         locks: ((driver 1 roll, driver 1 vane), (driver 2 roll, driver 2 vane)) locked flags (4.1.3.3).
         drivers_start_on_sun: start the drivers with their normals on the sun (overrides initial angles).
         limiter_sharpness: ``None`` for the exact torque limiter, a float for its smooth form (gradients).
@@ -136,7 +157,7 @@ class Config:
 
     controller: Controller = "simple_cmg"
     orbit_model: Literal["circular", "brouwer"] = "brouwer"
-    ocs: Literal["continuous", "none"] = "continuous"
+    ocs: Literal["continuous", "bangbang", "none"] = "continuous"
     locks: tuple[tuple[bool, bool], tuple[bool, bool]] = ((False, False), (False, False))
     drivers_start_on_sun: bool = True
     limiter_sharpness: float | None = None
@@ -148,6 +169,9 @@ class Config:
     atol: float = 1e-10
     max_steps: int = 2_000_000
     t_acquire: float = 0.0
+    wobble_damper: bool = False
+    cmg_desat: Literal["none", "rcs16", "rcs6"] = "none"
+    actuator_sharpness: float | None = None
 
     @property
     def n_steps(self) -> int:

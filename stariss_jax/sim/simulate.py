@@ -14,6 +14,7 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.integrate.rk4 import rk4_solve
+from stariss_jax.sim.discrete import discrete_update, has_updates
 from stariss_jax.sim.dynamics import derivative, diagnostics, orbit_frame
 from stariss_jax.sim.initial import initial_state
 from stariss_jax.sim.model import Config, Params, State
@@ -42,11 +43,21 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0):
     if y0 is None:
         y0 = initial_state(params, config)
     n_save = max(1, config.n_steps // config.save_every)
+    discrete = None
+    if has_updates(config):
+        if config.solver != "rk4":
+            raise ValueError(
+                f"config.solver = {config.solver!r}: the exact forms of the full actuators (controller "
+                f"{config.controller!r}, ocs {config.ocs!r}) have latches updated once per fixed step; use "
+                "solver = 'rk4', or set config.actuator_sharpness for the smooth forms"
+            )
+        discrete = lambda t, y, frame: discrete_update(t, y, params, config, frame)  # noqa: E731
     if config.solver == "rk4":
         # the orbit frame depends on time only: evaluate it once, vectorised, on the RK4 stage grid
         f = lambda t, y, frame: derivative(t, y, params, config, frame)  # noqa: E731
         ts, ys = rk4_solve(
-            f, y0, config.dt, n_save, config.save_every, t0=t0, env_fn=lambda t: orbit_frame(t, params, config)
+            f, y0, config.dt, n_save, config.save_every, t0=t0, env_fn=lambda t: orbit_frame(t, params, config),
+            discrete=discrete,
         )
         code = jnp.asarray(0)
         return ts, ys, code

@@ -1,0 +1,142 @@
+"""Discrete updates applied once per fixed RK4 step, before the stages (hook of
+:func:`stariss_jax.integrate.rk4.rk4_solve`).
+
+:func:`discrete_update` composes the per-subsystem updates of :data:`UPDATES` in order; each is
+``update(t, state, params, config, frame) -> state`` and returns ``state`` unchanged when its subsystem is not
+selected (add new ones, e.g. a synthetic-mode update of the flexible arrays, to the sequence). Only exact forms
+have latches: with ``config.actuator_sharpness`` set, :func:`has_updates` is False and no hook is installed.
+
+Event handling (bounded, not located; see docs/control.md): a latch changes only at a step start, so every
+switching instant is late by less than one step ``dt``; between updates the vector field is smooth and RK4 keeps
+its order. Where a latch removes a rate (a gimbal or a drive that sticks), the removed momentum is handed to the
+rest of the system by an impulsive, momentum-conserving projection (:func:`lock_drive_rates`), so total angular
+momentum stays a first integral.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+from stariss_jax.bodies import rigid
+from stariss_jax.control import cmg3pm as C
+from stariss_jax.control import jets as J
+from stariss_jax.control import ocs_bangbang as O
+from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
+from stariss_jax.frames.rotations import dcm_from_quat
+from stariss_jax.linalg import cholesky_solve
+from stariss_jax.orbit.sun import sun_vector_report
+from stariss_jax.sim import actuators as A
+from stariss_jax.sim.dynamics import axis_inertia, orbit_frame
+
+
+def _station_errors(t, state, params, config, frame):
+    """(phi_eps (3,) rad commanded - actual, rate_err (3,) rad/s actual - commanded, C_si), as in ``evaluate``."""
+    C_si = dcm_from_quat(state.q_is).T
+    C_oi, w_oi_o = orbit_frame(t, params, config) if frame is None else frame
+    g = params.guidance
+    phi = attitude_error(C_si, commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, C_oi))
+    return phi, state.w_s - C_si @ (C_oi.T @ w_oi_o), C_si
+
+
+def lock_drive_rates(state, params, config, lock_mask, impulse_s=None):
+    """Impulsive update of the rigid-core speeds: drive axes in ``lock_mask`` (2, 2) (and the statically locked
+    ones) get zero rate; the generalised momenta ``M nu`` of the other speeds are kept, plus ``impulse_s`` (3,)
+    [N m s] on the station rotation speeds. Total linear and angular momentum are conserved (the removed drive
+    momentum goes into the station and the other drives, as through a rigid lock)."""
+    nu = jnp.concatenate([state.v_s, state.w_s, state.u.reshape(-1)])
+    # --- rigid-core mass matrix (same call as sim.dynamics.evaluate)
+    M = rigid.rigid_dynamics(params.station, params.drivers, params.arrays, state.theta, nu).M
+    static = np.array(config.locks, dtype=bool).reshape(-1)
+    mask = jnp.concatenate([jnp.zeros(6, bool), (lock_mask > 0.5).reshape(-1) | jnp.asarray(static)])
+    p = M @ nu
+    if impulse_s is not None:
+        p = p.at[3:6].add(impulse_s)
+    b = jnp.where(mask, 0.0, p)
+    Mm = jnp.where(mask[:, None] | mask[None, :], jnp.eye(nu.size), M)
+    nu_new = cholesky_solve(Mm, b)
+    return eqx.tree_at(lambda s: (s.v_s, s.w_s, s.u), state, (nu_new[0:3], nu_new[3:6], nu_new[6:10].reshape(2, 2)))
+
+
+def cmg3pm_update(t, state, params, config, frame):
+    """Gimbal stiction latches (:func:`stariss_jax.control.cmg3pm.cmg3pm_discrete_update`); the momentum a
+    latching gimbal loses goes into the station (``impulse_s``)."""
+    if config.controller != "cmg3pm":
+        return state
+    phi, rate_err, _ = _station_errors(t, state, params, config, frame)
+    p = A.cmg_params(params, config)
+    cs, prev = state.act.cmg, state.act.cmg_rate_prev
+    old = eqx.tree_at(lambda s: (s.gamma_dot, s.alpha_dot), cs, (prev[0], prev[1]))
+    new, imp = C.cmg3pm_discrete_update(old, cs, p, A.cmg_inputs(state, phi, rate_err), config.dt)
+    act = eqx.tree_at(lambda a: (a.cmg, a.cmg_rate_prev), state.act,
+                      (new, jnp.stack([new.gamma_dot, new.alpha_dot])))
+    state = eqx.tree_at(lambda s: s.act, state, act)
+    return lock_drive_rates(state, params, config, _ocs_stuck(state, config), imp)
+
+
+def jets_update(t, state, params, config, frame):
+    """Jet channel latches and minimum on-time (:func:`stariss_jax.control.jets.jets_discrete_update`): the
+    attitude-control jets, or the jets that desaturate the 3PM CMG."""
+    if config.controller in ("jets16", "jets6"):
+        phi, rate_err, _ = _station_errors(t, state, params, config, frame)
+        inputs = J.JetsInputs(phi, -rate_err)
+        which = config.controller
+    elif config.controller == "cmg3pm" and config.cmg_desat != "none":
+        p = A.cmg_params(params, config)
+        t_req = C.cmg3pm_desat_torque(C.cmg3pm_momentum_s(state.act.cmg, p), p)
+        inputs = J.JetsInputs(jnp.zeros(3), jnp.zeros(3), t_req)
+        which = config.cmg_desat
+    else:
+        return state
+    js = J.jets_discrete_update(state.act.jets, A.jets_params(params, config, which), inputs, config.dt)
+    return eqx.tree_at(lambda s: s.act.jets, state, js)
+
+
+def _ocs_stuck(state, config):
+    if config.ocs == "bangbang":
+        return state.act.ocs.stuck
+    return jnp.zeros((2, 2))
+
+
+def ocs_bangbang_update(t, state, params, config, frame):
+    """Bang-bang switch and stick/slip latches per drive axis (:func:`ocs_bb_discrete_update`); the rate of a
+    stuck drive is set to zero by the momentum-conserving :func:`lock_drive_rates`."""
+    if config.ocs != "bangbang":
+        return state
+    C_si = dcm_from_quat(state.q_is).T
+    theta = state.theta
+    sun_s = C_si @ sun_vector_report(params.sun.gamma, params.sun.delta)
+    normals = jnp.stack([rigid.driver_dcm(theta[j], j).T[:, 1] for j in range(2)])
+    axes = jnp.stack([rigid.driver_axes_s(theta[j], j) for j in range(2)])
+    err = array_errors(sun_s, normals, axes)
+    rate = rigid.theta_rates(state.u)
+    inertia = axis_inertia(params, theta)
+    p = params.ocs_bb
+
+    def one(s, e, w, i):
+        return O.ocs_bb_discrete_update(s, p, O.OCSInputs(e, w, i), config.dt)
+
+    ocs = A._vmap_axes(one, state.act.ocs, err, rate, inertia)
+    state = eqx.tree_at(lambda s: s.act.ocs, state, ocs)
+    return lock_drive_rates(state, params, config, ocs.stuck)
+
+
+#: The per-subsystem updates, applied in this order (each a no-op when its subsystem is not selected).
+UPDATES = [cmg3pm_update, jets_update, ocs_bangbang_update]
+
+
+def has_updates(config) -> bool:
+    """True when the case needs the discrete hook (exact-form latches of the full actuators)."""
+    return A.needs_discrete(config)
+
+
+def discrete_update(t, state, params, config, frame=None):
+    """Apply every update of :data:`UPDATES` in order at the start of a step at time ``t`` [s].
+
+    ``frame`` = ``orbit_frame(t, params, config)`` when precomputed (the RK4 grid), else None.
+    """
+    for update in UPDATES:
+        state = update(t, state, params, config, frame)
+    return state
+
