@@ -1,0 +1,169 @@
+"""The full actuators wired into the simulation (issue 5): discrete hook, closed loop per actuator set,
+system-level momentum conservation with the 3PM CMG, smooth -> exact convergence, gradients vs finite differences.
+
+Runs are short (tens of seconds simulated) and share compiled programs where the static Config agrees.
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from stariss_jax.control import jets as J
+from stariss_jax.control import ocs_bangbang as O
+from stariss_jax.integrate.rk4 import rk4_solve
+from stariss_jax.sim.case import CaseError, apply_overrides, load_case
+from stariss_jax.sim.initial import initial_state
+from stariss_jax.sim.model import set_path
+from stariss_jax.sim.simulate import simulate
+
+REQ_DEG, REQ_RATE = 0.25, 0.05  # 3.1 line 256
+
+
+def _case(name, sets=(), **cfg):
+    c = load_case(name)
+    p, config = apply_overrides(c.params, c.config, list(sets))
+    return p, config.replace(**cfg)
+
+
+def test_rk4_discrete_hook_closed_form():
+    # y' = 1 with the update y -> y/2 at the start of every step: y_{k+1} = y_k/2 + dt exactly (RK4 is exact for a
+    # constant field), so y_k = 2 dt (1 - 2^-k) + y0 2^-k. Saved states are those before the next update.
+    dt, n = 0.1, 12
+    ts, ys = rk4_solve(lambda t, y: jnp.ones_like(y), jnp.asarray(1.0), dt, n, 1, discrete=lambda t, y: 0.5 * y)
+    k = np.arange(n + 1)
+    np.testing.assert_allclose(np.asarray(ys), 2 * dt * (1 - 0.5**k) + 0.5**k, rtol=1e-14)
+    # the update sees the step's start time
+    _, yt = rk4_solve(lambda t, y: jnp.zeros_like(y), jnp.asarray(0.0), dt, 3, 2, discrete=lambda t, y: y + t)
+    np.testing.assert_allclose(np.asarray(yt), [0.0, 0.1, 0.1 + 0.2 + 0.3, 0.6 + 0.4 + 0.5], rtol=1e-14)
+
+
+def test_diffrax_refuses_exact_latches():
+    with pytest.raises(CaseError, match="actuator_sharpness"):
+        _case("phase1-cmg3pm", ["config.solver=tsit5"])
+    p, config = _case("phase1-cmg3pm")
+    with pytest.raises(ValueError, match="rk4"):
+        simulate(p, config.replace(solver="tsit5", t_end=0.2))
+
+
+def _after(sol):
+    s = sol.summary
+    return float(s["max_pointing_error_after_acquisition_deg"]), float(s["max_rate_error_after_acquisition_deg_s"])
+
+
+def test_cmg3pm_closed_loop_and_system_momentum():
+    # Baseline bodies, GE 3PM CMG with stiction, continuous OCS, plus a 0.01 deg/s rate disturbance. No external
+    # torque acts (CMG and OCS torques are internal), so station + arrays + CMG rotors conserve total angular
+    # momentum (a first integral; RK4 round-off accumulation over 1.2e4 steps: bound 1e-9) while the CMG absorbs
+    # the disturbance; and the requirement (+-0.25 deg, 0.05 deg/s, 3.1) holds after acquisition.
+    p, config = _case("phase1-cmg3pm", ['initial.rate_offset={value=[0.01, -0.01, 0.01], unit="deg/s"}'],
+                      t_end=60.0)
+    sol = simulate(p, config)
+    assert bool(sol.ok)
+    H = np.asarray(sol.channels["angular_momentum"])
+    assert np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0]) < 1e-9
+    # the CMG really absorbed momentum: its rotor momentum is a sizable fraction of the station's disturbance
+    h_cmg = np.linalg.norm(np.asarray(sol.channels["cmg_momentum"]), axis=1)
+    i_w = np.linalg.norm(np.diag(np.asarray(p.station.inertia)) * np.deg2rad([0.01, -0.01, 0.01]))
+    assert h_cmg.max() > 0.3 * i_w
+    phi, rate = _after(sol)
+    assert phi < REQ_DEG and rate < REQ_RATE
+    assert float(np.max(np.asarray(sol.channels["cmg_saturation"]))) < 1.0
+
+
+@pytest.mark.parametrize("name", ["phase1-jets16", "phase1-jets6"])
+def test_jets_closed_loop_and_propellant(name):
+    # Acquisition from 0.5 deg; after t_acquire the limit cycle stays inside the requirement. Propellant equals
+    # the jets' total impulse / (Isp g0) (the rocket equation's mass flow; independent of the switching).
+    p, config = _case(name, t_end=120.0)
+    sol = simulate(p, config)
+    assert bool(sol.ok)
+    phi, rate = _after(sol)
+    assert phi < REQ_DEG and rate < REQ_RATE
+    prop = np.asarray(sol.channels["propellant"])
+    imp = np.asarray(sol.channels["jet_impulse"])
+    g = p.rcs16 if name.endswith("16") else p.rcs6
+    assert prop[-1] > 0
+    np.testing.assert_allclose(prop[-1], imp[-1] / (float(g.isp) * J.G0), rtol=1e-12)
+    # the firing history is a 0/1 pattern in exact form
+    f = np.asarray(sol.channels["jet_firing"])
+    assert set(np.unique(f)) <= {0.0, 1.0}
+
+
+def _off_sun(p, config, deg=6.0):
+    """Initial state with both roll drives ``deg`` behind the sun (array error +deg, beyond the 5-deg deadband)."""
+    y0 = initial_state(p, config)
+    return eqx.tree_at(lambda s: s.theta, y0, y0.theta.at[:, 0].add(-np.deg2rad(deg)))
+
+
+def test_bangbang_ocs_closed_loop_running_rate():
+    # Both roll drives start 6 deg behind the sun, so the Ball Brothers drive breaks away, runs and re-sticks
+    # within 60 s. While running, the array-side roll rate approaches the closed-form running rate
+    # (A G - T_c/(K_G k_m))/(K_B K_G) (3.2.2; the station's slow reaction changes it < 2%); while stuck the
+    # drive rate is zero to within one step of coupling drift; station pointing meets the requirement.
+    p, config = _case("phase1-bangbang-ocs", t_end=60.0)
+    sol = simulate(p, config, _off_sun(p, config))
+    assert bool(sol.ok)
+    phi, rate = _after(sol)
+    assert phi < REQ_DEG and rate < REQ_RATE
+    stuck = np.asarray(sol.channels["ocs_stuck"])[:, 0, 0]
+    u = np.asarray(sol.states.u)[:, 0, 0]
+    run = np.flatnonzero(stuck < 0.5)
+    assert run.size > 10 and stuck[-1] > 0.5  # it ran and re-stuck
+    w_run = float(O.running_rate(p.ocs_bb))
+    assert np.max(np.abs(u[run])) == pytest.approx(w_run, rel=0.02)
+    assert np.max(np.abs(u[stuck > 0.5][5:])) < 1e-3 * w_run
+
+
+def _jets_smooth_case(s):
+    return _case("phase1-jets16", ["rcs16.min_on_time=0.0"], t_end=40.0, actuator_sharpness=s, orbit_model="circular")
+
+
+def test_smooth_converges_to_exact_jets():
+    # Smooth jet switching sigmoid(k (E - E_DB)) vs the exact relay (minimum on-time 0, so both describe the same
+    # relay): the attitude-history difference falls as the sharpness grows (it is bounded below by the exact
+    # form's one-step quantisation of the switching instants).
+    ref = simulate(*_jets_smooth_case(None))
+    phi_ref = np.asarray(ref.channels["attitude_error"])
+    errs = []
+    for s in (0.05, 0.5, 5.0):
+        sol = simulate(*_jets_smooth_case(s))
+        errs.append(float(np.max(np.abs(np.asarray(sol.channels["attitude_error"]) - phi_ref))))
+    scale = float(np.max(np.abs(phi_ref)))
+    print("smooth-vs-exact max |dphi| / max|phi|:", [e / scale for e in errs])
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[2] < 0.02 * scale
+
+
+def _grad_case():
+    p, config = _case("phase1-cmg3pm", ["config.ocs=bangbang"], t_end=8.0, actuator_sharpness=1.0,
+                      orbit_model="circular")
+    return p, config, _off_sun(p, config)
+
+
+def test_gradients_cmg_gains_and_ocs_time_constant_vs_central_differences():
+    # d RMS pointing error / d (acs.k_attitude, acs.k_rate, ocs_bb.tau_gen) through the smooth forms (3PM CMG
+    # friction and limiters, bang-bang relay and Coulomb friction), forward mode, against central differences
+    # with relative step 1e-4 (truncation ~ 1e-8 relative; round-off of the 1600-step run ~ 1e-10 / 1e-4):
+    # tolerance 1e-4 relative.
+    p0, config, y0 = _grad_case()
+    x0 = jnp.array([p0.acs.k_attitude, p0.acs.k_rate, p0.ocs_bb.tau_gen])
+
+    def params_at(x):
+        p = p0
+        for path, v in zip(("acs.k_attitude", "acs.k_rate", "ocs_bb.tau_gen"), x):
+            p = set_path(p, path, v)
+        return p
+
+    f = jax.jit(lambda x: simulate(params_at(x), config, y0).summary["rms_pointing_error_deg"])
+    g = np.asarray(jax.jit(jax.jacfwd(f))(x0))
+    fd = []
+    for i in range(3):
+        h = 1e-4 * float(x0[i])
+        e = jnp.zeros(3).at[i].set(h)
+        fd.append((float(f(x0 + e)) - float(f(x0 - e))) / (2 * h))
+    fd = np.asarray(fd)
+    print("grad", g, "fd", fd)
+    assert np.all(np.abs(g) > 0)
+    np.testing.assert_allclose(g, fd, rtol=1e-4)
