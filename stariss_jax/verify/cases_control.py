@@ -372,7 +372,8 @@ def _ge(case, name, value, limit, unit):
                rel_err=max(0.0, limit - float(value)) / abs(limit))
 
 
-@register("cmg-momentum", "3PM CMG absorbs a station rate disturbance; I w + H_cmg conserved (no external torque)")
+@register("cmg-momentum", "3PM CMG absorbs a station rate disturbance; I w + H_cmg conserved (no external torque): "
+                          "rigid test stand and the full system (station + arrays + CMG rotors, phase1-cmg3pm)")
 def case_cmg_momentum():
     w0 = np.array([1e-4, 2e-4, -1.5e-4])
     h = simulate_station_cmg(C.CMG3PMParams(), w0, t_end=30.0)
@@ -386,7 +387,13 @@ def case_cmg_momentum():
             scale=1.0),
         Row("cmg-momentum", "|H_cmg(30 s)| = |I w0| [N m s]", float(np.linalg.norm(h["H_s"][-1])),
             float(np.linalg.norm(np.asarray(I_BASE) * w0)), 1e-2),
-    ]
+    ] + _system_rows()
+
+
+def _system_rows():
+    from stariss_jax.verify.cases_actuators import cmg_momentum_system_rows
+
+    return cmg_momentum_system_rows()
 
 
 @register("cmg-loop", "linearised CMG attitude loop: 1.414 rad/s, zeta 0.707 (3.1.1) with documented gains")

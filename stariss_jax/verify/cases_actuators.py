@@ -1,0 +1,121 @@
+"""Verification cases of the full actuators wired into the simulation (issue 5, system level).
+
+The component-level cases (test stands) are in :mod:`stariss_jax.verify.cases_control`; these run the
+simulator (:func:`stariss_jax.sim.simulate.simulate`) on the built-in cases ``phase1-cmg3pm``, ``phase1-jets16``,
+``phase1-jets6`` and ``phase1-bangbang-ocs``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stariss_jax.verify.registry import Row, register
+
+REQ_DEG, REQ_RATE = 0.25, 0.05  # 3.1 line 256
+
+
+def _case(name, sets=(), **cfg):
+    from stariss_jax.sim.case import apply_overrides, load_case
+
+    c = load_case(name)
+    p, config = apply_overrides(c.params, c.config, list(sets))
+    return p, config.replace(**cfg)
+
+
+def off_sun_state(p, config, deg=6.0):
+    """Initial state with both roll drives ``deg`` behind the sun (array error +deg, beyond the 5-deg deadband of
+    the bang-bang OCS, so that it breaks away, runs and re-sticks)."""
+    import equinox as eqx
+
+    from stariss_jax.sim.initial import initial_state
+
+    y0 = initial_state(p, config)
+    return eqx.tree_at(lambda s: s.theta, y0, y0.theta.at[:, 0].add(-np.deg2rad(deg)))
+
+
+def cmg_momentum_system_rows(t_end=30.0):
+    """Rows of ``cmg-momentum`` at system level: phase1-cmg3pm with a 0.01 deg/s rate disturbance (no external
+    torque: CMG and OCS torques are internal); station + arrays + CMG rotors conserve total angular momentum."""
+    from stariss_jax.sim.simulate import simulate
+
+    w_dist = np.deg2rad([0.01, -0.01, 0.01])
+    p, config = _case("phase1-cmg3pm", ['initial.rate_offset={value=[0.01, -0.01, 0.01], unit="deg/s"}'],
+                      t_end=t_end)
+    sol = simulate(p, config)
+    H = np.asarray(sol.channels["angular_momentum"])
+    h_cmg = np.asarray(sol.channels["cmg_momentum"])
+    i_w = float(np.linalg.norm(np.diag(np.asarray(p.station.inertia)) * w_dist))
+    c = "cmg-momentum"
+    return [
+        Row(c, "system (station + arrays + CMG rotors): max |L(t) - L(0)| / |L(0)| [-]",
+            float(np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0])), 0.0, 1e-9, scale=1.0),
+        _ge(c, "system: peak |H_cmg| / |I_station w_disturbance| (the CMG absorbs it)",
+            float(np.max(np.linalg.norm(h_cmg, axis=1)) / i_w), 0.3, "-"),
+    ]
+
+
+def _closed_loop(name, t_end, y0_fn=None):
+    from stariss_jax.sim.simulate import simulate
+
+    p, config = _case(name, t_end=t_end)
+    sol = simulate(p, config, None if y0_fn is None else y0_fn(p, config))
+    s = sol.summary
+    return float(s["max_pointing_error_after_acquisition_deg"]), float(s["max_rate_error_after_acquisition_deg_s"])
+
+
+def _ge(case, name, value, limit, unit):
+    return Row(case, f"{name} >= limit [{unit}]", float(value), float(limit), 0.0,
+               rel_err=max(0.0, limit - float(value)) / abs(limit))
+
+
+def _le(case, name, value, limit, unit):
+    return Row(case, f"{name} <= limit [{unit}]", float(value), float(limit), 0.0,
+               rel_err=max(0.0, float(value) - limit) / abs(limit))
+
+
+@register("actuators-requirements",
+          "baseline bodies with each full actuator set vs the 3.1 requirement (+-0.25 deg, 0.05 deg/s) after acquisition")
+def case_actuators_requirements():
+    rows = []
+    c = "actuators-requirements"
+    runs = [("phase1-cmg3pm", 60.0, None), ("phase1-jets16", 120.0, None), ("phase1-jets6", 120.0, None),
+            ("phase1-bangbang-ocs", 60.0, off_sun_state)]
+    for name, t_end, y0_fn in runs:
+        phi, rate = _closed_loop(name, t_end, y0_fn)
+        rows.append(_le(c, f"{name} ({t_end:.0f} s): peak pointing error", phi, REQ_DEG, "deg"))
+        rows.append(_le(c, f"{name} ({t_end:.0f} s): peak rate error", rate, REQ_RATE, "deg/s"))
+    return rows
+
+
+@register("actuators-gradients",
+          "d RMS pointing / d (acs.k_attitude, acs.k_rate, ocs_bb.tau_gen) through the smooth forms vs central differences")
+def case_actuators_gradients():
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.sim.model import set_path
+    from stariss_jax.sim.simulate import simulate
+
+    p0, config = _case("phase1-cmg3pm", ["config.ocs=bangbang"], t_end=8.0, actuator_sharpness=1.0,
+                       orbit_model="circular")
+    y0 = off_sun_state(p0, config)
+    paths = ("acs.k_attitude", "acs.k_rate", "ocs_bb.tau_gen")
+    x0 = jnp.array([float(np.asarray(p0.acs.k_attitude)), float(np.asarray(p0.acs.k_rate)),
+                    float(np.asarray(p0.ocs_bb.tau_gen))])
+
+    def params_at(x):
+        p = p0
+        for path, v in zip(paths, x):
+            p = set_path(p, path, v)
+        return p
+
+    f = jax.jit(lambda x: simulate(params_at(x), config, y0).summary["rms_pointing_error_deg"])
+    g = np.asarray(jax.jit(jax.jacfwd(f))(x0))
+    rows = []
+    for i, path in enumerate(paths):
+        h = 1e-4 * float(x0[i])
+        e = jnp.zeros(3).at[i].set(h)
+        fd = (float(f(x0 + e)) - float(f(x0 - e))) / (2 * h)
+        rows.append(Row("actuators-gradients", f"d rms_pointing_error_deg / d {path} (jvp vs central diff.)",
+                        float(g[i]), fd, 1e-4))
+    return rows
