@@ -62,4 +62,10 @@ def summarize(ts, ch: dict, t_acquire: float = 0.0) -> dict:
         "angular_momentum_drift_rel": jnp.max(jnp.linalg.norm(H - H[0], axis=-1)) / jnp.maximum(H0, 1e-300),
         "energy_drift_rel": jnp.max(jnp.abs(E - E[0])) / jnp.maximum(jnp.abs(E[0]), 1e-300),
     }
+    # full actuators (present only when the case uses them)
+    if "propellant" in ch:
+        out["propellant_kg"] = ch["propellant"][-1] - ch["propellant"][0]
+        out["jet_impulse_Ns"] = ch["jet_impulse"][-1] - ch["jet_impulse"][0]
+    if "cmg_saturation" in ch:
+        out["max_cmg_saturation"] = jnp.max(ch["cmg_saturation"])
     return out
