@@ -168,3 +168,18 @@ def test_gradients_cmg_gains_and_ocs_time_constant_vs_central_differences():
     print("grad", g, "fd", fd)
     assert np.all(np.abs(g) > 0)
     np.testing.assert_allclose(g, fd, rtol=1e-4)
+
+
+def test_wobble_damper_conserves_momentum_in_the_system():
+    # phase1-free with all drive axes locked (one rigid body) spinning at 0.2 rad/s about roll with a 0.004 rad/s
+    # wobble, the wobble damper on and nothing else: no external torque, so body + wheel conserve total angular
+    # momentum (bound 1e-9 for 2000 RK4 steps); the gimbal really turns (the check is not vacuous).
+    p, config = _case("phase1-free", ['initial.rate_offset={value=[0.2, 0.004, 0.0], unit="rad/s"}',
+                                      "config.wobble_damper=true"],
+                      locks=((True, True), (True, True)), t_end=10.0, orbit_model="circular")
+    sol = simulate(p, config)
+    assert bool(sol.ok)
+    H = np.asarray(sol.channels["angular_momentum"])
+    assert np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0]) < 1e-9
+    a = np.asarray(sol.channels["wobble_angle"])
+    assert np.ptp(a) > 0.05
