@@ -183,3 +183,28 @@ def test_wobble_damper_conserves_momentum_in_the_system():
     assert np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0]) < 1e-9
     a = np.asarray(sol.channels["wobble_angle"])
     assert np.ptp(a) > 0.05
+
+
+def test_cmg_desaturation_by_jets16():
+    # The CMG starts loaded with 3h sin 50 deg = 2.30 h along roll (all inner gimbals at 50 deg). With
+    # cmg_desat = rcs16 the jets fire while the momentum is above desat_band h = 1.5 h; the CMG attitude loop
+    # (0.2 rad/s) absorbs the jet torque with a lag, so the momentum keeps falling for a while after the jets
+    # stop (measured: 0.99 h at 30 s). The jets fire only while |H| > 1.5 h: after the last firing |H| < 1.5 h.
+    p, config = _case("phase1-cmg3pm", ["config.cmg_desat=rcs16"], t_end=30.0, orbit_model="circular")
+    y0 = initial_state(p, config)
+    y0 = eqx.tree_at(lambda s: s.act.cmg.gamma, y0, jnp.full(3, np.deg2rad(50.0)))
+    sol = simulate(p, config, y0)
+    assert bool(sol.ok)
+    h = float(p.cmg3pm.h)
+    H = np.linalg.norm(np.asarray(sol.channels["cmg_momentum"]), axis=1) / h
+    assert H[0] == pytest.approx(3 * np.sin(np.deg2rad(50.0)), rel=1e-9)
+    fire = np.asarray(sol.channels["jet_firing"]).sum(axis=1) > 0
+    assert fire.any() and not fire[-50:].any()  # fired, then stopped
+    assert H[-1] < 1.5 and H[-1] > 0.5
+    assert float(sol.summary["propellant_kg"]) > 0
+    # no firing without excess: every saved sample with a jet on has |H| above the band (within the minimum
+    # on-time of 0.5 s = 5 samples after the last excess)
+    last_excess = np.flatnonzero(H > 1.5).max()
+    assert np.flatnonzero(fire).max() <= last_excess + 6
+    phi, rate = _after(sol)
+    assert phi < REQ_DEG and rate < REQ_RATE
