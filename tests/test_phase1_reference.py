@@ -37,6 +37,7 @@ def _random_state(y0, rng, config):
         ocs_err=jnp.asarray(rng.normal(0, 1e-3, (2, 2))),
         ocs_rate=jnp.asarray(rng.normal(0, 1e-3, (2, 2))),
         ocs_torque=jnp.asarray(rng.normal(0, 5.0, (2, 2))),
+        act=y0.act,  # full-actuator states (issue 5): unused by these controllers
     )
 
 

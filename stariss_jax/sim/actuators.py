@@ -235,7 +235,7 @@ class ArrayDrive(NamedTuple):
     channels: dict
 
 
-def _vmap_axes(fn, *trees):
+def vmap_axes(fn, *trees):
     """Apply a single-axis function to (2, 2)-leaved pytrees (flattened to 4 axes and back)."""
     flat = [jax.tree_util.tree_map(lambda a: a.reshape(4), tr) for tr in trees]
     out = jax.vmap(fn)(*flat)
@@ -264,7 +264,7 @@ def array_drive(t, state, params, config, arr_err, th_dot, inertia_axis_fn) -> A
         def one(s, e, w):
             return O.ocs_bb_derivative(t, s, p, O.OCSInputs(e, w), smooth)
 
-        bb_dot, out = _vmap_axes(one, state.act.ocs, arr_err, th_dot)
+        bb_dot, out = vmap_axes(one, state.act.ocs, arr_err, th_dot)
         ch.update(ocs_switch=out["switch"], ocs_stuck=state.act.ocs.stuck, ocs_voltage=state.act.ocs.v_gen,
                   ocs_motor_torque=out["motor_torque"])
         return ArrayDrive(out["drive_torque"], z22, z22, z22, bb_dot, ch)

@@ -285,7 +285,8 @@ def _optional_group(doc: dict, g: str):
             raise CaseError(f"field '{g}.{key}': unknown key (known: {sorted(schema)})")
     for key, val in table.items():
         obj = set_path(obj, key, _convert(f"{g}.{key}", val))
-    if g in ("rcs16", "rcs6") and "channel_map" not in table and table.keys() & {"positions", "directions", "thrust", "cg_s"}:
+    geometry = {"positions", "directions", "thrust", "cg_s"}
+    if g in ("rcs16", "rcs6") and "channel_map" not in table and table.keys() & geometry:
         try:
             cmap = actuators.channel_map_for(obj.positions, obj.directions, obj.thrust, obj.cg_s, pairs=g == "rcs16")
         except ValueError as exc:

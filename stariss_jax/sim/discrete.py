@@ -117,7 +117,7 @@ def ocs_bangbang_update(t, state, params, config, frame):
     def one(s, e, w, i):
         return O.ocs_bb_discrete_update(s, p, O.OCSInputs(e, w, i), config.dt)
 
-    ocs = A._vmap_axes(one, state.act.ocs, err, rate, inertia)
+    ocs = A.vmap_axes(one, state.act.ocs, err, rate, inertia)
     state = eqx.tree_at(lambda s: s.act.ocs, state, ocs)
     return lock_drive_rates(state, params, config, ocs.stuck)
 

@@ -74,7 +74,8 @@ def _le(case, name, value, limit, unit):
 
 
 @register("actuators-requirements",
-          "baseline bodies with each full actuator set vs the 3.1 requirement (+-0.25 deg, 0.05 deg/s) after acquisition")
+          "baseline bodies with each full actuator set vs the 3.1 requirement (+-0.25 deg, 0.05 deg/s) "
+          "after acquisition")
 def case_actuators_requirements():
     rows = []
     c = "actuators-requirements"
@@ -88,7 +89,8 @@ def case_actuators_requirements():
 
 
 @register("actuators-gradients",
-          "d RMS pointing / d (acs.k_attitude, acs.k_rate, ocs_bb.tau_gen) through the smooth forms vs central differences")
+          "d RMS pointing / d (acs.k_attitude, acs.k_rate, ocs_bb.tau_gen) through the smooth forms vs central "
+          "differences")
 def case_actuators_gradients():
     import jax
     import jax.numpy as jnp
