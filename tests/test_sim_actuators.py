@@ -208,3 +208,28 @@ def test_cmg_desaturation_by_jets16():
     assert np.flatnonzero(fire).max() <= last_excess + 6
     phi, rate = _after(sol)
     assert phi < REQ_DEG and rate < REQ_RATE
+
+
+def test_actuator_sections_units_defaults_and_channel_map(tmp_path):
+    # Optional sections: omitted -> defaults; given -> converted from report units; unknown key -> named error;
+    # a changed jet geometry gets its channel map recomputed (moment arm sign decides +/- channels).
+    from stariss_jax.sim.case import builtin_cases
+
+    c = load_case("phase1-cmg3pm")
+    assert float(c.params.cmg3pm.h) == pytest.approx(2300.0 * 1.3558179483314004, rel=1e-12)  # ft*lb*s -> N m s
+    assert float(c.params.ocs_bb.coulomb) == pytest.approx(1250.0 * 1.3558179483314004, rel=1e-12)  # default
+    src = builtin_cases()["phase1-jets6"].read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(src.replace('isp = "220 s"', 'isp = "220 s"\nspecific_impulse = "1 s"'))
+    with pytest.raises(CaseError, match="rcs6.specific_impulse"):
+        load_case(str(bad))
+    flipped = tmp_path / "flip.toml"
+    dirs = "[[0, 0, -1.0], [0, 0, 1.0], [1.0, 0, 0], [-1.0, 0, 0], [1.0, 0, 0], [-1.0, 0, 0]]"
+    flipped.write_text(src.replace('isp = "220 s"', f'isp = "220 s"\ndirections = {dirs}'))
+    p = load_case(str(flipped)).params.rcs6
+    cmap = np.asarray(p.channel_map)
+    assert cmap[0, 1] == 1.0 and cmap[1, 0] == 1.0  # the two roll jets swap channels
+    tau = np.cross(np.asarray(p.positions), np.asarray(p.directions) * np.asarray(p.thrust)[:, None])
+    for ch in range(6):
+        axis, sgn = divmod(ch, 2)
+        assert (1 - 2 * sgn) * (cmap[:, ch] @ tau[:, axis]) > 0
