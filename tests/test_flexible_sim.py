@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
+import jax
+import jax.numpy as jnp
 import numpy as np
-import pytest
 
 from phase1_helpers import case
-from stariss_jax.analysis import sensitivity
 from stariss_jax.sim.model import get_path, set_path
 from stariss_jax.sim.simulate import simulate
 
@@ -75,25 +75,33 @@ def test_synthetic_modes_tend_to_hybrid_coordinates():
     assert errs[-1] < 0.05, errs
 
 
-@pytest.mark.parametrize("objective,path,h,tol", [
-    ("rms_root_moment_Nm", "arrays.stiffness_scale", 1e-3, 1e-5),
-    ("rms_root_moment_Nm", "ocs.tau_error", 1e-3, 1e-5),
-    ("max_root_moment_Nm", "arrays.stiffness_scale", 1e-4, 1e-4),
-    ("max_root_moment_Nm", "ocs.tau_error", 1e-4, 1e-4),
-])
-def test_root_moment_gradients_match_central_differences(objective, path, h, tol):
-    """Reverse-mode gradients through the flexible simulation against central differences.
+def test_root_moment_gradients_match_central_differences():
+    """Reverse-mode gradients of the RMS and the peak root moment with respect to ``arrays.stiffness_scale`` and
+    ``ocs.tau_error`` through the flexible simulation, against central differences (one reverse-mode
+    compilation for the 2 x 2 Jacobian; the forward runs share one compilation).
 
     RMS: smooth in the parameters; central differences with relative step 1e-3 have truncation error
     ~ h^2 |f'''/f'| / 6 ~ 1e-7 and round-off ~ 1e-13 / 1e-3: 1e-5 relative (the issue's bound) tests AD.
     Peak: differentiable where the maximising sample does not switch (true for small steps); the step must stay
-    inside that region, so the smaller step and 1e-4 (round-off / h ~ 1e-9, truncation ~ 1e-8).
+    inside that region, so a smaller step (1e-4) and 1e-4 relative (round-off / h ~ 1e-9, truncation ~ 1e-8).
     """
     p, config = case("phase1-baseline", SMOOTH, t_end=10.0, save_every=50)
-    val, grads = sensitivity(p, config, objective, [path])
-    x0 = float(get_path(p, path))
-    f = lambda x: float(simulate(set_path(p, path, x), config).summary[objective])  # noqa: E731
-    step = h * abs(x0)
-    fd = (f(x0 + step) - f(x0 - step)) / (2 * step)
-    assert abs(fd) > 0
-    assert abs(float(grads[path]) - fd) <= tol * abs(fd), (float(grads[path]), fd)
+    paths = ("arrays.stiffness_scale", "ocs.tau_error")
+    keys = ("rms_root_moment_Nm", "max_root_moment_Nm")
+    x0 = jnp.asarray([float(get_path(p, q)) for q in paths])
+
+    def objectives(x):
+        q = p
+        for k, path in enumerate(paths):
+            q = set_path(q, path, x[k])
+        summary = simulate(q, config).summary
+        return jnp.stack([summary[key] for key in keys])
+
+    jac = np.asarray(jax.jacrev(objectives)(x0))
+    for k, path in enumerate(paths):
+        for i, (key, h, tol) in enumerate(zip(keys, (1e-3, 1e-4), (1e-5, 1e-4))):
+            step = h * float(x0[k])
+            e = jnp.zeros(2).at[k].set(step)
+            fd = (float(objectives(x0 + e)[i]) - float(objectives(x0 - e)[i])) / (2 * step)
+            assert abs(fd) > 0
+            assert abs(jac[i, k] - fd) <= tol * abs(fd), (key, path, jac[i, k], fd)

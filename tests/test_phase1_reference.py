@@ -41,6 +41,7 @@ def _random_state(y0, rng, config):
         eta_dot=y0.eta_dot,
         syn=y0.syn,
         syn_dot=y0.syn_dot,
+        act=y0.act,  # full-actuator states (issue 5): unused by these controllers
     )
 
 

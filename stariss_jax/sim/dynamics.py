@@ -14,15 +14,13 @@ import numpy as np
 
 from stariss_jax.bodies import flexible, rigid
 from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
-from stariss_jax.control.ocs_continuous import ocs_continuous
-from stariss_jax.control.rcs_proportional import rcs_proportional
-from stariss_jax.control.simple_cmg import simple_cmg
 from stariss_jax.frames.rotations import dcm_from_quat, quat_derivative
 from stariss_jax.linalg import cholesky_solve
 from stariss_jax.orbit.circular import circular_orbit_state
 from stariss_jax.orbit.constants import DEFAULT_EARTH
 from stariss_jax.orbit.rtn import orbit_rtn, rtn_frame
 from stariss_jax.orbit.sun import sun_vector_report
+from stariss_jax.sim import actuators
 from stariss_jax.sim.model import Config, Params, State
 
 
@@ -132,16 +130,9 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: 
     w_ref_s = C_si @ (C_oi.T @ w_oi_o)
     rate_err = state.w_s - w_ref_s
 
-    inertia_diag = jnp.diagonal(params.station.inertia)
-    zeros3 = jnp.zeros(3)
-    if config.controller == "simple_cmg":
-        torque_s, acs_dot = simple_cmg(phi_eps, state.acs, inertia_diag, params.acs, config.limiter_sharpness)
-    elif config.controller == "rcs_proportional":
-        torque_s, acs_dot = rcs_proportional(phi_eps, rate_err, inertia_diag, params.acs), zeros3
-    elif config.controller == "none":
-        torque_s, acs_dot = zeros3, zeros3
-    else:  # pragma: no cover - Config is validated at load
-        raise ValueError(f"config.controller: unknown controller {config.controller!r}")
+    # station actuators (config.controller, cmg_desat, wobble_damper): stariss_jax/sim/actuators.py
+    st_act = actuators.station_actuation(t, state, params, config, phi_eps, rate_err)
+    torque_s, acs_dot = st_act.torque_s, st_act.acs_dot
 
     theta = state.theta
     gear = params.drivers.gear_ratio
@@ -150,17 +141,15 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: 
     normals = jnp.stack([rigid.driver_dcm(theta[J], J).T[:, 1] for J in range(2)])
     axes = jnp.stack([rigid.driver_axes_s(theta[J], J) for J in range(2)])
     arr_err = array_errors(sun_s, normals, axes)
-    z22 = jnp.zeros((2, 2))
-    if config.ocs == "continuous":
-        e_dot, r_dot, t_dot, drive = ocs_continuous(
-            arr_err, th_dot, state.ocs_err, state.ocs_rate, state.ocs_torque, axis_inertia(params, theta, prep.arrays_rigid), params.ocs
-        )
-    else:
-        e_dot, r_dot, t_dot, drive = z22, z22, z22, z22
+    # array drives (config.ocs): stariss_jax/sim/actuators.py
+    ad = actuators.array_drive(
+        t, state, params, config, arr_err, th_dot, lambda: axis_inertia(params, theta, prep.arrays_rigid)
+    )
+    e_dot, r_dot, t_dot, drive = ad.ocs_err_dot, ad.ocs_rate_dot, ad.ocs_torque_dot, ad.drive
 
     drive = jnp.where(jnp.asarray(np.array(config.locks, dtype=bool)), 0.0, drive)  # a locked axis carries its lock
     nu = jnp.concatenate([state.v_s, state.w_s, state.u.reshape(-1)])
-    q_app = jnp.concatenate([zeros3, torque_s, drive.reshape(-1)])
+    q_app = jnp.concatenate([st_act.force_s, torque_s, drive.reshape(-1)])  # actuators: jet force on v_s
     mech = mechanics(state, params, config, prep, nu, q_app)
 
     state_dot = State(
@@ -178,6 +167,7 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: 
         eta_dot=mech["eta_ddot"],
         syn=mech["syn_rate"],
         syn_dot=mech["syn_ddot"],
+        act=actuators.merge_rates(st_act, ad),
     )
     # The translational kinematics: r_i' is the ECI velocity of the reference point relative to the orbiting
     # origin; v_s holds its station components, so r_i' = C_is v_s (the origin moves uniformly in zero G).
@@ -195,8 +185,11 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: 
         "root_force": mech["root_force"],
         "root_moment": mech["root_moment"],
         "constraint_torque": mech["constraint_torque"],
-        "angular_momentum": C_is @ mech["momentum_s"],
+        # actuators: + device momentum (CMG rotors and gimbals, wobble wheel), so that the total is conserved
+        "angular_momentum": C_is @ (mech["momentum_s"] + st_act.momentum_s),
         "energy": mech["energy"],
+        **st_act.channels,
+        **ad.channels,
     }
     if config.array_model != "rigid":
         channels["modal_coordinate"] = state.eta
@@ -219,6 +212,37 @@ def _solve_locked(M, rhs, config: Config):
     if locked.size:
         lam = lam.at[locked - 6].set(M[locked] @ nu_dot - rhs[locked])
     return nu_dot, lam.reshape(2, 2)
+
+
+def generalised_mass(state: State, params: Params, config: Config, prep: Prepared | None = None):
+    """Generalised mass matrix and speeds ``(M, speeds)`` of the mechanical system at ``state``.
+
+    Rigid arrays: the 10 x 10 rigid-core matrix and ``(v_s, w_s, u)``. Hybrid flexible arrays: the full
+    ``(10 + 2N)`` matrix ``[[M_rr, M_re], [M_re^T, M_ee]]`` and the speeds with ``eta'`` appended. Synthetic: the
+    core (station + drivers) and the modal masses, uncoupled (the arrays act through forces). ``M speeds`` are
+    the generalised momenta (used by momentum-conserving impulsive updates, :mod:`stariss_jax.sim.discrete`).
+    """
+    prep = prepare(params, config) if prep is None else prep
+    nu = jnp.concatenate([state.v_s, state.w_s, state.u.reshape(-1)])
+    if config.array_model == "rigid":
+        return rigid.rigid_dynamics(params.station, params.drivers, params.arrays, state.theta, nu).M, nu
+    integ = prep.integrals
+    dyn = rigid.rigid_dynamics(params.station, params.drivers, _ghost_arrays(), state.theta, nu)
+    M = dyn.M
+    N = state.eta.shape[1]
+    Mre = jnp.zeros((rigid.N_RIGID, 2 * N))
+    if config.array_model == "hybrid":
+        blocks = []
+        for J in range(2):
+            T, _, _ = _base_maps(dyn, state.theta, J)
+            tm = flexible.appendage_terms(
+                integ, J, state.eta[J], state.eta_dot[J], dyn.Om_b[3 + J], params.arrays.stiffness_scale
+            )
+            M = M + T.T @ tm.inertia6 @ T
+            blocks.append(T.T @ tm.coupling)
+        Mre = jnp.concatenate(blocks, axis=1)
+    Mee = jax.scipy.linalg.block_diag(integ.modal_mass[0], integ.modal_mass[1])
+    return jnp.block([[M, Mre], [Mre.T, Mee]]), jnp.concatenate([nu, state.eta_dot.reshape(-1)])
 
 
 def _solve_hybrid(M_rr, M_re, Mee_inv, rhs_r, rhs_e, config: Config):

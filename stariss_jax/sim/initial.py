@@ -7,6 +7,7 @@ import numpy as np
 
 from stariss_jax.frames.rotations import dcm_station_from_rtn, quat_from_dcm
 from stariss_jax.orbit.sun import sun_vector_report
+from stariss_jax.sim.actuators import initial_actuator_state
 from stariss_jax.sim.dynamics import orbit_frame
 from stariss_jax.sim.model import Config, Params, State
 
@@ -56,4 +57,5 @@ def initial_state(params: Params, config: Config) -> State:
         eta_dot=jnp.zeros((2, n_modes)),
         syn=jnp.zeros((2, n_syn)),
         syn_dot=jnp.zeros((2, n_syn)),
+        act=initial_actuator_state(),
     )

@@ -17,8 +17,13 @@ import jax.numpy as jnp
 
 from stariss_jax.bodies.flexible import FlexArrayParams
 from stariss_jax.bodies.rigid import DriverParams, RigidArrayParams, StationParams
+from stariss_jax.control.cmg3pm import CMG3PMParams
+from stariss_jax.control.jets import JetsParams
+from stariss_jax.control.ocs_bangbang import OCSBangBangParams
 from stariss_jax.control.ocs_continuous import OcsParams
 from stariss_jax.control.simple_cmg import AcsParams
+from stariss_jax.control.wobble import WobbleParams
+from stariss_jax.sim.actuators import ActuatorState
 
 
 class OrbitParams(eqx.Module):
@@ -87,6 +92,12 @@ class Params(eqx.Module):
     sun: SunParams
     guidance: GuidanceParams
     initial: InitialParams
+    # full actuators (issue 5; optional case sections, defaults in stariss_jax.sim.actuators)
+    cmg3pm: CMG3PMParams
+    rcs16: JetsParams
+    rcs6: JetsParams
+    wobble: WobbleParams
+    ocs_bb: OCSBangBangParams
 
 
 class State(eqx.Module):
@@ -103,6 +114,7 @@ class State(eqx.Module):
         ocs_err, ocs_rate, ocs_torque: continuous-OCS filter states (2, 2) [rad, rad/s, N m].
         eta, eta_dot: cantilever modal coordinates of the arrays and their rates (2, N) (N = 0 for rigid arrays).
         syn, syn_dot: synthetic-mode coordinates and rates (2, 6) for ``array_model = "synthetic"``, else (2, 0).
+        act: full-actuator states (3PM CMG, jets, wobble damper, bang-bang OCS), :class:`ActuatorState`.
     """
 
     r_i: jax.Array
@@ -119,9 +131,10 @@ class State(eqx.Module):
     eta_dot: jax.Array
     syn: jax.Array
     syn_dot: jax.Array
+    act: ActuatorState
 
 
-Controller = Literal["simple_cmg", "rcs_proportional", "none"]
+Controller = Literal["simple_cmg", "rcs_proportional", "cmg3pm", "jets16", "jets6", "none"]
 Solver = Literal["rk4", "tsit5", "dopri8", "kvaerno5"]
 
 
@@ -130,10 +143,18 @@ class Config:
     """Static configuration (hashable; changing it retraces).
 
     Attributes:
-        controller: station attitude control: ``"simple_cmg"`` (Fig 3-2), ``"rcs_proportional"`` (4.1.5.3.2) or
-            ``"none"``.
+        controller: station attitude control: ``"simple_cmg"`` (Fig 3-2), ``"rcs_proportional"`` (4.1.5.3.2),
+            ``"cmg3pm"`` (GE three-parallel-mount CMG, 4.1.5.3.1), ``"jets16"`` (16-jet RCS, Fig 3-4),
+            ``"jets6"`` (six-thruster RCS, 3.1.2) or ``"none"``.
         orbit_model: ``"brouwer"`` (Brouwer-Lyddane, 4.1.6; default) or ``"circular"`` (Keplerian).
-        ocs: ``"continuous"`` (4.1.5.4) or ``"none"`` (drivers free or locked, no drive torque).
+        ocs: ``"continuous"`` (4.1.5.4), ``"bangbang"`` (Ball Brothers drive, 3.2.2) or ``"none"`` (drivers free
+            or locked, no drive torque).
+        wobble_damper: add the wobble damper (Fig 3-3) to the station actuators.
+        cmg_desat: with ``controller = "cmg3pm"``: ``"rcs16"``/``"rcs6"`` jets unload the CMG momentum above
+            ``cmg3pm.desat_band``, ``"none"`` (default) no unloading.
+        actuator_sharpness: ``None`` (default) for the exact forms of the full actuators (latches updated once
+            per RK4 step, :mod:`stariss_jax.sim.discrete`), a float ``s`` for their smooth forms with every
+            sharpness parameter multiplied by ``s`` (for gradients; diffrax solvers need it).
         locks: ((driver 1 roll, driver 1 vane), (driver 2 roll, driver 2 vane)) locked flags (4.1.3.3).
         drivers_start_on_sun: start the drivers with their normals on the sun (overrides initial angles).
         limiter_sharpness: ``None`` for the exact torque limiter, a float for its smooth form (gradients).
@@ -156,7 +177,7 @@ class Config:
 
     controller: Controller = "simple_cmg"
     orbit_model: Literal["circular", "brouwer"] = "brouwer"
-    ocs: Literal["continuous", "none"] = "continuous"
+    ocs: Literal["continuous", "bangbang", "none"] = "continuous"
     locks: tuple[tuple[bool, bool], tuple[bool, bool]] = ((False, False), (False, False))
     drivers_start_on_sun: bool = True
     limiter_sharpness: float | None = None
@@ -171,6 +192,9 @@ class Config:
     array_model: Literal["rigid", "hybrid", "synthetic"] = "rigid"
     synthetic_integration: Literal["continuous", "zoh", "steady_state"] = "continuous"
     orbit_sample_dt: float = 1.0
+    wobble_damper: bool = False
+    cmg_desat: Literal["none", "rcs16", "rcs6"] = "none"
+    actuator_sharpness: float | None = None
 
     @property
     def n_steps(self) -> int:

@@ -16,18 +16,15 @@ from __future__ import annotations
 import equinox as eqx
 import jax.numpy as jnp
 
-from stariss_jax.sim.dynamics import evaluate
+from stariss_jax.sim.dynamics import evaluate, prepare
 
 
 def synthetic_update(t, state, params, config, frame=None, prep=None):
     """Advance the synthetic modes over the step starting at ``t`` [s]; a no-op unless they are discrete."""
     if config.array_model != "synthetic" or config.synthetic_integration == "continuous":
         return state
+    prep = prepare(params, config) if prep is None else prep
     _, ch = evaluate(t, state, params, config, frame, prep)
-    if prep is None:
-        from stariss_jax.sim.dynamics import prepare
-
-        prep = prepare(params, config)
     u = -jnp.einsum("jsk,jk->js", prep.integrals.synthetic, ch["base_acceleration"])  # (2, 6)
     if config.synthetic_integration == "steady_state":
         syn = u / params.arrays.synthetic_frequency**2
