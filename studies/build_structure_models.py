@@ -424,6 +424,173 @@ def artificial_g_station(ei_module: float = NAR_EI_MODULE, gj_core: float = NAR_
     }
 
 
+
+# --------------------------------------------------------------------------------------- Boeing foldout
+#: calibrated overall dimensions of the foldout wing (Figures 5-30/5-33 missing) [in]: total length of the six
+#: main panels along the wing (bay lengths in the ratio of the panel weights, Table 5-7) fitted to Table 5-8
+#: mode 1 (0.0344 Hz); panel width (all 30 panels equally wide, "varying lengths", line 4199) fitted to Table
+#: 5-9 mode 1 (0.1184 Hz). See data/structures/boeing-foldout/README.md, "Model files".
+FOLDOUT_LENGTH = 1371.054
+FOLDOUT_WIDTH = 98.6324
+#: the four symmetry cases of the half wing: active DOFs of the nodes on the symmetry line Y = 0 (centre spar)
+#: and of all other nodes
+FOLDOUT_CASES = {
+    "out_of_plane_symmetric": ("z ry", "z rx ry"),
+    "out_of_plane_antisymmetric": ("rx", "z rx ry"),
+    "in_plane_symmetric": ("x", "x y rz"),
+    "in_plane_antisymmetric": ("y rz", "x y rz"),
+}
+
+
+def foldout_layout(length: float = FOLDOUT_LENGTH, width: float = FOLDOUT_WIDTH):
+    """Node layout and beams of the Boeing foldout half wing (section 5.1.2.1; README "Model files").
+
+    X along the wing from the tunnel attachment (X = 0, main panel 1) to the tip (main panel 6), Y across from
+    the centre longitudinal spar (Y = 0, symmetry line) through the main half panel (0..w/2), subpanel B
+    (w/2..3w/2) and subpanel A (3w/2..5w/2); Z normal. Every panel: rectangular frame, lateral and longitudinal
+    spar through the centre, X diagonals corner-centre (nodes at corners, mid-edges and centre). Node ids:
+    Table 5-7's where the report gives a mass (reconstructed from the weights, README), 98 the root node on
+    the symmetry line, 101.. for the massless mid-edge nodes (our numbering).
+
+    Returns ``(ids, xyz [in], beams: list of (id_i, id_j, member, factor), masses: {id: lb})``; ``member`` is a
+    Figure 5-32 row, ``factor`` multiplies its stiffness (0.5 on the symmetry line).
+    """
+    w7 = load_table("boeing-foldout/table_5_7_nodal_weights").printed
+    weight = dict(zip(w7["node"].astype(int), w7["weight"]))
+    # panel weight of each bay from its subpanel centre (1/4 of the panel): bays from the root (panel 1) out
+    wb = np.array([4 * weight[16 * r + 8] for r in range(5, -1, -1)])
+    xs = np.r_[0.0, np.cumsum(wb / wb.sum() * length)]
+    w = width
+    ys = {"sym": 0.0, "mb": w / 2, "b": w, "ba": 1.5 * w, "a": 2 * w, "out": 2.5 * w}
+    pos: dict = {}
+    ids: dict = {}
+    nxt = [101]
+
+    def node(key, x, y, rid=None):
+        if key not in ids:
+            if rid is None:
+                rid, nxt[0] = nxt[0], nxt[0] + 1
+            ids[key], pos[key] = rid, (x, y)
+        return ids[key]
+
+    # report node ids (bay r = 0 at the tip .. 5 at the root; b = 5 - r our index from the root)
+    for r in range(6):
+        b = 5 - r
+        tip, root = b + 1, b  # bay boundary index of the tip-side and root-side end of bay b
+        xm = 0.5 * (xs[b] + xs[b + 1])
+        if r == 0:
+            node(("h", tip, "mb"), xs[tip], ys["mb"], 5)
+            node(("s", b, tip, "out"), xs[tip], ys["out"], 1)
+            node(("s", b, tip, "ba"), xs[tip], ys["ba"], 3)
+        else:
+            node(("s", b, tip, "out"), xs[tip], ys["out"], 16 * r + 3)
+            node(("s", b, tip, "ba"), xs[tip], ys["ba"], 16 * r + 5)
+        node(("m", b, "a"), xm, ys["a"], 16 * r + 8)
+        node(("m", b, "b"), xm, ys["b"], 16 * r + 10)
+        node(("m", b, "sym"), xm, ys["sym"], 16 * r + 12)
+        node(("s", b, root, "out"), xs[root], ys["out"], 16 * r + 13)
+        node(("s", b, root, "ba"), xs[root], ys["ba"], 16 * r + 15)
+        node(("h", root, "mb"), xs[root], ys["mb"], 16 * r + 17)
+    node(("h", 0, "sym"), 0.0, 0.0, 98)
+    beams = []
+
+    def nd(b, k, yk):
+        """Node at bay boundary k of bay b (shared by the main panels for y <= w/2, per bay outboard)."""
+        return node(("h", k, yk) if yk in ("sym", "mb") else ("s", b, k, yk), xs[k], ys[yk])
+
+    def mid(b, yk):
+        return node(("m", b, yk), 0.5 * (xs[b] + xs[b + 1]), ys[yk])
+
+    for b in range(6):
+        for y0, yc, y1 in (("sym", "sym", "mb"), ("mb", "b", "ba"), ("ba", "a", "out")):
+            main = y0 == "sym"
+            c = mid(b, yc)
+            corners = [nd(b, k, y) for k in (b, b + 1) for y in (y0, y1)]
+            if main:  # main half panel: centre on the symmetry line
+                for k in (b, b + 1):
+                    beams.append((nd(b, k, "sym"), nd(b, k, "mb"), "spars and end frames", 1.0))  # end frame
+                beams += [(nd(b, b, "sym"), c, "spars and end frames", 0.5),  # centre spar, half stiffness
+                          (c, nd(b, b + 1, "sym"), "spars and end frames", 0.5),
+                          (c, mid(b, "mb"), "spars and end frames", 1.0)]  # lateral spar (half)
+                beams += [(nd(b, b, y1), mid(b, y1), "spars and end frames", 1.0),  # outer side frame
+                          (mid(b, y1), nd(b, b + 1, y1), "spars and end frames", 1.0)]
+            else:
+                for k in (b, b + 1):  # end frames through the mid-end nodes; longitudinal spar
+                    e = node(("s", b, k, yc), xs[k], ys[yc])
+                    beams += [(nd(b, k, y0), e, "spars and end frames", 1.0),
+                              (e, nd(b, k, y1), "spars and end frames", 1.0),
+                              (e, c, "spars and end frames", 1.0)]
+                for y in (y0, y1):  # side frames (merged with the neighbour's on a hinge line) and lateral spar
+                    beams += [(nd(b, b, y), mid(b, y), "spars and end frames", 1.0),
+                              (mid(b, y), nd(b, b + 1, y), "spars and end frames", 1.0),
+                              (mid(b, y), c, "spars and end frames", 1.0)]
+            for cn in corners:
+                if pos[[k for k, v in ids.items() if v == cn][0]][1] > 0.0:
+                    beams.append((c, cn, "diagonals", 1.0))
+    keys = sorted(ids, key=lambda k: ids[k])
+    out_ids = [ids[k] for k in keys]
+    xyz = [[pos[k][0], pos[k][1], 0.0] for k in keys]
+    return out_ids, xyz, beams, weight
+
+
+def boeing_foldout(case: str, length: float = FOLDOUT_LENGTH, width: float = FOLDOUT_WIDTH) -> dict:
+    """Boeing foldout panel array, half wing, one symmetry case (section 5.1.2; README "Model files")."""
+    ids, xyz, beams, weight = foldout_layout(length, width)
+    mp = load_table("boeing-foldout/figure_5_32_member_properties")
+    props = {m: {k: mp.printed[k][i] for k in mp.printed} for i, m in enumerate(mp["member"])}
+    groups = []
+    for (member, fac) in sorted({(m, f) for _, _, m, f in beams}):
+        p = props[member]
+        conn = [[i, j] for i, j, m, f in beams if m == member and f == fac]
+        groups.append({"#": f"Figure 5-32 {member}{' (centre spar on the symmetry line: half stiffness)' if fac != 1 else ''}:"
+                            " EIz = E I_x1 (out of plane, ref z -> local y = Z), EIy = E I_x3 (in plane), GJ = G J",
+                       "nodes": conn, "EA": f"{fac * p['E'] * p['A']:g} lb", "EIz": f"{fac * p['E'] * p['I_x1']:g} lb*in^2",
+                       "EIy": f"{fac * p['E'] * p['I_x3']:g} lb*in^2", "GJ": f"{fac * p['G'] * p['J']:g} lb*in^2",
+                       "ref": [0, 0, 1]})
+    sym_nodes = [i for i, p in zip(ids, xyz) if p[1] == 0.0 and i != 98]
+    other = [i for i, p in zip(ids, xyz) if p[1] != 0.0 and i != 97]
+    s_act, o_act = FOLDOUT_CASES[case]
+    massed = sorted(weight)
+    return {
+        "title": f"Boeing foldout panel array, half wing, {case.replace('_', ' ')} (NASA CR-112145 5.1.2,"
+                 " Table 5-7, Figure 5-32; geometry reconstructed, README)",
+        "model": {"mass": "lumped", "condense_massless": True},
+        "nodes": {"ids": ids, "xyz": _q(xyz, "in")},
+        "beams": groups,
+        "masses": [{"#": "Table 5-7 weights / 386.088 in/s^2 (translations only)",
+                    "nodes": massed, "mass": _q(np.array([weight[k] for k in massed]) / G_IN, "lb-s^2/in")}],
+        "boundary": {"fixed": [{"nodes": [97, 98], "dofs": "all"}],
+                     "active": [{"nodes": sym_nodes, "dofs": s_act}, {"nodes": other, "dofs": o_act}]},
+        "modes": {"n_modes": 60, "participation_point": _q([0.0, 0.0, 0.0], "in")},
+    }
+
+
+def foldout_frequencies(case: str, length: float, width: float) -> np.ndarray:
+    """Frequencies [Hz] of one case through the SciPy reference (used by the calibration)."""
+    import tomllib
+
+    from stariss_jax.reference import structures_ref as ref
+    from stariss_jax.structures import io
+
+    spec = io.spec_from_dict(tomllib.loads(to_toml(boeing_foldout(case, length, width))))
+    return ref.modes_ref(spec)[0] / (2 * np.pi)
+
+
+def calibrate_foldout(f_sym1: float = 0.0344, f_anti1: float = 0.1184, iters: int = 8):
+    """Fit (length, width) [in] to Table 5-8 mode 1 and Table 5-9 mode 1 by Newton on log-log sensitivities."""
+    x = np.log([FOLDOUT_LENGTH, FOLDOUT_WIDTH])
+    target = np.log([f_sym1, f_anti1])
+    for _ in range(iters):
+        g = lambda x_: np.log([foldout_frequencies("out_of_plane_symmetric", *np.exp(x_))[0],  # noqa: E731
+                               foldout_frequencies("out_of_plane_antisymmetric", *np.exp(x_))[0]])
+        f0 = g(x)
+        J = np.column_stack([(g(x + h) - f0) / 1e-4 for h in np.eye(2) * 1e-4])
+        x = x - np.linalg.solve(J, f0 - target)
+        if np.max(np.abs(f0 - target)) < 1e-7:
+            break
+    return np.exp(x)
+
+
 BUILDERS = {
     ("phase1-rollup", "out_of_plane_symmetric"): lambda: phase1_out_of_plane(True),
     ("phase1-rollup", "out_of_plane_antisymmetric"): lambda: phase1_out_of_plane(False),
@@ -431,6 +598,7 @@ BUILDERS = {
     ("artificial-g-array", "model"): artificial_g_array,
     ("nar-zero-g-station", "model"): nar_zero_g_station,
     ("artificial-g-station", "model"): artificial_g_station,
+    **{("boeing-foldout", c): (lambda c=c: boeing_foldout(c)) for c in FOLDOUT_CASES},
 }
 
 HEADER = """Generated by studies/build_structure_models.py from the CSVs of this folder (do not edit by hand).

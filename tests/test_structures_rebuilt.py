@@ -22,7 +22,8 @@ DATA = ROOT / "data" / "structures"
 
 
 @pytest.mark.parametrize("case", ["rebuild-phase1", "rebuild-lmsc-zero-g", "rebuild-artificial-g-array",
-                                  "rebuild-nar-zero-g-station", "rebuild-artificial-g-station"])
+                                  "rebuild-nar-zero-g-station", "rebuild-artificial-g-station",
+                                  "rebuild-boeing-foldout"])
 def test_rebuild_case_passes(case):
     rows = run_cases([case])
     bad = [(r.quantity, r.ours, r.reference, r.rel_err, r.tol) for r in rows if not r.passed]
@@ -73,3 +74,29 @@ def test_artificial_g_station_file_through_the_scipy_reference():
     np.testing.assert_allclose(f[:6], 0.0, atol=1e-4)
     np.testing.assert_allclose(f_ref[:6], 0.0, atol=1e-4)
     np.testing.assert_allclose(f[6:], f_ref[6:], rtol=1e-8)
+
+
+@pytest.mark.parametrize("case", ["out_of_plane_antisymmetric", "in_plane_symmetric"])
+def test_boeing_foldout_file_through_the_scipy_reference(case):
+    """The reconstructed foldout half wing (246 beams, merged hinge beams, symmetry-line DOF sets, massless
+    rotations and mid-edge nodes condensed): JAX modes vs scipy.linalg.eigh of the reference assembly, 1e-9."""
+    spec = io.load_spec(DATA / "boeing-foldout" / f"{case}.toml")
+    w_ref, _ = ref.modes_ref(spec)
+    f, _ = fe_frequencies("boeing-foldout", case)
+    assert len(f) == len(w_ref)
+    np.testing.assert_allclose(f, w_ref / (2 * np.pi), rtol=1e-9)
+
+
+def test_boeing_foldout_layout_matches_table_5_7():
+    """The reconstructed layout carries every Table 5-7 weight once (1522.77 lb per half wing), has 98 nodes
+    like the report's model (nodes 1..98 named in section 5.1.2.1) and the panel mass rule of line 4296: each
+    subpanel's centre node holds 1/4 of the panel weight and each corner 3/16 (checked on panel 1, the root bay)."""
+    sys.path.insert(0, str(ROOT / "studies"))
+    import build_structure_models as b
+
+    ids, xyz, beams, weight = b.foldout_layout()
+    assert len(ids) == 98 and len(set(ids)) == 98
+    assert set(weight) <= set(ids)
+    assert abs(sum(weight.values()) - 1522.77) < 1e-6
+    w_panel = 4 * weight[88]  # subpanel A centre of the root bay
+    np.testing.assert_allclose([weight[93], weight[95] / 2], 3 * w_panel / 16, rtol=2e-3)

@@ -209,3 +209,54 @@ def case_rebuild_artificial_g_station() -> list[Row]:
     rows.append(Row(cid, "elastic mode 1: 4/0 rpm frequency ratio vs Table 5-17 2.2929/2.2948", w[1, 0] / w[0, 0],
                     2.2929 / 2.2948, 1e-3))
     return rows
+
+
+def _foldout_reference(case: str) -> np.ndarray:
+    from stariss_jax.data_tables import load_table
+
+    if case == "out_of_plane_symmetric":
+        return np.asarray(load_table("boeing-foldout/table_5_8_out_of_plane_symmetric")["frequency"])
+    if case == "out_of_plane_antisymmetric":
+        return np.asarray(load_table("boeing-foldout/table_5_9_out_of_plane_antisymmetric")["frequency"])
+    t = load_table("boeing-foldout/table_5_10_in_plane")
+    return np.asarray(t["frequency"][t["symmetry"] == case.split("_")[-1]])
+
+
+@register("rebuild-boeing-foldout", "Boeing foldout panel array structure files vs Tables 5-8..5-11 (layout reconstructed)")
+def case_rebuild_boeing_foldout() -> list[Row]:
+    from stariss_jax.data_tables import load_table
+
+    cid = "rebuild-boeing-foldout"
+    rows = []
+    t511 = load_table("boeing-foldout/table_5_11_participation")
+    # (case, participation column, Table 5-11 motion/symmetry, tolerance on modes 2.. of the first few)
+    cases = (("out_of_plane_symmetric", 2, ("out-of-plane", "symmetric"), 0.05),
+             ("out_of_plane_antisymmetric", 3, ("out-of-plane", "antisymmetric"), 0.04),
+             ("in_plane_symmetric", 0, ("in-plane", "symmetric"), 0.05),
+             ("in_plane_antisymmetric", 1, ("in-plane", "antisymmetric"), 0.04))
+    for case, col, (motion, sym), tol in cases:
+        f, pct = fe_frequencies("boeing-foldout", case)
+        fr = _foldout_reference(case)
+        name = case.replace("_", " ")
+        # section 5.1.2.2 (line 4329) counts the modes below 25 Hz: 48 / 42 / 1 / 5; our model has as many
+        rows.append(Row(cid, f"{name}: number of modes below 25 Hz", int(np.sum(f < 25.0)), len(fr), 0.0))
+        for k in range(min(len(fr), 5 if "in_plane" in case else 4)):
+            if k == 0 and "out_of_plane" in case:
+                what = "length" if case.endswith("_symmetric") else "width"
+                rows.append(Row(cid, f"{name} mode 1 (CALIBRATED: wing {what}) [Hz]", f[0], fr[0], 1e-3))
+            else:
+                # predictions: out-of-plane modes 2-4 are 0.7-4.0 % low, in-plane 0.8-4.2 % off (comparison.md)
+                rows.append(Row(cid, f"{name} mode {k + 1} (prediction) [Hz]", f[k], fr[k], tol))
+        if "out_of_plane" in case:
+            # all 48 / 42 printed modes: median 4.7-4.8 %, worst 8.0 % low (comparison.md)
+            err = np.abs(f[: len(fr)] / fr - 1)
+            rows.append(Row(cid, f"{name}: median rel diff over all {len(fr)} printed modes", float(np.median(err)),
+                            0.0, 0.06, scale=1.0))
+            rows.append(Row(cid, f"{name}: max rel diff over all {len(fr)} printed modes", float(err.max()),
+                            0.0, 0.09, scale=1.0))
+        m = (t511["motion"] == motion) & (t511["symmetry"] == sym)
+        for k, p in zip(t511["mode"][m].astype(int), t511.printed["participation"][m]):
+            # Table 5-11: ours within 3 points (worst: in-plane antisymmetric mode 1, 61.6 vs 64.5 %)
+            rows.append(Row(cid, f"{name} mode {k} participation vs Table 5-11 [%]", pct[k - 1, col], p, 3.0,
+                            rel_err=abs(pct[k - 1, col] - p)))
+    return rows
