@@ -16,7 +16,7 @@ import numpy as np
 import scipy.linalg as sl
 
 __all__ = ["beam_local_stiffness", "beam_local_geometric", "assemble_ref", "reduce_ref", "modes_ref",
-           "spin_matrices_ref", "gyroscopic_modes_ref", "participation_ref", "rigid_body_modes_ref",
+           "spin_matrices_ref", "gyroscopic_modes_ref", "cst_matrices_ref", "participation_ref", "rigid_body_modes_ref",
            "mass_properties_ref"]
 
 _NAMES = ("x", "y", "z", "rx", "ry", "rz")
@@ -155,6 +155,14 @@ def assemble_ref(spec):
                                 mab += Na * Nb * (l1 * l2 / 4)
                         # Gauss 2x2 integrates the biquadratic N_a N_b exactly
                     M[6 * a_:6 * a_ + 3, 6 * b_:6 * b_ + 3] += mm["mass_per_area"][e] * mab * np.eye(3)
+    tr = spec.get("triangles")
+    if tr is not None:
+        for e, c in enumerate(tr["conn"]):
+            ke, me = cst_matrices_ref(X[list(c)], tr["E"][e], tr["nu"][e], tr["thickness"][e],
+                                      tr["mass_per_area"][e], tr["stress_resultant"][e], lumped)
+            d = np.array([6 * a_ + k for a_ in c for k in range(3)])
+            K[np.ix_(d, d)] += ke
+            M[np.ix_(d, d)] += me
     pm = spec.get("masses")
     if pm is not None:
         for k_, i in enumerate(pm["nodes"]):
@@ -170,6 +178,47 @@ def assemble_ref(spec):
                 K[6 * i:6 * i + 6, 6 * j:6 * j + 6] -= kd
                 K[6 * j:6 * j + 6, 6 * i:6 * i + 6] -= kd
     return K, M
+
+
+def cst_matrices_ref(P, E, nu, t, mu=0.0, N=(0.0, 0.0, 0.0), lumped=True):
+    """Plane-stress constant-strain triangle (Przemieniecki ch. 5), written out in area coordinates.
+
+    ``P`` (3, 3) node positions; returns ``(K, M)`` (9, 9) on the three nodes' global translations: elastic
+    ``t A B^T D B`` plus the geometric stiffness of the in-plane stress resultants ``N = (N11, N22, N12)``
+    (local frame: x1 along edge 1 -> 2), ``A N_i,a N_ij N_j,b`` on each displacement component; mass lumped
+    (``mu A / 3``) or consistent (``mu A / 12 (1 + delta_ab)``).
+    """
+    P = np.asarray(P, float)
+    e1 = (P[1] - P[0]) / np.linalg.norm(P[1] - P[0])
+    nrm = np.cross(P[1] - P[0], P[2] - P[0])
+    A = 0.5 * np.linalg.norm(nrm)
+    e2 = np.cross(nrm / (2 * A), e1)
+    x = (P - P[0]) @ e1
+    y = (P - P[0]) @ e2
+    b = np.array([y[1] - y[2], y[2] - y[0], y[0] - y[1]])  # 2A dN/dx
+    c = np.array([x[2] - x[1], x[0] - x[2], x[1] - x[0]])  # 2A dN/dy
+    B = np.zeros((3, 6))
+    for a in range(3):
+        B[0, 2 * a] = b[a]
+        B[1, 2 * a + 1] = c[a]
+        B[2, 2 * a] = c[a]
+        B[2, 2 * a + 1] = b[a]
+    B /= 2 * A
+    D = E / (1 - nu * nu) * np.array([[1, nu, 0], [nu, 1, 0], [0, 0, (1 - nu) / 2]])
+    kl = t * A * B.T @ D @ B
+    T = np.zeros((6, 9))
+    for a in range(3):
+        T[2 * a, 3 * a:3 * a + 3] = e1
+        T[2 * a + 1, 3 * a:3 * a + 3] = e2
+    K = T.T @ kl @ T
+    N11, N22, N12 = N
+    g = np.zeros((3, 3))
+    for a in range(3):
+        for bb in range(3):
+            g[a, bb] = A * (N11 * b[a] * b[bb] + N22 * c[a] * c[bb] + N12 * (b[a] * c[bb] + c[a] * b[bb])) / (4 * A * A)
+    K = K + np.kron(g, np.eye(3))
+    pat = np.eye(3) / 3 if lumped else (np.ones((3, 3)) + np.eye(3)) / 12
+    return K, np.kron(mu * A * pat, np.eye(3))
 
 
 def _dofset(spec_dofs):

@@ -36,6 +36,7 @@ __all__ = [
     "Beams",
     "Rods",
     "Membranes",
+    "Triangles",
     "PointMasses",
     "Springs",
     "Structure",
@@ -133,6 +134,27 @@ class Membranes(eqx.Module):
         self.mass_per_area = _arr(mass_per_area, n)
 
 
+class Triangles(eqx.Module):
+    """Constant-strain plane-stress triangles (section 5.1.1.2's "triangular plate elements which resist in-plane
+    forces only"): conn static 3-tuples; E (ne,) [N/m^2]; nu (ne,) [-]; thickness (ne,) [m]; mass_per_area (ne,)
+    [kg/m^2]; stress_resultant (ne, 3) in-plane pre-stress ``(N11, N22, N12)`` [N/m] in the element frame
+    (``e1`` along edge 1 -> 2), entering the geometric stiffness when ``assemble(include_preload=True)``
+    (default 0: the report neglected it, line 3907)."""
+
+    conn: tuple = eqx.field(static=True)
+    E: jax.Array
+    nu: jax.Array
+    thickness: jax.Array
+    mass_per_area: jax.Array
+    stress_resultant: jax.Array
+
+    def __init__(self, conn, E, nu, thickness, mass_per_area=0.0, stress_resultant=0.0):
+        self.conn = tuple(tuple(int(i) for i in c) for c in conn)
+        n = len(self.conn)
+        self.E, self.nu, self.thickness, self.mass_per_area = (_arr(v, n) for v in (E, nu, thickness, mass_per_area))
+        self.stress_resultant = _arr(stress_resultant, n, (3,))
+
+
 class PointMasses(eqx.Module):
     """Concentrated masses: nodes (static), mass (n,) [kg], inertia (n, 3, 3) [kg m^2] global axes.
 
@@ -175,7 +197,7 @@ class Structure(eqx.Module):
 
     Attributes:
         nodes: (n, 3) node positions [m] in the structure frame.
-        beams, rods, membranes, masses, springs: element groups or ``None``.
+        beams, rods, membranes, triangles, masses, springs: element groups or ``None``.
         links: static tuple of rigid links ``(master, slave)`` (0-based nodes).
         fixed, inactive, condensed: static sorted tuples of full DOF indices (see module docstring).
         lumped: static; True for lumped element mass matrices, False for consistent ones.
@@ -186,6 +208,7 @@ class Structure(eqx.Module):
     beams: Optional[Beams] = None
     rods: Optional[Rods] = None
     membranes: Optional[Membranes] = None
+    triangles: Optional[Triangles] = None
     masses: Optional[PointMasses] = None
     springs: Optional[Springs] = None
     links: tuple = eqx.field(static=True, default=())
@@ -197,7 +220,7 @@ class Structure(eqx.Module):
 
     def __check_init__(self):
         n = self.nodes.shape[0]
-        for grp in (self.beams, self.rods, self.membranes, self.springs):
+        for grp in (self.beams, self.rods, self.membranes, self.triangles, self.springs):
             if grp is not None:
                 for c in grp.conn:
                     if any((i >= n) or (i < -1) for i in c):
@@ -268,6 +291,15 @@ def assemble(s: Structure, include_preload: bool = True):
         ms = jax.vmap(lambda c, m: el.membrane_strip_mass(c, m, s.lumped))(corners, mm.mass_per_area)
         idx = np.array([[6 * n + d for n in c for d in range(3)] for c in mm.conn], dtype=int)
         K, M = _scatter(K, idx, km), _scatter(M, idx, ms)
+    if s.triangles is not None and len(s.triangles.conn):
+        tr = s.triangles
+        corners = X[np.array(tr.conn)]  # (ne, 3, 3)
+        kt = jax.vmap(el.cst_stiffness)(corners, tr.E, tr.nu, tr.thickness)
+        if include_preload:
+            kt = kt + jax.vmap(el.cst_geometric_stiffness)(corners, tr.stress_resultant)
+        mt = jax.vmap(lambda c, m: el.cst_mass(c, m, s.lumped))(corners, tr.mass_per_area)
+        idx = np.array([[6 * n + d for n in c for d in range(3)] for c in tr.conn], dtype=int)
+        K, M = _scatter(K, idx, kt), _scatter(M, idx, mt)
     if s.masses is not None and len(s.masses.nodes):
         pm = s.masses
         blocks = jax.vmap(el.point_mass_matrix)(pm.mass, pm.inertia)
@@ -436,14 +468,14 @@ def _parse_dofset(spec) -> tuple:
     return tuple(sorted(set(out)))
 
 
-def make_structure(nodes, *, beams=None, rods=None, membranes=None, masses=None, springs=None, links=(),
+def make_structure(nodes, *, beams=None, rods=None, membranes=None, triangles=None, masses=None, springs=None, links=(),
                    fixed=(), active=None, lumped=True, condense_massless=True, node_ids=None,
                    drop_unsupported=True) -> Structure:
     """Build a :class:`Structure` and settle its DOF partition (run outside ``jit``: it inspects values).
 
     Args:
         nodes: (n, 3) positions [m].
-        beams, rods, membranes, masses, springs: element groups (or None).
+        beams, rods, membranes, triangles, masses, springs: element groups (or None).
         links: ``(master, slave)`` rigid links (0-based).
         fixed: iterable of ``(node, dofs)``; ``dofs`` is ``"all"``, a list of names from :data:`DOF_NAMES`
             or ``"translations"``/``"rotations"``. Clamping a root node's six DOFs makes a cantilever; no
@@ -470,7 +502,8 @@ def make_structure(nodes, *, beams=None, rods=None, membranes=None, masses=None,
             keep = _parse_dofset(dofs)
             fx.update(6 * int(node) + d for d in range(6) if d not in keep)
     ids = tuple(node_ids) if node_ids is not None else tuple(range(n))
-    s = Structure(nodes=nodes, beams=beams, rods=rods, membranes=membranes, masses=masses, springs=springs,
+    s = Structure(nodes=nodes, beams=beams, rods=rods, membranes=membranes, triangles=triangles, masses=masses,
+                  springs=springs,
                   links=tuple((int(a), int(b)) for a, b in links), fixed=tuple(sorted(fx)), lumped=bool(lumped),
                   node_ids=ids)
     K1, M1 = (np.asarray(a) for a in _free_matrices(s))

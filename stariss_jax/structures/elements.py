@@ -15,6 +15,11 @@ References to NASA CR-112145 (``/work/shared/seed/NASA-CR-112145.txt``):
   with the factor ``T l2 / (6 l1)`` when ``T`` is the tension per unit width (the missing ``l2`` of the
   errata); the node order is counter-clockwise ``1 (0,0), 2 (l1,0), 3 (l1,l2), 4 (0,l2)`` with ``x1`` the
   tension direction (only this order reproduces the printed signs).
+- Section 5.1.1.2 (lines 3905-3913): the in-plane membrane model used "triangular plate elements which resist
+  in-plane forces only" (Reference 5.1, Przemieniecki): the constant-strain triangle (CST) in plane stress,
+  :func:`cst_stiffness`. The report found the membrane tension's effect on the in-plane stiffness negligible
+  and left it out; :func:`cst_geometric_stiffness` provides it (in-plane stress resultants, consistent
+  geometric stiffness) for studies that want it.
 """
 
 from __future__ import annotations
@@ -33,6 +38,10 @@ __all__ = [
     "membrane_strip_stiffness",
     "membrane_strip_mass",
     "point_mass_matrix",
+    "cst_frame",
+    "cst_stiffness",
+    "cst_geometric_stiffness",
+    "cst_mass",
     "skew",
 ]
 
@@ -267,3 +276,80 @@ def point_mass_matrix(mass, inertia):
     out = jnp.zeros((6, 6))
     out = out.at[:3, :3].set(mass * jnp.eye(3))
     return out.at[3:, 3:].set(inertia)
+
+
+def cst_frame(corners):
+    """Local frame and shape-function gradients of a 3-node triangle.
+
+    Args:
+        corners: (3, 3) node positions [m], global frame (any orientation; counter-clockwise about the normal
+            ``n = (x2 - x1) x (x3 - x1)``).
+
+    Returns:
+        ``(area, R, G)``: area [m^2]; (2, 3) matrix whose rows are the in-plane unit axes ``e1`` (along edge
+        1 -> 2) and ``e2 = n x e1`` in global components; (3, 2) constant gradients ``dN_a/d(x1, x2)`` [1/m]
+        of the linear shape functions in that local frame.
+    """
+    a = corners[1] - corners[0]
+    b = corners[2] - corners[0]
+    n = jnp.cross(a, b)
+    two_area = jnp.sqrt(jnp.sum(n * n))
+    n = n / two_area
+    e1 = a / jnp.sqrt(jnp.sum(a * a))
+    e2 = jnp.cross(n, e1)
+    R = jnp.stack([e1, e2])
+    xy = (corners - corners[0]) @ R.T  # (3, 2) local coordinates
+    x, y = xy[:, 0], xy[:, 1]
+    # dN_a/dx = (y_b - y_c) / 2A, dN_a/dy = (x_c - x_b) / 2A, (a, b, c) cyclic
+    dx = jnp.stack([y[1] - y[2], y[2] - y[0], y[0] - y[1]]) / two_area
+    dy = jnp.stack([x[2] - x[1], x[0] - x[2], x[1] - x[0]]) / two_area
+    return 0.5 * two_area, R, jnp.stack([dx, dy], axis=1)
+
+
+def cst_stiffness(corners, E, nu, thickness):
+    """Constant-strain (plane-stress) triangle, (9, 9) on the 3 nodes' translations in global axes.
+
+    ``K = A t B^T D B`` with ``eps = (e11, e22, g12) = B u`` in the element plane and the plane-stress
+    ``D = E/(1 - nu^2) [[1, nu, 0], [nu, 1, 0], [0, 0, (1 - nu)/2]]`` (section 5.1.1.2; Przemieniecki ch. 5).
+    Resists in-plane forces only: displacements along the normal get no stiffness.
+
+    Args:
+        corners: (3, 3) [m]. E: Young's modulus [N/m^2]. nu: Poisson's ratio [-]. thickness: [m].
+    """
+    area, R, G = cst_frame(corners)
+    z = jnp.zeros(3)
+    # B (3, 6) on local (u1, v1, u2, v2, u3, v3)
+    B = jnp.stack([
+        jnp.stack([G[:, 0], z], 1).reshape(-1),
+        jnp.stack([z, G[:, 1]], 1).reshape(-1),
+        jnp.stack([G[:, 1], G[:, 0]], 1).reshape(-1),
+    ])
+    D = E / (1.0 - nu**2) * jnp.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1.0 - nu)]])
+    k_local = area * thickness * B.T @ D @ B
+    T = jnp.kron(jnp.eye(3), R)  # (6, 9): local in-plane components of each node from its global ones
+    return T.T @ k_local @ T
+
+
+def cst_geometric_stiffness(corners, stress_resultant):
+    """Geometric (pre-stress) stiffness (9, 9) of a triangle carrying in-plane membrane forces, global axes.
+
+    ``K_g = A (G S G^T) (x) I_3`` with ``S = [[N11, N12], [N12, N22]]`` [N/m] in the local frame of
+    :func:`cst_frame` (``e1`` along edge 1 -> 2): the second-order strain energy ``1/2 int N_ij u_k,i u_k,j dA``
+    of every displacement component. Its normal part is the membrane's lateral (out-of-plane) stiffness, its
+    in-plane part the tension effect on the in-plane stiffness that the report neglected (line 3907).
+
+    Args:
+        stress_resultant: (3,) ``(N11, N12... )`` ordered ``(N11, N22, N12)`` [N/m], tension positive.
+    """
+    area, _, G = cst_frame(corners)
+    N11, N22, N12 = stress_resultant[0], stress_resultant[1], stress_resultant[2]
+    S = jnp.array([[N11, N12], [N12, N22]])
+    return jnp.kron(area * G @ S @ G.T, jnp.eye(3))
+
+
+def cst_mass(corners, mass_per_area, lumped=True):
+    """Triangle mass (9, 9) on translations: lumped ``mu A / 3`` per node, or consistent
+    ``mu A / 12 [[2, 1, 1], [1, 2, 1], [1, 1, 2]] (x) I_3`` (linear shape functions). ``mu`` [kg/m^2]."""
+    area = cst_frame(corners)[0]
+    pattern = jnp.eye(3) / 3.0 if lumped else (jnp.ones((3, 3)) + jnp.eye(3)) / 12.0
+    return jnp.kron(mass_per_area * area * pattern, jnp.eye(3))

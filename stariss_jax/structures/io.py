@@ -23,6 +23,8 @@ reference) consume. Format (every dimensional number carries its unit, ``"<numbe
     axial_force = "-50 lb"     # optional pre-load, tension positive; GAy/GAz optional shear stiffness "lb"
     [[rods]] / [[strings]]     # nodes, EA ("lb"), tension ("lb"), mass_per_length
     [[membranes]]              # nodes = [[n1, n2, n3, n4]], tension_per_width ("lb/in"), mass_per_area
+    [[triangles]]              # plane-stress CST: nodes = [[n1, n2, n3]], E ("lb/in^2"), nu (bare number),
+                               # thickness ("in"), mass_per_area, stress_resultant ("lb/in", 3: N11 N22 N12)
     [[masses]]                 # nodes, mass ("lb-s^2/in"), inertia ("lb-s^2-in": scalar, [3] or [3][3])
     [[springs]]                # nodes = [[i, j]] (j = "ground"), translation ("lb/in", 3), rotation ("lb*in/rad", 3)
     [[rigid_links]]            # master = id, slaves = [ids]
@@ -70,6 +72,8 @@ _GROUPS = {
     },
     "rods": {"EA": ("N", 0.0, ()), "tension": ("N", 0.0, ()), "mass_per_length": ("kg/m", 0.0, ())},
     "membranes": {"tension_per_width": ("N/m", None, ()), "mass_per_area": ("kg/m^2", 0.0, ())},
+    "triangles": {"E": ("N/m^2", None, ()), "nu": (None, None, ()), "thickness": ("m", None, ()),
+                  "mass_per_area": ("kg/m^2", 0.0, ()), "stress_resultant": ("N/m", 0.0, (3,))},
 }
 
 
@@ -132,7 +136,7 @@ def spec_from_dict(d: dict, source: str = "<dict>") -> dict:
             where = f"{grp}[{t_i}]"
             if "nodes" not in t:
                 raise StructureFileError(f"field '{where}.nodes' is required")
-            k = 4 if grp == "membranes" else 2
+            k = {"membranes": 4, "triangles": 3}.get(grp, 2)
             conn = np.asarray(t["nodes"], dtype=object).reshape(-1, k) if np.size(t["nodes"]) % k == 0 else None
             if conn is None:
                 raise StructureFileError(f"field '{where}.nodes': expected a list of {k}-node lists")
@@ -143,7 +147,8 @@ def spec_from_dict(d: dict, source: str = "<dict>") -> dict:
                 if f in t:
                     val = _q(t[f], f"{where}.{f}", unit, ne, shp)
                 elif default is None:
-                    raise StructureFileError(f"field '{where}.{f}' is required (unit like '{unit}')")
+                    raise StructureFileError(f"field '{where}.{f}' is required"
+                                             + (f" (unit like '{unit}')" if unit else " (a bare number)"))
                 else:
                     val = np.full((ne,) + shp, default, dtype=float)
                 acc.setdefault(f, []).append(val)
@@ -280,7 +285,7 @@ def structure_from_spec(spec: dict):
         springs = asm.Springs([tuple(c) for c in spec["springs"]["conn"].tolist()], spec["springs"]["stiffness"])
     return asm.make_structure(
         spec["nodes"], beams=grp("beams", asm.Beams), rods=grp("rods", asm.Rods),
-        membranes=grp("membranes", asm.Membranes), masses=masses, springs=springs, links=spec["links"],
+        membranes=grp("membranes", asm.Membranes), triangles=grp("triangles", asm.Triangles), masses=masses, springs=springs, links=spec["links"],
         fixed=spec["fixed"], active=spec["active"], lumped=spec["lumped"],
         condense_massless=spec["condense_massless"], node_ids=spec["node_ids"])
 
