@@ -132,6 +132,47 @@ def phase1_out_of_plane(symmetric: bool, boom_factor: float = 0.5) -> dict:
     return d
 
 
+def phase1_in_plane(symmetric: bool, boom_factor: float = 0.5) -> dict:
+    """Phase I half wing, in plane (section 5.1.1.2; README of ``phase1-rollup``, "Model files").
+
+    The out-of-plane file's nodes, masses and beams, with the in-plane properties: strips as constant-strain
+    plane-stress triangles (two per 132 x 72 in rectangle; Kapton t, E, nu of lines 3909-3913; membrane tension
+    effect left out as the report found it negligible, line 3907), supports and boom in-plane bending
+    ``EIy = EI_x3`` and axial ``EA``; boom clamped at node 100. Symmetric: boom nodes move along X1 only;
+    antisymmetric: along X2 and about X3 (line 3907). Port of ``studies/rebuild_structures.phase1_in_plane``.
+    """
+    d = phase1_out_of_plane(symmetric, boom_factor)
+    memb = load_table("phase1-rollup/membrane_properties").printed
+    mem = load_table("phase1-rollup/member_properties").printed
+    nid = lambda j, i: 9 * j + i + 1  # noqa: E731
+    tris = []
+    for s in range(5):
+        for i in range(8):
+            q = [nid(2 * s, i), nid(2 * s, i + 1), nid(2 * s + 1, i + 1), nid(2 * s + 1, i)]
+            tris += [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+    del d["membranes"]
+    d["triangles"] = [{"#": "Kapton strips as plane-stress constant-strain triangles (Reference 5.1), two per 132 x 72 in"
+                            " rectangle; t, E, nu of lines 3909-3913; no tension stiffening (line 3907)",
+                       "nodes": tris, "E": f"{memb['youngs_modulus'][0]:g} lb/in^2", "nu": float(memb["poisson"][0]),
+                       "thickness": f"{memb['thickness'][0]:g} in"}]
+    boom = d["beams"][-1]
+    boom["#"] = (f"boom along X1, {boom_factor} x the full-boom properties (half model); in plane: EIy = EI_x3, EA;"
+                 " no beam-column load (its in-plane effect is below 1e-4, and the NumPy rebuild has none)")
+    del boom["axial_force"]
+    for b in d["beams"][:-1]:
+        b["#"] = b["#"].split(":")[0] + ": in plane EIy = EI_x3 and EA (Table below Figure 5-1); EIz, GJ unused"
+    d["title"] = (f"Phase I LMSC rollup array, half wing, in-plane {'symmetric' if symmetric else 'antisymmetric'}"
+                  " (NASA CR-112145 5.1.1.2, Table 5-1)")
+    d["masses"][0]["#"] = "Table 5-1 weights / 386.088 in/s^2 (translations; the in-plane ones are active)"
+    strip_nodes = [nid(j, i) for j in range(10) for i in range(1, 8)]
+    sup_nodes = [nid(j, i) for j in range(10) for i in (0, 8)]
+    d["boundary"]["active"] = [{"nodes": strip_nodes, "dofs": "x y"}, {"nodes": sup_nodes, "dofs": "x y rz"},
+                               {"nodes": list(range(91, 100)), "dofs": "x" if symmetric else "y rz"}]
+    d["modes"] = {"n_modes": 60, "participation_point": _q([0.0, 0.0, 0.0], "in")}
+    del mem
+    return d
+
+
 # ------------------------------------------------------------------------------------- zero-G LMSC rollup
 #: boundary cases of the half-wing models (mirror plane Y = 0 through the boom centreline): active DOFs of
 #: (boom nodes, support nodes, strip beads); see the README of ``lmsc-zero-g-array``
@@ -594,6 +635,8 @@ def calibrate_foldout(f_sym1: float = 0.0344, f_anti1: float = 0.1184, iters: in
 BUILDERS = {
     ("phase1-rollup", "out_of_plane_symmetric"): lambda: phase1_out_of_plane(True),
     ("phase1-rollup", "out_of_plane_antisymmetric"): lambda: phase1_out_of_plane(False),
+    ("phase1-rollup", "in_plane_symmetric"): lambda: phase1_in_plane(True),
+    ("phase1-rollup", "in_plane_antisymmetric"): lambda: phase1_in_plane(False),
     **{("lmsc-zero-g-array", c): (lambda c=c: lmsc_zero_g(c, boom_gj=BOOM_GJ)) for c in ARRAY_CASES},
     ("artificial-g-array", "model"): artificial_g_array,
     ("nar-zero-g-station", "model"): nar_zero_g_station,

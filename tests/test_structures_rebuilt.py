@@ -44,6 +44,28 @@ def test_phase1_file_equals_the_numpy_rebuild(symmetric):
     np.testing.assert_allclose(f, fn, rtol=1e-6)
 
 
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_phase1_in_plane_file_equals_the_numpy_rebuild(symmetric):
+    """In plane: the TOML file (CST strips through the JAX FE API) against the hand-assembled NumPy model of the
+    study (its own CST and frame elements, written independently): all 189 modes to 1e-8 (observed 8e-10)."""
+    sys.path.insert(0, str(ROOT / "studies"))
+    import rebuild_structures as rb
+
+    f, _ = fe_frequencies("phase1-rollup", f"in_plane_{'symmetric' if symmetric else 'antisymmetric'}")
+    fn = rb.phase1_in_plane(symmetric)[0]
+    assert len(f) == len(fn)
+    np.testing.assert_allclose(f, fn, rtol=1e-8)
+
+
+def test_phase1_in_plane_file_through_the_scipy_reference():
+    """The in-plane antisymmetric file through the SciPy reference (its own CST twin, cst_matrices_ref): 1e-8
+    (observed 1.5e-9 on mode 1: the boom's EA/EI are 1e6 x the film's stiffness, round-off of the condensation)."""
+    spec = io.load_spec(DATA / "phase1-rollup" / "in_plane_antisymmetric.toml")
+    w_ref, _ = ref.modes_ref(spec)
+    f, _ = fe_frequencies("phase1-rollup", "in_plane_antisymmetric")
+    np.testing.assert_allclose(f, w_ref / (2 * np.pi), rtol=1e-8)
+
+
 def test_lmsc_file_through_the_scipy_reference():
     """The out-of-plane antisymmetric zero-G array file (beams with rotations condensed, strings, springs to
     ground, active-DOF sets): JAX modes vs scipy.linalg.eigh of the reference assembly, 1e-9."""

@@ -52,7 +52,7 @@ def _clusters_rows(cid, label, f, f_closed, per, tol, window=1e-3):
     return rows
 
 
-@register("rebuild-phase1", "Phase I rollup array structure files vs Tables 5-2, 5-3, 5-5 and the NumPy rebuild")
+@register("rebuild-phase1", "Phase I rollup array structure files (out of plane, in plane) vs Tables 5-2..5-5")
 def case_rebuild_phase1() -> list[Row]:
     from stariss_jax.data_tables import load_table
 
@@ -73,6 +73,24 @@ def case_rebuild_phase1() -> list[Row]:
             rows.append(Row(cid, f"{name} mode {k} frequency vs Table 5-5 [Hz]", f[k - 1], fr, 6e-3))
             # participations: 1 point (modes 57/62 antisymmetric share theirs differently, README)
             rows.append(Row(cid, f"{name} mode {k} participation vs Table 5-5 [%]", pct[k - 1, col], pr, 1.0,
+                            rel_err=abs(pct[k - 1, col] - pr)))
+    # in plane (plane-stress CST strips, no fitted parameter): Table 5-4, 14 modes below 5 Hz
+    t54 = load_table("phase1-rollup/table_5_4_in_plane")
+    for name, col in (("symmetric", 0), ("antisymmetric", 1)):
+        f, pct = fe_frequencies("phase1-rollup", f"in_plane_{name}")
+        m4 = t54["symmetry"] == name
+        rep = np.asarray(t54["frequency"][m4])
+        rows.append(Row(cid, f"in-plane {name}: number of modes below 5 Hz vs Table 5-4", int(np.sum(f < 5.0)),
+                        len(rep), 0.0))
+        # worst: symmetric mode 2 (+0.90 %), antisymmetric mode 2 (+0.76 %), comparison.md: 1 %
+        err = np.abs(f[: len(rep)] / rep - 1)
+        rows.append(Row(cid, f"in-plane {name}: max rel diff over Table 5-4's {len(rep)} modes", float(err.max()),
+                        0.0, 1e-2, scale=1.0))
+        m5 = (sel["motion"] == "in-plane") & (sel["symmetry"] == name)
+        for k, fr, pr in zip(sel["mode"][m5].astype(int), sel["frequency"][m5], sel.printed["participation"][m5]):
+            rows.append(Row(cid, f"in-plane {name} mode {k} frequency vs Table 5-5 [Hz]", f[k - 1], fr, 1e-2))
+            # participations within 1 point (worst: symmetric mode 2, 56.3 vs 57 %)
+            rows.append(Row(cid, f"in-plane {name} mode {k} participation vs Table 5-5 [%]", pct[k - 1, col], pr, 1.0,
                             rel_err=abs(pct[k - 1, col] - pr)))
     return rows
 
