@@ -22,7 +22,8 @@ DATA = ROOT / "data" / "structures"
 
 
 @pytest.mark.parametrize("case", ["rebuild-phase1", "rebuild-lmsc-zero-g", "rebuild-artificial-g-array",
-                                  "rebuild-nar-zero-g-station", "rebuild-artificial-g-station"])
+                                  "rebuild-nar-zero-g-station", "rebuild-artificial-g-station",
+                                  "rebuild-boeing-foldout"])
 def test_rebuild_case_passes(case):
     rows = run_cases([case])
     bad = [(r.quantity, r.ours, r.reference, r.rel_err, r.tol) for r in rows if not r.passed]
@@ -41,6 +42,28 @@ def test_phase1_file_equals_the_numpy_rebuild(symmetric):
     fn = rb.phase1_out_of_plane(symmetric)[0]
     assert len(f) == len(fn)
     np.testing.assert_allclose(f, fn, rtol=1e-6)
+
+
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_phase1_in_plane_file_equals_the_numpy_rebuild(symmetric):
+    """In plane: the TOML file (CST strips through the JAX FE API) against the hand-assembled NumPy model of the
+    study (its own CST and frame elements, written independently): all 189 modes to 1e-8 (observed 8e-10)."""
+    sys.path.insert(0, str(ROOT / "studies"))
+    import rebuild_structures as rb
+
+    f, _ = fe_frequencies("phase1-rollup", f"in_plane_{'symmetric' if symmetric else 'antisymmetric'}")
+    fn = rb.phase1_in_plane(symmetric)[0]
+    assert len(f) == len(fn)
+    np.testing.assert_allclose(f, fn, rtol=1e-8)
+
+
+def test_phase1_in_plane_file_through_the_scipy_reference():
+    """The in-plane antisymmetric file through the SciPy reference (its own CST twin, cst_matrices_ref): 1e-8
+    (observed 1.5e-9 on mode 1: the boom's EA/EI are 1e6 x the film's stiffness, round-off of the condensation)."""
+    spec = io.load_spec(DATA / "phase1-rollup" / "in_plane_antisymmetric.toml")
+    w_ref, _ = ref.modes_ref(spec)
+    f, _ = fe_frequencies("phase1-rollup", "in_plane_antisymmetric")
+    np.testing.assert_allclose(f, w_ref / (2 * np.pi), rtol=1e-8)
 
 
 def test_lmsc_file_through_the_scipy_reference():
@@ -73,3 +96,29 @@ def test_artificial_g_station_file_through_the_scipy_reference():
     np.testing.assert_allclose(f[:6], 0.0, atol=1e-4)
     np.testing.assert_allclose(f_ref[:6], 0.0, atol=1e-4)
     np.testing.assert_allclose(f[6:], f_ref[6:], rtol=1e-8)
+
+
+@pytest.mark.parametrize("case", ["out_of_plane_antisymmetric", "in_plane_symmetric"])
+def test_boeing_foldout_file_through_the_scipy_reference(case):
+    """The reconstructed foldout half wing (246 beams, merged hinge beams, symmetry-line DOF sets, massless
+    rotations and mid-edge nodes condensed): JAX modes vs scipy.linalg.eigh of the reference assembly, 1e-9."""
+    spec = io.load_spec(DATA / "boeing-foldout" / f"{case}.toml")
+    w_ref, _ = ref.modes_ref(spec)
+    f, _ = fe_frequencies("boeing-foldout", case)
+    assert len(f) == len(w_ref)
+    np.testing.assert_allclose(f, w_ref / (2 * np.pi), rtol=1e-9)
+
+
+def test_boeing_foldout_layout_matches_table_5_7():
+    """The reconstructed layout carries every Table 5-7 weight once (1522.77 lb per half wing), has 98 nodes
+    like the report's model (nodes 1..98 named in section 5.1.2.1) and the panel mass rule of line 4296: each
+    subpanel's centre node holds 1/4 of the panel weight and each corner 3/16 (checked on panel 1, the root bay)."""
+    sys.path.insert(0, str(ROOT / "studies"))
+    import build_structure_models as b
+
+    ids, xyz, beams, weight = b.foldout_layout()
+    assert len(ids) == 98 and len(set(ids)) == 98
+    assert set(weight) <= set(ids)
+    assert abs(sum(weight.values()) - 1522.77) < 1e-6
+    w_panel = 4 * weight[88]  # subpanel A centre of the root bay
+    np.testing.assert_allclose([weight[93], weight[95] / 2], 3 * w_panel / 16, rtol=2e-3)
