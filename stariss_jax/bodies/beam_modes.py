@@ -112,5 +112,6 @@ def uniform_beam_arrays(n_modes, *, damping=0.0, synthetic_frequency=None, synth
         frequency=two(d["frequency"]), damping=two(np.full(n_modes, float(damping))),
         stiffness_scale=jnp.asarray(1.0), synthetic_frequency=jnp.full((2, N_SYNTHETIC), float(w_syn)),
         synthetic_damping=jnp.full((2, N_SYNTHETIC), float(synthetic_damping)),
+        synthetic_allocation=jnp.asarray(0.0),
     )
     return arrays, d

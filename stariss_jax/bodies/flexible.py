@@ -65,6 +65,8 @@ class FlexArrayParams(eqx.Module):
             shapes fixed; modal damping ratios are kept.
         synthetic_frequency: synthetic-mode frequencies [rad/s], (2, 6) (used by the synthetic formulation).
         synthetic_damping: synthetic-mode damping ratios [-], (2, 6) (> 0.71, 4.1.4.2).
+        synthetic_allocation: fraction in [0, 1) of the residual rigid inertia (not carried by the cantilever
+            modes) given rigidly to the driver instead of the synthetic modes, shape () (4.1.4.3, line 1537).
     """
 
     point_position: jax.Array
@@ -75,6 +77,7 @@ class FlexArrayParams(eqx.Module):
     stiffness_scale: jax.Array
     synthetic_frequency: jax.Array
     synthetic_damping: jax.Array
+    synthetic_allocation: jax.Array
 
 
 class ModalIntegrals(eqx.Module):

@@ -86,9 +86,11 @@ FLEX_ARRAY_SCHEMA: dict[str, tuple[str, tuple[int, ...] | None, bool]] = {
     "arrays.stiffness_scale": ("1", (), True),
     "arrays.synthetic_frequency": ("rad/s", (2, 6), True),
     "arrays.synthetic_damping": ("1", (2, 6), True),
+    "arrays.synthetic_allocation": ("1", (), False),
 }
 #: Defaults of the flexible-array case keys (synthetic modes: 4.1.4.2 asks sigma_s >> sigma_max, zeta_s > 0.71).
-FLEX_DEFAULTS = {"stiffness_scale": 1.0, "synthetic_frequency": "200 rad/s", "synthetic_damping": 0.8}
+FLEX_DEFAULTS = {"stiffness_scale": 1.0, "synthetic_frequency": "200 rad/s", "synthetic_damping": 0.8,
+                 "synthetic_allocation": 0.0}
 
 
 def schema_for(params: Params) -> dict:
@@ -344,9 +346,10 @@ def flex_arrays_from(table: dict, base_dir: Path) -> FlexArrayParams:
     (n, 3) [m], ``point_mass`` (n,) [kg], ``shapes`` (n, 3, N), ``frequency`` (N,) [rad/s], optional ``damping``
     (N,); or a ``modes.npz`` of ``stariss-jax modes``), optional ``n_modes`` (keep the first N), ``damping``
     (overrides the file's ratios), ``frame`` (3x3 matrix from the data frame to the driver frame, default
-    identity), ``stiffness_scale``, ``synthetic_frequency``, ``synthetic_damping``.
+    identity), ``stiffness_scale``, ``synthetic_frequency``, ``synthetic_damping``, ``synthetic_allocation``.
     """
-    known = {"modal_data", "n_modes", "damping", "frame", "stiffness_scale", "synthetic_frequency", "synthetic_damping"}
+    known = {"modal_data", "n_modes", "damping", "frame", "stiffness_scale", "synthetic_frequency", "synthetic_damping",
+             "synthetic_allocation"}
     for key in table:
         if key not in known:
             raise CaseError(f"field 'arrays.{key}': unknown key for flexible arrays (known: {sorted(known)})")
@@ -389,14 +392,17 @@ def flex_arrays_from(table: dict, base_dir: Path) -> FlexArrayParams:
         pos = pos @ C.T
         shapes = np.einsum("ab,kbi->kai", C, shapes)
     scalars = {}
-    for key in ("stiffness_scale", "synthetic_frequency", "synthetic_damping"):
+    for key in ("stiffness_scale", "synthetic_frequency", "synthetic_damping", "synthetic_allocation"):
         scalars[key] = _convert(f"arrays.{key}", table.get(key, FLEX_DEFAULTS[key]), FLEX_ARRAY_SCHEMA)
+    if not 0.0 <= float(scalars["synthetic_allocation"]) < 1.0:
+        raise CaseError("field 'arrays.synthetic_allocation': must be in [0, 1)")
     two = lambda a: jnp.asarray(np.stack([a, a]))  # noqa: E731
     return FlexArrayParams(
         point_position=two(pos), point_mass=two(pm), shapes=two(shapes), frequency=two(freq),
         damping=two(np.asarray(damping, dtype=float)), stiffness_scale=jnp.asarray(scalars["stiffness_scale"]),
         synthetic_frequency=jnp.asarray(scalars["synthetic_frequency"]),
         synthetic_damping=jnp.asarray(scalars["synthetic_damping"]),
+        synthetic_allocation=jnp.asarray(scalars["synthetic_allocation"]),
     )
 
 

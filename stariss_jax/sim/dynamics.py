@@ -241,8 +241,28 @@ def generalised_mass(state: State, params: Params, config: Config, prep: Prepare
             M = M + T.T @ tm.inertia6 @ T
             blocks.append(T.T @ tm.coupling)
         Mre = jnp.concatenate(blocks, axis=1)
+    else:
+        alloc, _ = synthetic_split(integ, params.arrays.synthetic_allocation)
+        for J in range(2):
+            T, _, _ = _base_maps(dyn, state.theta, J)
+            M = M + T.T @ alloc[J] @ T
     Mee = jax.scipy.linalg.block_diag(integ.modal_mass[0], integ.modal_mass[1])
     return jnp.block([[M, Mre], [Mre.T, Mee]]), jnp.concatenate([nu, state.eta_dot.reshape(-1)])
+
+
+def synthetic_split(integ: flexible.ModalIntegrals, allocation):
+    """Split each array's residual rigid inertia ``R = Delta_ideal^T Delta_ideal - Delta'^T Delta'`` (6, 6) into
+    the part ``allocation R`` carried rigidly by the driver and the part ``(1 - allocation) R`` completed by the
+    synthetic modes, whose rows are then ``sqrt(1 - allocation) Delta''``.
+
+    The report advises this allocation (4.1.4.3, line 1537: "the allocation of some of the mass and inertia to the
+    rigid body driver is advisable"): with light drivers the synthetic modes (and the cantilever modes, which also
+    act on the driver through forces only) otherwise couple at ``sigma sqrt(1 + I_array / I_driver)``.
+    Returns ``(allocated (2, 6, 6), synthetic rows (2, 6, 6))``.
+    """
+    full = integ.synthetic
+    allocated = allocation * jnp.einsum("jki,jkl->jil", full, full)
+    return allocated, jnp.sqrt(1.0 - allocation) * full
 
 
 def _solve_hybrid(M_rr, M_re, Mee_inv, rhs_r, rhs_e, config: Config):
@@ -367,30 +387,34 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
         )
     else:  # synthetic modes (4.1.4.2): the arrays act on the drivers through their modal forces only
         syn_elastic = arr.synthetic_frequency**2 * state.syn + 2.0 * arr.synthetic_damping * arr.synthetic_frequency * state.syn_dot
+        alloc, syn_rows = synthetic_split(integ, arr.synthetic_allocation)
+        M = dyn.M
         rhs_r = q_app - dyn.q_bias
-        loads = []
+        on_driver = []
         for J in range(2):
-            T, _, _ = maps[J]
-            on_driver = integ.delta[J].T @ terms[J].elastic + integ.synthetic[J].T @ syn_elastic[J]
-            rhs_r = rhs_r + T.T @ on_driver
-            loads.append(-on_driver)
-        loads = jnp.stack(loads)
-        nu_dot, lam = _solve_locked(dyn.M, rhs_r, config)
-        eta_dd, syn_dd, base = [], [], []
+            T, a_b0, _ = maps[J]
+            f = integ.delta[J].T @ terms[J].elastic + syn_rows[J].T @ syn_elastic[J]
+            M = M + T.T @ alloc[J] @ T  # residual inertia allocated to the driver (4.1.4.3, line 1537)
+            rhs_r = rhs_r + T.T @ (f - alloc[J] @ a_b0)
+            on_driver.append(f)
+        nu_dot, lam = _solve_locked(M, rhs_r, config)
+        eta_dd, syn_dd, base, loads = [], [], [], []
         for J in range(2):
             T, a_b0, _ = maps[J]
             tm = terms[J]
             a_b = T @ nu_dot + a_b0
             base.append(a_b)
+            loads.append(alloc[J] @ a_b - on_driver[J])  # by the driver on the array (allocated part included)
             eta_dd.append(integ.modal_mass_inv[J] @ -(tm.coupling.T @ a_b + tm.bias_modal + tm.elastic))
-            syn_dd.append(-(integ.synthetic[J] @ a_b) - syn_elastic[J])
+            syn_dd.append(-(syn_rows[J] @ a_b) - syn_elastic[J])
+        loads = jnp.stack(loads)
         eta_ddot = jnp.stack(eta_dd)
         if config.synthetic_integration == "continuous":
             syn_rate, syn_ddot = state.syn_dot, jnp.stack(syn_dd)
         else:  # advanced by the discrete update once per step (stariss_jax.sim.discrete)
             syn_rate = syn_ddot = jnp.zeros_like(state.syn)
         energy = (
-            rigid.kinetic_energy(dyn, nu)
+            0.5 * nu @ M @ nu
             + 0.5 * jnp.einsum("ji,jik,jk->", state.eta_dot, integ.modal_mass, state.eta_dot)
             + flexible.elastic_energy(integ, state.eta, s)
             + 0.5 * jnp.sum(state.syn_dot**2 + arr.synthetic_frequency**2 * state.syn**2)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import equinox as eqx
 import jax.numpy as jnp
 
-from stariss_jax.sim.dynamics import evaluate, prepare
+from stariss_jax.sim.dynamics import evaluate, prepare, synthetic_split
 
 
 def synthetic_update(t, state, params, config, frame=None, prep=None):
@@ -25,7 +25,8 @@ def synthetic_update(t, state, params, config, frame=None, prep=None):
         return state
     prep = prepare(params, config) if prep is None else prep
     _, ch = evaluate(t, state, params, config, frame, prep)
-    u = -jnp.einsum("jsk,jk->js", prep.integrals.synthetic, ch["base_acceleration"])  # (2, 6)
+    _, rows = synthetic_split(prep.integrals, params.arrays.synthetic_allocation)
+    u = -jnp.einsum("jsk,jk->js", rows, ch["base_acceleration"])  # (2, 6)
     if config.synthetic_integration == "steady_state":
         syn = u / params.arrays.synthetic_frequency**2
         return eqx.tree_at(lambda s: (s.syn, s.syn_dot), state, (syn, jnp.zeros_like(syn)))
