@@ -51,6 +51,7 @@ def _random_state(y0, rng, config, n_modes):
         eta_dot=jnp.asarray(rng.normal(0, 0.2, (2, n_modes))),
         syn=y0.syn,
         syn_dot=y0.syn_dot,
+        act=y0.act,  # full-actuator states (issue 5): unused by these controllers
     )
 
 

@@ -214,6 +214,26 @@ def _solve_locked(M, rhs, config: Config):
     return nu_dot, lam.reshape(2, 2)
 
 
+def _flex_core_mass(dyn: rigid.RigidDynamics, maps, terms, integ, arr, config: Config):
+    """Rigid-speed mass matrix with the flexible arrays' contribution, and the rigid-modal coupling blocks.
+
+    Hybrid: ``M_rr = M_core + sum_J T_J^T I6_J(eta) T_J`` and ``M_re,J = T_J^T [P; H(eta)]`` (2, 10, N).
+    Synthetic: ``M_rr = M_core + sum_J T_J^T (f R_J) T_J`` (the allocated residual inertia) and no coupling
+    block (``None``): the arrays act on the drivers through forces.
+    """
+    M = dyn.M
+    if config.array_model == "hybrid":
+        blocks = []
+        for (T, _, _), tm in zip(maps, terms):
+            M = M + T.T @ tm.inertia6 @ T
+            blocks.append(T.T @ tm.coupling)
+        return M, jnp.stack(blocks)
+    alloc, _ = synthetic_split(integ, arr.synthetic_allocation)
+    for J, (T, _, _) in enumerate(maps):
+        M = M + T.T @ alloc[J] @ T
+    return M, None
+
+
 def generalised_mass(state: State, params: Params, config: Config, prep: Prepared | None = None):
     """Generalised mass matrix and speeds ``(M, speeds)`` of the mechanical system at ``state``.
 
@@ -228,24 +248,14 @@ def generalised_mass(state: State, params: Params, config: Config, prep: Prepare
         return rigid.rigid_dynamics(params.station, params.drivers, params.arrays, state.theta, nu).M, nu
     integ = prep.integrals
     dyn = rigid.rigid_dynamics(params.station, params.drivers, _ghost_arrays(), state.theta, nu)
-    M = dyn.M
+    maps = [_base_maps(dyn, state.theta, J) for J in range(2)]
+    terms = [
+        flexible.appendage_terms(integ, J, state.eta[J], state.eta_dot[J], dyn.Om_b[3 + J], params.arrays.stiffness_scale)
+        for J in range(2)
+    ]
+    M, Mre = _flex_core_mass(dyn, maps, terms, integ, params.arrays, config)
     N = state.eta.shape[1]
-    Mre = jnp.zeros((rigid.N_RIGID, 2 * N))
-    if config.array_model == "hybrid":
-        blocks = []
-        for J in range(2):
-            T, _, _ = _base_maps(dyn, state.theta, J)
-            tm = flexible.appendage_terms(
-                integ, J, state.eta[J], state.eta_dot[J], dyn.Om_b[3 + J], params.arrays.stiffness_scale
-            )
-            M = M + T.T @ tm.inertia6 @ T
-            blocks.append(T.T @ tm.coupling)
-        Mre = jnp.concatenate(blocks, axis=1)
-    else:
-        alloc, _ = synthetic_split(integ, params.arrays.synthetic_allocation)
-        for J in range(2):
-            T, _, _ = _base_maps(dyn, state.theta, J)
-            M = M + T.T @ alloc[J] @ T
+    Mre = jnp.zeros((rigid.N_RIGID, 2 * N)) if Mre is None else jnp.concatenate(list(Mre), axis=1)
     Mee = jax.scipy.linalg.block_diag(integ.modal_mass[0], integ.modal_mass[1])
     return jnp.block([[M, Mre], [Mre.T, Mee]]), jnp.concatenate([nu, state.eta_dot.reshape(-1)])
 
@@ -357,18 +367,13 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
     N = state.eta.shape[1]
     bodies = rigid.body_set(params.station, params.drivers, _ghost_arrays())
     H_s = rigid.angular_momentum_s(bodies, dyn, theta)  # station + drivers, about their own mass centre
+    M, Mre = _flex_core_mass(dyn, maps, terms, integ, arr, config)  # Mre (2, 10, N) for hybrid
     if config.array_model == "hybrid":
-        M = dyn.M
         rhs_r = q_app - dyn.q_bias
-        blocks_re, rhs_e = [], []
-        for J in range(2):
-            T, a_b0, _ = maps[J]
-            tm = terms[J]
-            M = M + T.T @ tm.inertia6 @ T
+        rhs_e = []
+        for (T, a_b0, _), tm in zip(maps, terms):
             rhs_r = rhs_r - T.T @ (tm.inertia6 @ a_b0 + tm.bias6)
-            blocks_re.append(T.T @ tm.coupling)
             rhs_e.append(-(tm.coupling.T @ a_b0 + tm.bias_modal + tm.elastic))
-        Mre = jnp.stack(blocks_re)  # (2, 10, N)
         nu_dot, eta_ddot, lam = _solve_hybrid(M, Mre, integ.modal_mass_inv, rhs_r, jnp.stack(rhs_e), config)
         loads, base = [], []
         for J in range(2):
@@ -387,14 +392,12 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
         )
     else:  # synthetic modes (4.1.4.2): the arrays act on the drivers through their modal forces only
         syn_elastic = arr.synthetic_frequency**2 * state.syn + 2.0 * arr.synthetic_damping * arr.synthetic_frequency * state.syn_dot
-        alloc, syn_rows = synthetic_split(integ, arr.synthetic_allocation)
-        M = dyn.M
+        alloc, syn_rows = synthetic_split(integ, arr.synthetic_allocation)  # allocation: 4.1.4.3, line 1537
         rhs_r = q_app - dyn.q_bias
         on_driver = []
         for J in range(2):
             T, a_b0, _ = maps[J]
             f = integ.delta[J].T @ terms[J].elastic + syn_rows[J].T @ syn_elastic[J]
-            M = M + T.T @ alloc[J] @ T  # residual inertia allocated to the driver (4.1.4.3, line 1537)
             rhs_r = rhs_r + T.T @ (f - alloc[J] @ a_b0)
             on_driver.append(f)
         nu_dot, lam = _solve_locked(M, rhs_r, config)
