@@ -27,13 +27,15 @@ def test_sweep_equals_separate_runs():
 @pytest.mark.parametrize("objective,path,h", [
     ("rms_pointing_error_deg", "acs.k_rate", 1e-3),
     ("rms_pointing_error_deg", "ocs.tau_error", 1e-2),
-    ("rms_root_moment_Nm", "ocs.k_angle", 1e-5),
+    ("rms_root_moment_Nm", "ocs.k_angle", 1e-3),
 ])
 def test_sensitivity_matches_central_differences(objective, path, h):
     # Central differences with relative step h: truncation ~ h^2 |f'''| / 6 and round-off ~ 1e-16 / h, both
     # < 1e-7 relative here, so 1e-5 relative (the issue's bound) tests the AD gradient itself. The objective carries
     # ~1e-13 absolute round-off after 2000 RK4 steps; for tau_error (a small gradient) the FD value is stable to
-    # 3e-8 between h = 1e-2 and 1e-3 but degrades at 1e-5, hence its larger step.
+    # 3e-8 between h = 1e-2 and 1e-3 but degrades at 1e-5, hence its larger step. The same holds for the root
+    # moment wrt ocs.k_angle: FD agrees with AD to 5e-7 at h = 1e-3 and 1.4e-6 at 1e-4 but only 2e-5 at 1e-5,
+    # where the ~5e-10 absolute round-off of the objective divided by the step dominates.
     p, config = case("phase1-rigid", SMOOTH, **SHORT)
     val, grads = sensitivity(p, config, objective, [path])
     from stariss_jax.sim.model import get_path

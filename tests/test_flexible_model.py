@@ -158,9 +158,9 @@ def _write_case(tmp_path, npz_body=None, arrays_extra=""):
     src = builtin_cases()["phase1-baseline"].read_text()
     if npz_body is not None:
         np.savez(tmp_path / "m.npz", **npz_body)
-        src = src.replace('modal_data = "../arrays/phase1-standin/modes.npz"', 'modal_data = "m.npz"' + arrays_extra)
+        src = src.replace('modal_data = "arrays/phase1-standin/modes.npz"', 'modal_data = "m.npz"' + arrays_extra)
     else:
-        src = src.replace('modal_data = "../arrays/phase1-standin/modes.npz"', 'modal_data = "missing.npz"')
+        src = src.replace('modal_data = "arrays/phase1-standin/modes.npz"', 'modal_data = "missing.npz"')
     f = tmp_path / "c.toml"
     f.write_text(src)
     return f
