@@ -21,7 +21,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg
 
 from stariss_jax.data_tables import load_table
 from stariss_jax.structures import gyroscopic, io, modal
@@ -304,26 +303,6 @@ def rigid_generalized_masses(r) -> np.ndarray:
     return np.r_[[m.sum()] * 3, rot] / KG_PER_SLINCH
 
 
-def free_spin_frequencies(s, rpm, n_elastic, f_min=0.5):
-    """Elastic frequencies [Hz] (len(rpm), n_elastic) of a free-free structure spinning about Z: the general
-    first-order eigenproblem (SciPy ``eigvals``) (K - K_c is indefinite on the rigid-body modes, so the Hermitian form of
-    :func:`gyroscopic.gyroscopic_modes` does not apply); rigid-body roots (|w| < f_min Hz) dropped."""
-    from stariss_jax.structures import assembly as asm
-
-    K, M = asm.assemble(s)
-    red = asm.reduction(s, K)
-    out = []
-    for o in gyroscopic.rpm_to_rad_s(np.asarray(rpm, float)):
-        G, Kc = gyroscopic.structure_spin_matrices(s, o * np.array([0.0, 0.0, 1.0]), False)
-        Mr, Gr, Kr = (np.asarray(asm.reduce_matrix(red, A)) for A in (M, G, K + Kc))
-        n = len(Mr)
-        A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(Mr, Kr), -np.linalg.solve(Mr, Gr)]])
-        lam = scipy.linalg.eigvals(A)
-        f = np.sort(lam.imag[lam.imag > 0]) / (2 * np.pi)
-        out.append(f[f > f_min][:n_elastic])
-    return np.array(out)
-
-
 def _station_rows(r, f_rep, g_rep, calibrated, n_show, extra=None):
     rows = ["| mode | report [Hz] | ours [Hz] | diff | report gen. mass | ours | status |", "|---|---|---|---|---|---|---|"]
     rg = rigid_generalized_masses(r)
@@ -374,7 +353,7 @@ def artificial_g_station() -> str:
     out += _station_rows(r, t["frequency"], t["generalized_mass"], {7}, 24)
     t517 = load_table("artificial-g-station/table_5_17_spin_frequencies").printed
     rpm = np.array([0.0, 4.0, 8.0, 12.0])
-    w = free_spin_frequencies(r["s"], rpm, 4)
+    w = gyroscopic.free_spin_frequencies(r["s"], rpm, 4)
     out += ["", "## Frequency against spin rate (Table 5-17)", "",
             "Ours: complex modes about Z (the centrifugal terms of A-12 are on X and Y), no spin pre-stress (line",
             "4714), general first-order eigenproblem (free-free), elastic mode k = our k-th root above 0.5 Hz (sorted). `plane` = dominant translation of",

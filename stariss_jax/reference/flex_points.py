@@ -47,7 +47,7 @@ import dataclasses
 
 import numpy as np
 
-from stariss_jax.reference.phase1 import MIRROR, Phase1Data, Phase1Reference, driver_C, tilde
+from stariss_jax.reference.phase1 import MIRROR, Phase1Data, Phase1Reference, data_from_params, driver_C, tilde
 
 _RIGID_FIELDS = (("R0", 3), ("R0d", 3), ("C0", 9), ("w0", 3), ("theta", 4), ("what", 4), ("acs", 3), ("oe", 4), ("orr", 4), ("ot", 4))
 N_RIGID_STATE = sum(n for _, n in _RIGID_FIELDS)
@@ -392,17 +392,6 @@ def flex_data_from_params(params, config):
         damping=g(a.damping), stiffness_scale=float(g(a.stiffness_scale)),
     )
     rig = [pts.rigid_equivalent(J) for J in range(2)]
-    p = params
-    data = Phase1Data(
-        m0=float(g(p.station.mass)), I0=g(p.station.inertia), r0=g(p.station.cg),
-        m_d=g(p.drivers.mass), I_d=g(p.drivers.inertia), h=g(p.drivers.hinge), r_d=g(p.drivers.cg),
-        l=g(p.drivers.root), KG=g(p.drivers.gear_ratio),
-        m_a=np.array([r[0] for r in rig]), c_a=np.stack([r[1] for r in rig]), I_a=np.stack([r[2] for r in rig]),
-        acs={k: float(g(getattr(p.acs, k))) for k in ("k_attitude", "k_rate", "tau_lag", "torque_limit")},
-        ocs={k: float(g(getattr(p.ocs, k))) for k in ("k_angle", "k_rate", "tau_error", "tau_rate", "tau_torque")},
-        orbit={k: float(g(getattr(p.orbit, k))) for k in ("altitude", "inclination", "raan", "u0")},
-        sun={k: float(g(getattr(p.sun, k))) for k in ("gamma", "delta")},
-        guidance={k: float(g(getattr(p.guidance, k))) for k in ("alpha_c", "beta_c", "gamma_c")},
-        controller=config.controller, ocs_kind=config.ocs, locks=config.locks,
-    )
+    arrays = (np.array([r[0] for r in rig]), np.stack([r[1] for r in rig]), np.stack([r[2] for r in rig]))
+    data = data_from_params(params, config, arrays)
     return data, pts

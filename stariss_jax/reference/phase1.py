@@ -383,15 +383,21 @@ class Phase1Reference:
         return sol
 
 
-def data_from_params(params, config) -> Phase1Data:
-    """Build :class:`Phase1Data` from a JAX ``Params``/``Config`` pair (values only; no JAX import here)."""
+def data_from_params(params, config, arrays=None) -> Phase1Data:
+    """Build :class:`Phase1Data` from a JAX ``Params``/``Config`` pair (values only; no JAX import here).
+
+    ``arrays`` = ``(mass (2,), cg (2, 3), inertia (2, 3, 3))`` replaces the rigid arrays of ``params`` (used by the
+    flexible-array reference, whose ``params.arrays`` are mass points).
+    """
     g = lambda x: np.asarray(x, dtype=float)  # noqa: E731
     p = params
+    if arrays is None:
+        arrays = (g(p.arrays.mass), g(p.arrays.cg), g(p.arrays.inertia))
     return Phase1Data(
         m0=float(g(p.station.mass)), I0=g(p.station.inertia), r0=g(p.station.cg),
         m_d=g(p.drivers.mass), I_d=g(p.drivers.inertia), h=g(p.drivers.hinge), r_d=g(p.drivers.cg),
         l=g(p.drivers.root), KG=g(p.drivers.gear_ratio),
-        m_a=g(p.arrays.mass), I_a=g(p.arrays.inertia), c_a=g(p.arrays.cg),
+        m_a=arrays[0], I_a=arrays[2], c_a=arrays[1],
         acs={k: float(g(getattr(p.acs, k))) for k in ("k_attitude", "k_rate", "tau_lag", "torque_limit")},
         ocs={k: float(g(getattr(p.ocs, k))) for k in ("k_angle", "k_rate", "tau_error", "tau_rate", "tau_torque")},
         orbit={k: float(g(getattr(p.orbit, k))) for k in ("altitude", "inclination", "raan", "u0")},

@@ -242,3 +242,24 @@ def spin_sweep(s: "asm.Structure", spin_rates, n_modes, **kwargs):
     Frequencies are sorted per rate, so a curve follows the k-th lowest mode (not a mode identity)."""
     return jax.vmap(lambda o: spinning_modal_analysis(s, o, n_modes=n_modes, **kwargs).omega)(
         jnp.asarray(spin_rates, dtype=float))
+
+
+def free_spin_frequencies(s: "asm.Structure", rpm, n_elastic: int, f_min: float = 0.5) -> np.ndarray:
+    """Elastic frequencies [Hz] (len(rpm), n_elastic) of a free-free structure spinning about its Z axis.
+
+    Solves the general first-order eigenproblem with NumPy (``K - K_c`` is indefinite on the rigid-body modes of a
+    free structure, so the Hermitian form of :func:`gyroscopic_modes` does not apply); roots below ``f_min`` [Hz]
+    (the rigid-body ones) are dropped. No centrifugal pre-stress. Host-side (not differentiable).
+    """
+    K, M = asm.assemble(s)
+    red = asm.reduction(s, K)
+    out = []
+    for o in rpm_to_rad_s(np.asarray(rpm, float)):
+        G, Kc = structure_spin_matrices(s, o * np.array([0.0, 0.0, 1.0]), False)
+        Mr, Gr, Kr = (np.asarray(asm.reduce_matrix(red, A)) for A in (M, G, K + Kc))
+        m = len(Mr)
+        A = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(Mr, Kr), -np.linalg.solve(Mr, Gr)]])
+        lam = np.linalg.eigvals(A)
+        f = np.sort(lam.imag[lam.imag > 0]) / (2 * np.pi)
+        out.append(f[f > f_min][:n_elastic])
+    return np.array(out)

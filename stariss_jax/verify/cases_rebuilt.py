@@ -160,24 +160,11 @@ def case_rebuild_artificial_g_array() -> list[Row]:
 
 
 def _free_spin_elastic(folder: str, rpm, n: int, f_min: float = 0.5) -> np.ndarray:
-    """Elastic frequencies [Hz] (len(rpm), n) of a free-free file spinning about Z, no pre-stress, through the
-    general first-order eigenproblem (``K - K_c`` is indefinite on the rigid-body modes)."""
-    from stariss_jax.structures import assembly as asm
+    """Elastic frequencies [Hz] (len(rpm), n) of a free-free structure file spinning about Z."""
     from stariss_jax.structures import gyroscopic, io
 
     s, _ = io.load_structure(_data() / folder / "model.toml")
-    K, M = asm.assemble(s)
-    red = asm.reduction(s, K)
-    out = []
-    for o in gyroscopic.rpm_to_rad_s(np.asarray(rpm, float)):
-        G, Kc = gyroscopic.structure_spin_matrices(s, o * np.array([0.0, 0.0, 1.0]), False)
-        Mr, Gr, Kr = (np.asarray(asm.reduce_matrix(red, A)) for A in (M, G, K + Kc))
-        m = len(Mr)
-        A = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(Mr, Kr), -np.linalg.solve(Mr, Gr)]])
-        lam = np.linalg.eigvals(A)
-        f = np.sort(lam.imag[lam.imag > 0]) / (2 * np.pi)
-        out.append(f[f > f_min][:n])
-    return np.array(out)
+    return gyroscopic.free_spin_frequencies(s, rpm, n, f_min)
 
 
 @register("rebuild-nar-zero-g-station", "zero-G NAR station structure file vs Tables 5-15/A-1 (free-free)")

@@ -12,6 +12,8 @@ forward time, the reverse-mode gradient time (value and gradient of ``rms_root_m
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 import json
 import platform
 import resource
@@ -25,20 +27,9 @@ from stariss_jax.sim.case import load_case
 from stariss_jax.sim.model import set_path
 from stariss_jax.sim.simulate import simulate
 
-
-def _best(fn, repeats=3):
-    out = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        jax.block_until_ready(fn())
-        out.append(time.perf_counter() - t)
-    return min(out)
-
-
-def _timed_first(fn):
-    t = time.perf_counter()
-    jax.block_until_ready(fn())
-    return time.perf_counter() - t
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _timing import best_of as _best  # noqa: E402
+from _timing import timed_first as _timed_first  # noqa: E402
 
 
 def main():

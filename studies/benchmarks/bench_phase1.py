@@ -8,6 +8,8 @@ best of three repeats of an already compiled call).
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 import json
 import platform
 import time
@@ -21,14 +23,8 @@ from stariss_jax.sim.case import load_case
 from stariss_jax.sim.model import set_path
 from stariss_jax.sim.simulate import simulate
 
-
-def _best(fn, repeats=3):
-    out = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        jax.block_until_ready(fn())
-        out.append(time.perf_counter() - t)
-    return min(out)
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _timing import best_of as _best  # noqa: E402
 
 
 def main():
