@@ -192,3 +192,22 @@ def test_flexible_case_errors_name_the_field(tmp_path, standin):
         apply_overrides(c.params, c.config, ["arrays.stiffness_scale=-1"])
     with pytest.raises(CaseError, match="arrays.shapes"):
         apply_overrides(c.params, c.config, ["arrays.shapes=1"])
+
+
+def test_analytic_uniform_beam_modal_data_from_a_case(tmp_path):
+    """``modal_data = { kind = "uniform-beam", ... }``: frequencies (beta_i l)^2 sqrt(EI / (m l^4)) (closed form
+    of the clamped-free Euler-Bernoulli beam) and mass m l (minus the clamped root half-segment, m l / 2n)."""
+    src = builtin_cases()["phase1-baseline"].read_text().replace(
+        'modal_data = "arrays/phase1-standin/modes.npz"',
+        'modal_data = { kind = "uniform-beam", length = "10 m", mass_per_length = "2 kg/m", '
+        'bending_stiffness = "5e4 N*m^2", n_points = 25, n_modes = 3 }',
+    )
+    f = tmp_path / "beam.toml"
+    f.write_text(src)
+    a = load_case(str(f)).params.arrays
+    beta = np.array([1.87510407, 4.69409113, 7.85475744])
+    np.testing.assert_allclose(np.asarray(a.frequency[0]), beta**2 * np.sqrt(5e4 / (2.0 * 10.0**4)), rtol=1e-8)
+    assert float(np.sum(a.point_mass[0])) == pytest.approx(20.0 * (1 - 0.5 / 25), rel=1e-12)
+    f.write_text(src.replace('length = "10 m"', 'length = "10 s"'))
+    with pytest.raises(CaseError, match="arrays.modal_data.length"):
+        load_case(str(f))

@@ -339,10 +339,49 @@ def _npz_fields(path: Path) -> dict:
     return {k: np.asarray(d[v], dtype=float) for k, v in keys.items() if v in d}
 
 
+def _analytic_beam(spec: dict) -> dict:
+    """Analytic uniform-beam cantilever modes (:func:`stariss_jax.bodies.beam_modes.uniform_cantilever_points`)
+    from ``modal_data = { kind = "uniform-beam", length, mass_per_length, bending_stiffness, n_points, n_modes,
+    axis, deflection }`` (verification cases). The clamped root half-segment is left out (it rides on the driver)."""
+    from stariss_jax.bodies.beam_modes import uniform_cantilever_points
+
+    known = {"kind", "length", "mass_per_length", "bending_stiffness", "n_points", "n_modes", "axis", "deflection"}
+    for key in spec:
+        if key not in known:
+            raise CaseError(f"field 'arrays.modal_data.{key}': unknown key (known: {sorted(known)})")
+    if spec.get("kind") != "uniform-beam":
+        raise CaseError("field 'arrays.modal_data.kind': only \"uniform-beam\" is built in (or give an NPZ path)")
+    units = {"length": "m", "mass_per_length": "kg/m", "bending_stiffness": "N*m^2"}
+    vals = {}
+    for key, unit in units.items():
+        if key not in spec:
+            raise CaseError(f"field 'arrays.modal_data.{key}' is missing (unit {unit})")
+        try:
+            vals[key] = float(quantity_to_si(spec[key], f"arrays.modal_data.{key}", unit))
+        except UnitError as exc:
+            raise CaseError(str(exc)) from exc
+        if vals[key] <= 0:
+            raise CaseError(f"field 'arrays.modal_data.{key}': must be positive")
+    ints = {"n_points": 25, "n_modes": 5, "axis": 2, "deflection": 1}
+    for key, default in ints.items():
+        v = spec.get(key, default)
+        if not isinstance(v, int) or isinstance(v, bool) or v < 0 or (key.startswith("n_") and v < 1):
+            raise CaseError(f"field 'arrays.modal_data.{key}': expected a positive integer, got {v!r}")
+        ints[key] = v
+    if ints["axis"] > 2 or ints["deflection"] > 2 or ints["axis"] == ints["deflection"]:
+        raise CaseError("field 'arrays.modal_data.deflection': axis and deflection must be different axes 0, 1, 2")
+    d = uniform_cantilever_points(
+        ints["n_modes"], n_points=ints["n_points"], length=vals["length"], mass_per_length=vals["mass_per_length"],
+        EI=vals["bending_stiffness"], axis=ints["axis"], deflection=ints["deflection"],
+    )
+    return {k: d[k] for k in ("point_position", "point_mass", "shapes", "frequency")}
+
+
 def flex_arrays_from(table: dict, base_dir: Path) -> FlexArrayParams:
     """Flexible arrays from a case's ``[arrays]`` table (both arrays get the same modal data).
 
-    Keys: ``modal_data`` (NPZ path, relative to the case file or to the data folder; keys ``point_position``
+    Keys: ``modal_data`` (an inline table ``{ kind = "uniform-beam", ... }`` for analytic uniform-beam modes,
+    :func:`_analytic_beam`, or an NPZ path, relative to the case file or to the data folder; keys ``point_position``
     (n, 3) [m], ``point_mass`` (n,) [kg], ``shapes`` (n, 3, N), ``frequency`` (N,) [rad/s], optional ``damping``
     (N,); or a ``modes.npz`` of ``stariss-jax modes``), optional ``n_modes`` (keep the first N), ``damping``
     (overrides the file's ratios), ``frame`` (3x3 matrix from the data frame to the driver frame, default
@@ -355,12 +394,15 @@ def flex_arrays_from(table: dict, base_dir: Path) -> FlexArrayParams:
             raise CaseError(f"field 'arrays.{key}': unknown key for flexible arrays (known: {sorted(known)})")
     if "modal_data" not in table:
         raise CaseError("field 'arrays.modal_data' is missing (NPZ file of mass points and cantilever modes)")
-    rel = Path(str(table["modal_data"]))
-    candidates = [base_dir / rel, data_dir() / rel]
-    found = next((c for c in candidates if c.is_file()), None)
-    if found is None:
-        raise CaseError(f"field 'arrays.modal_data': file '{rel}' not found (looked in {[str(c) for c in candidates]})")
-    f = _npz_fields(found)
+    if isinstance(table["modal_data"], dict):
+        f, found = _analytic_beam(table["modal_data"]), Path("uniform-beam")
+    else:
+        rel = Path(str(table["modal_data"]))
+        candidates = [base_dir / rel, data_dir() / rel]
+        found = next((c for c in candidates if c.is_file()), None)
+        if found is None:
+            raise CaseError(f"field 'arrays.modal_data': file '{rel}' not found (looked in {[str(c) for c in candidates]})")
+        f = _npz_fields(found)
     n_modes = int(table.get("n_modes", f["frequency"].shape[0]))
     if not 1 <= n_modes <= f["frequency"].shape[0]:
         raise CaseError(f"field 'arrays.n_modes': must be in 1..{f['frequency'].shape[0]}, got {n_modes}")
