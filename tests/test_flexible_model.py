@@ -57,7 +57,7 @@ def test_standin_mass_properties_match_rigid_plate(standin):
     Z_A) and (1 - 1/NZ^2) (about X_A), exactly (sum of squared cell centres).
     """
     rigid = load_case("phase1-rigid").params.arrays
-    mass, cg, inertia = (np.asarray(x) for x in flexible.rigid_equivalent(load_case("phase1-baseline").params.arrays))
+    mass, cg, inertia = (np.asarray(x) for x in flexible.rigid_equivalent(load_case("phase1-standin").params.arrays))
     np.testing.assert_allclose(mass, np.asarray(rigid.mass), rtol=1e-12)
     np.testing.assert_allclose(cg, np.asarray(rigid.cg), atol=1e-12)
     I_rigid = np.asarray(rigid.inertia[0])
@@ -67,7 +67,7 @@ def test_standin_mass_properties_match_rigid_plate(standin):
 
 def test_modal_integrals_against_direct_point_sums(standin):
     """Delta' rows, rigid6 and the second-moment tensor against explicit loops over the mass points."""
-    p = load_case("phase1-baseline").params.arrays
+    p = load_case("phase1-standin").params.arrays
     integ = flexible.modal_integrals(p)
     m, r, S = standin["point_mass"], standin["point_position"], standin["shapes"]
     P = np.einsum("k,kai->ia", m, S)
@@ -85,7 +85,7 @@ def test_modal_integrals_against_direct_point_sums(standin):
 
 def test_synthetic_rows_complete_the_rigid_mass(standin):
     """Delta''^T Delta'' + Delta'^T Delta' = the ideal Delta^T Delta (4.1.4.3 intent), Delta'' upper triangular."""
-    integ = flexible.modal_integrals(load_case("phase1-baseline").params.arrays)
+    integ = flexible.modal_integrals(load_case("phase1-standin").params.arrays)
     D1, D2, R6 = (np.asarray(x[0]) for x in (integ.delta, integ.synthetic, integ.rigid6))
     np.testing.assert_allclose(D1.T @ D1 + D2.T @ D2, R6, rtol=1e-10, atol=1e-8 * np.abs(R6).max())
     assert np.allclose(np.tril(D2, -1), 0.0)
@@ -155,7 +155,7 @@ def test_stiffness_scale_scales_frequencies_through_the_coupled_model():
 
 
 def _write_case(tmp_path, npz_body=None, arrays_extra=""):
-    src = builtin_cases()["phase1-baseline"].read_text()
+    src = builtin_cases()["phase1-standin"].read_text()
     if npz_body is not None:
         np.savez(tmp_path / "m.npz", **npz_body)
         src = src.replace('modal_data = "arrays/phase1-standin/modes.npz"', 'modal_data = "m.npz"' + arrays_extra)
@@ -197,7 +197,7 @@ def test_flexible_case_errors_name_the_field(tmp_path, standin):
 def test_analytic_uniform_beam_modal_data_from_a_case(tmp_path):
     """``modal_data = { kind = "uniform-beam", ... }``: frequencies (beta_i l)^2 sqrt(EI / (m l^4)) (closed form
     of the clamped-free Euler-Bernoulli beam) and mass m l (minus the clamped root half-segment, m l / 2n)."""
-    src = builtin_cases()["phase1-baseline"].read_text().replace(
+    src = builtin_cases()["phase1-standin"].read_text().replace(
         'modal_data = "arrays/phase1-standin/modes.npz"',
         'modal_data = { kind = "uniform-beam", length = "10 m", mass_per_length = "2 kg/m", '
         'bending_stiffness = "5e4 N*m^2", n_points = 25, n_modes = 3 }',

@@ -97,7 +97,7 @@ def test_rebuilt_total_mass_is_table_5_1(rebuilt):
 
 
 def test_rebuilt_case_loads_the_rebuilt_data(rebuilt):
-    c = load_case("phase1-rebuilt")  # both arrays get the same data (axis 0: the array)
+    c = load_case("phase1-baseline")  # both arrays get the same data (axis 0: the array)
     np.testing.assert_array_equal(np.asarray(c.params.arrays.point_mass)[0], np.asarray(c.params.arrays.point_mass)[1])
     np.testing.assert_allclose(np.asarray(c.params.arrays.point_mass)[1], rebuilt["point_mass"], rtol=1e-15)
     np.testing.assert_allclose(np.asarray(c.params.arrays.frequency)[1], rebuilt["frequency"], rtol=1e-15)
@@ -107,7 +107,7 @@ def test_rebuilt_case_closed_loop_meets_the_pointing_requirement():
     """30 s of the controlled baseline (simplified CMG, continuous OCS) on a circular orbit with the rebuilt arrays:
     the run finishes and the pointing error after acquisition (t >= 20 s, [A11]) stays below the 0.25 deg
     requirement (3.1, line 252)."""
-    p, config = case("phase1-rebuilt", t_end=30.0)
+    p, config = case("phase1-baseline", t_end=30.0)
     sol = simulate(p, config)
     assert bool(sol.ok)
     pe = float(sol.summary["max_pointing_error_after_acquisition_deg"])

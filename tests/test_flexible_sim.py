@@ -46,7 +46,8 @@ T_SETTLE = 2.0  # the synthetic modes start at zero, not at their quasi-static v
 def test_synthetic_modes_tend_to_hybrid_coordinates():
     """The report's synthetic-mode completion (4.1.4.2) approaches the exact hybrid model as the synthetic
     frequencies grow: the root-moment difference falls roughly like 1 / sigma_s (the synthetic modes lag the
-    base by ~2 zeta / sigma_s) down to the floor set by the velocity-product terms of the rigid mass that the
+    base by ~2 zeta / sigma_s; observed 0.18 % at 25 rad/s to 0.025 % from 200 rad/s on the rebuilt arrays,
+    4.8 % to 0.34 % on the stand-in) down to the floor set by the velocity-product terms of the rigid mass that the
     report's linear loads omit: the gyroscopic and centrifugal loads of the residual rigid mass, O(Om^2), tiny
     for a controlled station (rates ~ orbital rate) but dominant for a free tumbling one, whose motion is entirely
     gyroscopic (so this comparison is made on the controlled baseline, not on phase1-free-flexible).
@@ -71,7 +72,7 @@ def test_synthetic_modes_tend_to_hybrid_coordinates():
         errs.append(np.abs(M_s[late] - M_h).max() / scale)
     errs = np.array(errs)
     print("synthetic vs hybrid, max root-moment difference / max root moment:", errs)
-    assert np.all(np.diff(errs) < 0), errs  # monotone convergence
+    assert np.all(errs[1:] <= errs[:-1] * 1.02), errs  # monotone convergence down to the floor (2 % slack there)
     assert errs[-1] < 0.2 * errs[0], errs
     assert errs[-1] < 0.05, errs
 
