@@ -211,3 +211,25 @@ def test_analytic_uniform_beam_modal_data_from_a_case(tmp_path):
     f.write_text(src.replace('length = "10 m"', 'length = "10 s"'))
     with pytest.raises(CaseError, match="arrays.modal_data.length"):
         load_case(str(f))
+
+
+def test_modes_cli_output_plugs_into_a_case(tmp_path):
+    """``stariss-jax modes STRUCTURE.toml`` writes modes.npz; a case naming it as ``arrays.modal_data`` loads the
+    appendage mass points, shapes and frequencies (Table 6-2 cantilever: NASTRAN 55.5349 rad/s first mode; the
+    model reproduces it to 1e-6, tests/test_structures_*), with the structure frame rotated into the driver frame."""
+    from stariss_jax.cli import main
+
+    structure = data_dir() / "structures" / "examples" / "table-6-2-cantilever.toml"
+    assert main(["modes", str(structure), "--out", str(tmp_path / "modes")]) == 0
+    src = builtin_cases()["phase1-standin"].read_text().replace(
+        'modal_data = "arrays/phase1-standin/modes.npz"',
+        f'modal_data = "{tmp_path / "modes" / "modes.npz"}"\nframe = [[0, 0, -1], [0, 1, 0], [1, 0, 0]]',
+    )
+    f = tmp_path / "c.toml"
+    f.write_text(src)
+    a = load_case(str(f)).params.arrays
+    assert float(a.frequency[0, 0]) == pytest.approx(55.5349, rel=1e-5)
+    pos = np.asarray(a.point_position[0])
+    np.testing.assert_allclose(pos[:, 2].max(), 40 * 0.0254, rtol=1e-12)  # the beam (structure X) along +Z_A
+    total = 4 * 0.1 * 4.4482216152605 / 0.0254  # four 0.1 lb-s^2/in masses [kg]
+    assert float(np.sum(a.point_mass[0])) == pytest.approx(total, rel=1e-9)
