@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
-
-
-def _axpy(a, x, y):
-    return jax.tree_util.tree_map(lambda xi, yi: yi + a * xi, x, y)
+from jax.flatten_util import ravel_pytree
 
 
 _C = (0.0, 0.5, 0.5, 1.0)  # stage times (and the RK4 a_{i,i-1})
@@ -18,28 +15,31 @@ _ENV = (0, 1, 1, 2)  # which precomputed time-only input each stage uses
 def rk4_step(f, t, y, dt, env=None):
     """One classical RK4 step of ``y' = f(t, y)`` for a pytree ``y``.
 
-    The four stages run as a ``lax.scan`` so that ``f`` is traced (and compiled) once instead of four times.
-    With ``env`` (a pytree whose leaves have a leading axis of 3: values at ``t``, ``t + dt/2``, ``t + dt``), the
-    vector field is called as ``f(t, y, env_k)``: time-only inputs (the orbit frame) precomputed outside the loop.
+    The four stages run as a ``lax.scan`` so that ``f`` is traced (and compiled) once instead of four times; the
+    stage arithmetic runs on the state flattened to one vector (one fused update per stage instead of one per
+    pytree leaf). With ``env`` (a pytree whose leaves have a leading axis of 3: values at ``t``, ``t + dt/2``,
+    ``t + dt``), the vector field is called as ``f(t, y, env_k)``: time-only inputs (the orbit frame) precomputed
+    outside the loop.
     """
     c = jnp.asarray(_C)
     b = jnp.asarray(_B)
     idx = jnp.asarray(_ENV)
-    zero = jax.tree_util.tree_map(jnp.zeros_like, y)
+    x, unravel = ravel_pytree(y)
+
+    def fx(t_i, x_i, e):
+        k = f(t_i, unravel(x_i)) if e is None else f(t_i, unravel(x_i), e)
+        return ravel_pytree(k)[0]
 
     def stage(carry, i):
         k_prev, acc = carry
-        y_i = _axpy(c[i] * dt, k_prev, y)
-        t_i = t + c[i] * dt
-        if env is None:
-            k = f(t_i, y_i)
-        else:
-            k = f(t_i, y_i, jax.tree_util.tree_map(lambda a: a[idx[i]], env))
-        acc = jax.tree_util.tree_map(lambda s, ki: s + b[i] * ki, acc, k)
-        return (k, acc), None
+        x_i = x + (c[i] * dt) * k_prev
+        e = None if env is None else jax.tree_util.tree_map(lambda a: a[idx[i]], env)
+        k = fx(t + c[i] * dt, x_i, e)
+        return (k, acc + b[i] * k), None
 
+    zero = jnp.zeros_like(x)
     (_, acc), _ = jax.lax.scan(stage, (zero, zero), jnp.arange(4))
-    return jax.tree_util.tree_map(lambda yi, a: yi + dt * a, y, acc)
+    return unravel(x + dt * acc)
 
 
 def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0, env_fn=None,
