@@ -4,7 +4,7 @@ Writes ``data/arrays/phase1-standin/modes.npz`` (NumPy only, deterministic). The
 modes' frequencies and participation factors (Table 5-5, lines 4140-4158) but no shapes (figures only), and the
 rebuilt rollup model of issue 4 is not yet wired into the simulation. The stand-in:
 
-* geometry and mass of the rigid plate of ``phase1-baseline`` [A5]: a W x L = 112.99 ft x 44.25 ft plate in the
+* geometry and mass of the rigid plate of ``phase1-rigid`` [A5]: a W x L = 112.99 ft x 44.25 ft plate in the
   X_A-Z_A plane of the driver frame, root at z = 0, outward along +Z_A, normal Y_A, 3795 lbm; lumped into
   NX x NZ equal mass points at the cell centres;
 * four families, told apart by direction and symmetry about the plate's centre line x = 0: out-of-plane (u_y)
