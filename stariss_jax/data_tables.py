@@ -5,7 +5,7 @@ File format (see ``data/structures/phase1-rollup/README.md``):
 - lines starting with ``#`` are provenance comments;
 - the first other line is the header, one ``name [unit]`` per column; ``[-]`` is a dimensionless number,
   ``[%]`` a percentage (SI value is the fraction), ``[text]`` a text column, anything else a unit expression
-  read by :func:`stariss_jax.sim.units.parse_unit` (``lb`` is pound-force, ``lb-s^2/in`` the report's mass unit);
+  read by :func:`stariss_jax.units.parse_unit` (``lb`` is pound-force, ``lb-s^2/in`` the report's mass unit);
 - values are the report's printed values (after the OCR fixes documented in the folder's README), in the
   report's units. An empty cell of a numeric column reads as NaN.
 
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from stariss_jax.paths import data_dir
-from stariss_jax.sim.units import UnitError, format_dims, parse_unit
+from stariss_jax.units import UnitError, format_dims, parse_unit
 
 _HEADER = re.compile(r"^\s*([^\[\]]+?)\s*\[([^\[\]]*)\]\s*$")
 

@@ -18,7 +18,7 @@ import numpy as np
 import stariss_jax  # noqa: F401
 from stariss_jax.analysis import sweep
 from stariss_jax.sim.case import load_case
-from stariss_jax.sim.outputs import write_json_atomic
+from stariss_jax.outputs import write_json_atomic
 
 
 def main(argv=None):

@@ -7,7 +7,7 @@ import pytest
 
 from stariss_jax.sim.case import CaseError, apply_overrides, builtin_cases, load_case
 from stariss_jax.sim.model import get_path
-from stariss_jax.sim.units import UnitError, quantity_to_si
+from stariss_jax.units import UnitError, quantity_to_si
 
 
 def test_unit_conversions_closed_form():

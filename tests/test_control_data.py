@@ -7,7 +7,7 @@ import pytest
 
 from stariss_jax import paths  # noqa: F401
 from stariss_jax.control import cmg3pm, jets, ocs_bangbang, wobble
-from stariss_jax.sim.units import parse_unit
+from stariss_jax.units import parse_unit
 
 if sys.version_info >= (3, 11):
     import tomllib

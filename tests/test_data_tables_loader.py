@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from stariss_jax.data_tables import list_tables, load_table, read_csv
-from stariss_jax.sim.units import UnitError
+from stariss_jax.units import UnitError
 
 
 def test_every_table_loads_with_units_and_provenance():

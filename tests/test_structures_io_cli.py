@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from stariss_jax.paths import data_dir
-from stariss_jax.structures import cli_modes, export, modal
+from stariss_jax.cli import modes as cli_modes
+from stariss_jax.structures import export, modal
 from stariss_jax.structures import examples as ex
 from stariss_jax.structures import io as sio
 

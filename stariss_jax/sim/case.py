@@ -2,7 +2,7 @@
 
 A case has the sections ``[case]``, ``[config]``, ``[station]``, ``[drivers]``, ``[arrays]``, ``[acs]``, ``[ocs]``,
 ``[orbit]``, ``[sun]``, ``[guidance]``, ``[initial]``. Quantities carry units: ``"200 s"`` or
-``{ value = [..], unit = "slug*ft^2" }`` (see :mod:`stariss_jax.sim.units`). Per-driver quantities are lists of
+``{ value = [..], unit = "slug*ft^2" }`` (see :mod:`stariss_jax.units`). Per-driver quantities are lists of
 two. Built-in cases live in ``data/cases/NAME.toml``.
 """
 
@@ -27,7 +27,7 @@ from stariss_jax.control.simple_cmg import AcsParams
 from stariss_jax.paths import cases_dir, data_dir
 from stariss_jax.sim import actuators
 from stariss_jax.sim.model import Config, GuidanceParams, InitialParams, OrbitParams, Params, SunParams, get_path, set_path
-from stariss_jax.sim.units import UnitError, quantity_to_si
+from stariss_jax.units import UnitError, quantity_to_si
 
 
 class CaseError(ValueError):

@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.sim.model import Config, Params
-from stariss_jax.sim.outputs import write_csv_atomic, write_json_atomic, write_npz_atomic
+from stariss_jax.outputs import write_csv_atomic, write_json_atomic, write_npz_atomic
 from stariss_jax.sim.simulate import simulate
 from stariss_jax.sim.summary import summarize
 

@@ -14,7 +14,7 @@ Typical use::
 Modules: :mod:`.elements` (element matrices), :mod:`.assembly` (Structure, DOF map, BCs, condensation),
 :mod:`.modal` (real modes, cluster-safe eigh, participation), :mod:`.gyroscopic` (G, K_c, complex modes),
 :mod:`.io` (TOML), :mod:`.export` (simulation modal data, modes.json/npz), :mod:`.examples`,
-:mod:`.report_data` (the few report numbers the verification needs), :mod:`.cli_modes`.
+:mod:`.report_data` (the few report numbers the verification needs), and the `stariss-jax modes` command in :mod:`stariss_jax.cli.modes`.
 """
 
 from stariss_jax.structures.assembly import (  # noqa: F401

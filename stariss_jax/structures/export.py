@@ -23,7 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from stariss_jax.sim.outputs import write_json_atomic, write_npz_atomic
+from stariss_jax.outputs import write_json_atomic, write_npz_atomic
 from stariss_jax.structures import assembly as asm
 from stariss_jax.structures import modal
 

@@ -49,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
-from stariss_jax.sim.units import UnitError, quantity_to_si
+from stariss_jax.units import UnitError, quantity_to_si
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from stariss_jax.data_tables import load_table
-from stariss_jax.sim.units import parse_unit
+from stariss_jax.units import parse_unit
 from stariss_jax.verify.registry import Row, register
 
 #: Modes of each string cluster k = 1..5 in Tables A-3 and A-4 (lines 5372-5480).

@@ -22,14 +22,14 @@ def _cmd_verify(args) -> int:
     n_fail = sum(not r.passed for r in rows)
     print(f"{len(rows) - n_fail} passed, {n_fail} failed")
     if args.json:
-        from stariss_jax.sim.outputs import write_json_atomic
+        from stariss_jax.outputs import write_json_atomic
 
         write_json_atomic(args.json, [r.as_dict() for r in rows])
     return 0 if n_fail == 0 else 1
 
 
 def _cmd_modes(args) -> int:
-    from stariss_jax.structures.cli_modes import main as modes_main
+    from stariss_jax.cli.modes import main as modes_main
 
     return modes_main(args)
 
@@ -38,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="stariss-jax", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
-    from stariss_jax.sim import cli_sim
+    from stariss_jax.cli import sim as cli_sim
 
     cli_sim.add_subcommands(sub)
 

@@ -79,7 +79,7 @@ def _parse_values(text: str) -> list[float]:
 def cmd_sweep(args) -> int:
     from stariss_jax.analysis.sweep import sweep
     from stariss_jax.sim.case import PARAM_SCHEMA
-    from stariss_jax.sim.outputs import write_json_atomic
+    from stariss_jax.outputs import write_json_atomic
     from stariss_jax.sim.summary import SCALAR_KEYS
 
     case, params, config = _load(args)

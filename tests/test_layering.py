@@ -1,0 +1,58 @@
+"""Package layering (issue 10): utilities at the top level, the command line in its own package.
+
+Read from the source (``ast``), not by importing, so a lazy import inside a function counts too:
+- nothing under ``stariss_jax.sim`` imports ``stariss_jax.analysis`` or ``stariss_jax.cli``;
+- ``stariss_jax.structures`` imports neither ``sim`` nor ``cli``;
+- the top-level utilities (``units``, ``outputs``) import no other stariss_jax module.
+"""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PKG = Path(__file__).resolve().parents[1] / "stariss_jax"
+
+
+def _imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.add(node.module)
+            out.update(f"{node.module}.{a.name}" for a in node.names)
+    return {m for m in out if m.startswith("stariss_jax")}
+
+
+def _offenders(subpackage: str, forbidden: tuple[str, ...]) -> list[str]:
+    bad = []
+    for path in sorted((PKG / subpackage).rglob("*.py")):
+        for mod in _imports(path):
+            if any(mod == f or mod.startswith(f + ".") for f in forbidden):
+                bad.append(f"{path.relative_to(PKG.parent)} imports {mod}")
+    return bad
+
+
+@pytest.mark.parametrize(
+    "subpackage, forbidden",
+    [
+        ("sim", ("stariss_jax.analysis", "stariss_jax.cli")),
+        ("structures", ("stariss_jax.sim", "stariss_jax.cli")),
+        ("bodies", ("stariss_jax.sim", "stariss_jax.analysis", "stariss_jax.cli")),
+    ],
+)
+def test_subpackage_does_not_import_upward(subpackage, forbidden):
+    assert _offenders(subpackage, forbidden) == []
+
+
+@pytest.mark.parametrize("module", ["units.py", "outputs.py"])
+def test_top_level_utilities_are_leaves(module):
+    assert _imports(PKG / module) == set()
+
+
+def test_command_line_is_its_own_package():
+    assert (PKG / "cli" / "__init__.py").is_file()
+    assert not (PKG / "sim" / "cli_sim.py").exists()
+    assert not (PKG / "structures" / "cli_modes.py").exists()
