@@ -14,7 +14,7 @@ def test_interpolated_frame_matches_exact_frame():
     (short-period J2 terms) for h = 1 s: ~1e-12 for the rates, less for the direction cosines; we allow 1e-11."""
     p, config = case("phase1-baseline", orbit_model="brouwer")
     exact = lambda t: orbit_frame(t, p, config)  # noqa: E731
-    g = sampled_fn(exact, 3.0, 200.0, 1.0)
+    g = sampled_fn(exact, 3.0, 200, 1.0)
     ts = jnp.asarray(3.0 + np.random.default_rng(0).uniform(0.0, 200.0, 64))
     C_e, w_e = jax.vmap(exact)(ts)
     C_g, w_g = jax.vmap(g)(ts)

@@ -31,11 +31,11 @@ def test_rk4_discrete_hook_closed_form():
     # y' = 1 with the update y -> y/2 at the start of every step: y_{k+1} = y_k/2 + dt exactly (RK4 is exact for a
     # constant field), so y_k = 2 dt (1 - 2^-k) + y0 2^-k. Saved states are those before the next update.
     dt, n = 0.1, 12
-    ts, ys = rk4_solve(lambda t, y: jnp.ones_like(y), jnp.asarray(1.0), dt, n, 1, discrete=lambda t, y: 0.5 * y)
+    ts, ys, _ = rk4_solve(lambda t, y: jnp.ones_like(y), jnp.asarray(1.0), dt, n, 1, discrete=lambda t, y: 0.5 * y)
     k = np.arange(n + 1)
     np.testing.assert_allclose(np.asarray(ys), 2 * dt * (1 - 0.5**k) + 0.5**k, rtol=1e-14)
     # the update sees the step's start time
-    _, yt = rk4_solve(lambda t, y: jnp.zeros_like(y), jnp.asarray(0.0), dt, 3, 2, discrete=lambda t, y: y + t)
+    _, yt, _ = rk4_solve(lambda t, y: jnp.zeros_like(y), jnp.asarray(0.0), dt, 3, 2, discrete=lambda t, y: y + t)
     np.testing.assert_allclose(np.asarray(yt), [0.0, 0.1, 0.1 + 0.2 + 0.3, 0.6 + 0.4 + 0.5], rtol=1e-14)
 
 

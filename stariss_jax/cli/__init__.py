@@ -58,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    from stariss_jax import compilation_cache
+
+    compilation_cache.enable()  # on by default; STARISS_JAX_CACHE moves or disables it
     try:
         return int(args.func(args) or 0)
     except (ValueError, KeyError, FileNotFoundError) as exc:

@@ -40,12 +40,13 @@ def cmd_run(args) -> int:
     ts, ch, summ, ok = run_case(params, config, progress=not args.no_progress)
     summary = write_outputs(args.out, case.name, config, ts, ch, summ, plots=not args.no_plots)
     keys = ("max_pointing_error_deg", "rms_pointing_error_deg", "max_rate_error_deg_s", "peak_root_force_N",
-            "peak_root_moment_Nm", "angular_momentum_drift_rel", "energy_drift_rel", "wall_time_s")
+            "peak_root_moment_Nm", "angular_momentum_drift_rel", "energy_drift_rel", "wall_time_s", "compile_time_s")
     print(json.dumps({k: summary[k] for k in ("case",) + keys}, indent=2))
     print(f"outputs written to {args.out}")
     if not ok:
-        print(f"stariss-jax: error: the solver failed or the state became non-finite at t = {ts[-1]:.6g} s; "
-              f"results up to that time are in {args.out}", file=sys.stderr)
+        print(f"stariss-jax: error: the solver failed or the state became non-finite at t = "
+              f"{summary['failure_time_s']:.6g} s; the outputs and the summary cover the finite part, up to t = "
+              f"{ts[-1]:.6g} s, in {args.out}", file=sys.stderr)
         return 3
     return 0
 

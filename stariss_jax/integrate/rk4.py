@@ -42,9 +42,11 @@ def rk4_step(f, t, y, dt, env=None):
     return unravel(x + dt * acc)
 
 
-def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0, env_fn=None,
+def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0, env_fn=None,
               discrete=None):
     """Integrate from ``t0`` and return the states at ``t = t0 + k * save_every * dt``, k = 0..n_save.
+
+    ``dt`` and ``t0`` may be traced; ``n_save`` and ``save_every`` are static counts.
 
     ``env_fn(t) -> pytree`` (optional) gives time-only inputs; it is evaluated once, vectorised, at every stage
     time of the grid, and ``f`` is then called as ``f(t, y, env)``.
@@ -59,7 +61,9 @@ def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool =
     memory of a gradient scales with the number of saved points, not of steps.
 
     Returns:
-        ``(ts (n_save + 1,), ys)`` with every leaf of ``ys`` stacked along a new leading axis.
+        ``(ts (n_save + 1,), ys, t_fail)`` with every leaf of ``ys`` stacked along a new leading axis, and
+        ``t_fail`` the end time [s] of the first step whose state is not finite (``inf`` when every step is
+        finite): the time a failure is reported at, to one step rather than one output interval.
     """
 
     t0 = jnp.asarray(t0, dtype=jnp.float64)
@@ -73,10 +77,13 @@ def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool =
         )
 
     def inner(carry, env):
-        t, y = carry
+        t, y, t_fail = carry
         if discrete is not None:
             y = discrete(t, y) if env is None else discrete(t, y, jax.tree_util.tree_map(lambda a: a[0], env))
-        return (t + dt, rk4_step(f, t, y, dt, env)), None
+        y_new = rk4_step(f, t, y, dt, env)
+        finite = jnp.all(jnp.isfinite(ravel_pytree(y_new)[0]))
+        t_fail = jnp.where(finite | jnp.isfinite(t_fail), t_fail, t + dt)
+        return (t + dt, y_new, t_fail), None
 
     def block(carry, env):
         return jax.lax.scan(inner, carry, env, length=save_every)[0]
@@ -88,7 +95,7 @@ def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool =
         carry = block(carry, env)
         return carry, carry[1]
 
-    _, ys = jax.lax.scan(outer, (t0, y0), envs, length=n_save)
+    (_, _, t_fail), ys = jax.lax.scan(outer, (t0, y0, jnp.asarray(jnp.inf)), envs, length=n_save)
     ys = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), y0, ys)
     ts = t0 + jnp.arange(n_save + 1) * (save_every * dt)
-    return ts, ys
+    return ts, ys, t_fail

@@ -13,14 +13,14 @@ import jax
 import jax.numpy as jnp
 
 
-def sampled_fn(fn, t0, t_span: float, h: float):
-    """Return ``g(t)`` that interpolates the pytree-valued ``fn(t)`` on ``[t0, t0 + t_span]``.
+def sampled_fn(fn, t0, n_intervals: int, h):
+    """Return ``g(t)`` that interpolates the pytree-valued ``fn(t)`` on ``[t0, t0 + n_intervals h]``.
 
-    ``fn`` is evaluated (vectorised) at ``t0 + k h`` for ``k = -1 .. K + 2`` (``K = ceil(t_span / h)``); ``g``
-    evaluates the cubic through the four samples around ``t`` (exact at the samples). ``t0`` may be traced;
-    ``t_span`` and ``h`` [s] are static.
+    ``fn`` is evaluated (vectorised) at ``t0 + k h`` for ``k = -1 .. K + 2`` (``K = n_intervals + 1``); ``g``
+    evaluates the cubic through the four samples around ``t`` (exact at the samples). ``t0`` and the spacing
+    ``h`` [s] may be traced; the count ``n_intervals`` is static.
     """
-    K = int(-(-t_span // h)) + 1
+    K = int(n_intervals) + 1
     ks = jnp.arange(-1, K + 3, dtype=jnp.float64)
     samples = jax.vmap(fn)(t0 + h * ks)
 

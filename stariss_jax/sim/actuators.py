@@ -118,7 +118,6 @@ def sharpened(params, config):
     groups = (params.cmg3pm, params.rcs16, params.rcs6, params.wobble, params.ocs_bb)
     if s is None:
         return groups
-    s = float(s)
     return (
         _scale(params.cmg3pm, sharpness_fric=s, sharpness_rate=s, v_stribeck=1.0 / s),
         _scale(params.rcs16, sharpness=s),
@@ -196,7 +195,7 @@ def station_actuation(t, state, params, config, phi_eps, rate_err) -> StationAct
         if config.cmg_desat != "none":
             pj = jets_params(params, config, config.cmg_desat)
             t_req = C.cmg3pm_desat_torque(out["momentum_s"], p, smooth=smooth,
-                                          sharpness=10.0 / p.h * (config.actuator_sharpness or 1.0))
+                                          sharpness=10.0 / p.h * (1.0 if config.actuator_sharpness is None else config.actuator_sharpness))
             d_jets, jo = J.jets_derivative(t, act.jets, pj, J.JetsInputs(z3, z3, t_req), smooth)
             torque, force = torque + jo["torque_on_station_s"], jo["force_on_station_s"]
             ch.update(_jet_channels(act.jets, jo), desat_request=t_req)

@@ -151,7 +151,7 @@ for _g, (_schema, _) in OPTIONAL_GROUPS.items():
     for _k, _v in _schema.items():
         PARAM_SCHEMA[f"{_g}.{_k}"] = _v
 
-_CONFIG_TIME = {"dt", "t_end", "t_acquire", "orbit_sample_dt"}
+_CONFIG_TIME = {"dt", "t_end", "t_acquire"}
 _CONFIG_KEYS = {f.name for f in dataclasses.fields(Config)}
 _CONFIG_CHOICES = {
     "controller": ("simple_cmg", "rcs_proportional", "cmg3pm", "jets16", "jets6", "none"),
@@ -230,8 +230,8 @@ def _config_from(table: dict, base: Config | None = None) -> Config:
             if val not in _CONFIG_CHOICES[key]:
                 raise CaseError(f"field 'config.{key}': '{val}' not one of {_CONFIG_CHOICES[key]}")
             kw[key] = val
-        elif key == "save_every" or key == "max_steps":
-            if not isinstance(val, int) or val < 1:
+        elif key in ("save_every", "max_steps", "orbit_sample_steps"):
+            if not isinstance(val, int) or isinstance(val, bool) or val < (0 if key == "orbit_sample_steps" else 1):
                 raise CaseError(f"field 'config.{key}': expected a positive integer, got {val!r}")
             kw[key] = val
         elif key in ("drivers_start_on_sun", "wobble_damper"):
@@ -266,8 +266,8 @@ def _validate_config(cfg: Config) -> None:
             f"equation (config.synthetic_integration = '{cfg.synthetic_integration}', once per fixed step): use "
             "'rk4', or synthetic_integration = 'continuous'"
         )
-    if cfg.orbit_sample_dt < 0:
-        raise CaseError("field 'config.orbit_sample_dt': must be >= 0 (0 = evaluate the orbit at every stage)")
+    if cfg.orbit_sample_steps < 0:
+        raise CaseError("field 'config.orbit_sample_steps': must be >= 0 (0 = evaluate the orbit at every stage)")
     if cfg.actuator_sharpness is not None and cfg.actuator_sharpness <= 0:
         raise CaseError("field 'config.actuator_sharpness': must be positive")
 

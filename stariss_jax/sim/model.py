@@ -138,9 +138,36 @@ Controller = Literal["simple_cmg", "rcs_proportional", "cmg3pm", "jets16", "jets
 Solver = Literal["rk4", "tsit5", "dopri8", "kvaerno5"]
 
 
+class _Traced:
+    """Marker for a :class:`Config` field whose value is traced (see :meth:`Config.split`)."""
+
+    _instance = None
+
+    def __new__(cls):
+        if cls._instance is None:
+            cls._instance = super().__new__(cls)
+        return cls._instance
+
+    def __repr__(self) -> str:
+        return "TRACED"
+
+    def __reduce__(self):
+        return (_Traced, ())
+
+
+TRACED = _Traced()
+
+#: Config fields that are traced values, not compile-time constants: changing them never recompiles.
+#: ``None`` stays static where it selects a form (``actuator_sharpness``/``limiter_sharpness`` = ``None``: the
+#: exact actuator forms); only counts (steps, saves), flags and model choices are static.
+TRACED_FIELDS = ("dt", "t_end", "t_acquire", "rtol", "atol", "actuator_sharpness", "limiter_sharpness")
+
+
 @dataclasses.dataclass(frozen=True)
 class Config:
-    """Static configuration (hashable; changing it retraces).
+    """Configuration: model choices, counts and flags (static: changing them retraces) and the step, horizon,
+    tolerances and smooth-form sharpness values (:data:`TRACED_FIELDS`: traced, changing them does not
+    recompile as long as the step count ``round(t_end / dt)`` stays the same).
 
     Attributes:
         controller: station attitude control: ``"simple_cmg"`` (Fig 3-2), ``"rcs_proportional"`` (4.1.5.3.2),
@@ -170,9 +197,11 @@ class Config:
         synthetic_integration: how the synthetic modes advance: ``"continuous"`` (with the rest of the state),
             ``"zoh"`` (the report's zero-order-hold difference equation once per step) or ``"steady_state"``
             (quasi-static, the report's steady-state option).
-        orbit_sample_dt: spacing [s] of the orbit-frame samples that the RK4 stages interpolate (cubic, error
-            < 1e-12 relative at 1 s in LEO, :mod:`stariss_jax.orbit.sampled`); 0 evaluates the orbit model at
-            every stage time.
+        orbit_sample_steps: the orbit frame is sampled every ``orbit_sample_steps`` steps and the RK4 stages
+            interpolate it (cubic, relative error ``(2 n h)^4 / 24`` for the sample spacing ``h =
+            orbit_sample_steps * dt`` and orbital rate ``n``: 1e-13 at the default 200 steps of 5 ms, 4e-9 at 40 ms,
+            :mod:`stariss_jax.orbit.sampled`); 0 evaluates the orbit model at every stage time. A count, so that
+            the sample grid does not depend on the traced ``dt``.
     """
 
     controller: Controller = "simple_cmg"
@@ -191,20 +220,51 @@ class Config:
     t_acquire: float = 0.0
     array_model: Literal["rigid", "hybrid", "synthetic"] = "rigid"
     synthetic_integration: Literal["continuous", "zoh", "steady_state"] = "continuous"
-    orbit_sample_dt: float = 1.0
+    orbit_sample_steps: int = 200
     wobble_damper: bool = False
     cmg_desat: Literal["none", "rcs16", "rcs6"] = "none"
     actuator_sharpness: float | None = None
 
+    #: Set only on the static half made by :meth:`split`: the step count there is fixed while ``dt`` and
+    #: ``t_end`` are traced. ``None`` elsewhere (the count is derived from ``t_end / dt``).
+    fixed_n_steps: int | None = None
+
     @property
     def n_steps(self) -> int:
+        if self.fixed_n_steps is not None:
+            return self.fixed_n_steps
         return int(round(self.t_end / self.dt))
+
+    def split(self) -> tuple["Config", dict]:
+        """Split into ``(static, traced)``: ``static`` is hashable and keeps every count, flag and model choice;
+        ``traced`` maps each field of :data:`TRACED_FIELDS` to a float64 array.
+
+        The static half has the traced fields replaced by :data:`TRACED` (or kept ``None`` where ``None``
+        selects a model form, e.g. the exact actuators), and the step count fixed. Two configurations that
+        differ only in traced values therefore share one compilation; :meth:`merge` puts the values back
+        (inside ``jit``, as tracers).
+        """
+        values = {}
+        static = {"fixed_n_steps": self.n_steps}
+        for name in TRACED_FIELDS:
+            v = getattr(self, name)
+            if v is None or v is TRACED:
+                continue
+            values[name] = jnp.asarray(v, dtype=jnp.float64)
+            static[name] = TRACED
+        return dataclasses.replace(self, **static), values
+
+    def merge(self, values: dict) -> "Config":
+        """The inverse of :meth:`split`: the static half with the traced values put back."""
+        return dataclasses.replace(self, **values)
 
     @property
     def locked_flat(self) -> tuple[bool, bool, bool, bool]:
         return tuple(bool(x) for pair in self.locks for x in pair)
 
     def replace(self, **kw) -> "Config":
+        if "dt" in kw or "t_end" in kw:
+            kw.setdefault("fixed_n_steps", None)
         return dataclasses.replace(self, **kw)
 
 

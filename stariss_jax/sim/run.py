@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -11,7 +12,6 @@ import numpy as np
 
 from stariss_jax.sim.model import Config, Params
 from stariss_jax.outputs import write_csv_atomic, write_json_atomic, write_npz_atomic
-from stariss_jax.sim.simulate import simulate
 from stariss_jax.sim.summary import summarize
 
 #: Channels written to timeseries.npz/csv (besides ``t``).
@@ -29,36 +29,62 @@ def _n_chunks(n_save: int, max_chunks: int = 20) -> int:
     return 1
 
 
-def run_case(params: Params, config: Config, progress: bool = True):
+def run_case(params: Params, config: Config, progress: bool = True, check: bool = True):
     """Simulate in chunks (one compiled chunk reused), showing a progress bar on long runs.
 
+    Before a fixed-step run the step is checked against RK4's stability limit of the case's fastest declared
+    mode or lag (:func:`stariss_jax.sim.stability.check_step`; ``check=False`` skips it). The chunk program is
+    compiled ahead of time, so that the progress display can say that it is compiling and how long it took
+    (``compile_time_s`` in the summary; a second run of the same case structure takes it from the persistent
+    compilation cache, :mod:`stariss_jax.compilation_cache`).
+
     Returns:
-        ``(ts, channels, summary, ok)`` with NumPy arrays; ``summary`` includes ``wall_time_s`` and
-        ``solver_ok``. A failed chunk (solver failure or non-finite state) stops the run; what was computed up
-        to it is returned with ``ok = False``.
+        ``(ts, channels, summary, ok)`` with NumPy arrays; ``summary`` includes ``wall_time_s``,
+        ``compile_time_s``, ``solver_ok`` and ``failure_time_s`` (``None`` when the run succeeded). A failed
+        chunk (solver failure or non-finite state) stops the run; the channels and the summary cover the finite
+        part, up to the last finite output before the failure, with ``ok = False``.
+
+    Raises:
+        StepTooLargeError: ``config.dt`` above the stability limit (before anything is compiled).
     """
+    from stariss_jax.sim.initial import initial_state
+    from stariss_jax.sim.simulate import compile_simulation
+    from stariss_jax.sim.stability import check_step
+
+    if check and config.solver == "rk4":
+        check_step(params, config)
     n_save = max(1, config.n_steps // config.save_every)
     k = _n_chunks(n_save)
     per = n_save // k
     cfg_chunk = config.replace(t_end=per * config.save_every * config.dt)
     start = time.perf_counter()
+    y, t0, ok, t_fail = initial_state(params, config), 0.0, True, None  # built here: every chunk shares one compilation
+    say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else (lambda msg: None)
+    say("compiling the simulation ...")
+    t_c = time.perf_counter()
+    run_chunk = compile_simulation(params, cfg_chunk, y, t0)
+    compile_s = time.perf_counter() - t_c
+    say(f"compiled in {compile_s:.1f} s")
     ts_parts, ch_parts = [], []
-    from stariss_jax.sim.initial import initial_state
-
-    y, t0, ok = initial_state(params, config), 0.0, True  # built here so every chunk shares one compilation
     bar = None
     if progress and k > 1:
         from tqdm import tqdm
 
         bar = tqdm(total=k, desc="simulating", unit="chunk", leave=False)
     for i in range(k):
-        sol = simulate(params, cfg_chunk, y, jnp.asarray(t0, dtype=jnp.float64))
+        sol = run_chunk(params, y, t0)
         sl = slice(0 if i == 0 else 1, None)
-        ts_parts.append(np.asarray(sol.ts)[sl])
-        ch_parts.append({key: np.asarray(v)[sl] for key, v in sol.channels.items()})
+        ts_i = np.asarray(sol.ts)[sl]
+        ch_i = {key: np.asarray(v)[sl] for key, v in sol.channels.items()}
         if not bool(sol.ok):
             ok = False
+            t_fail = float(sol.t_fail) if np.isfinite(float(sol.t_fail)) else float(ts_i[-1])
+            keep = _finite_prefix(ts_i, ch_i, t_fail)
+            ts_parts.append(ts_i[:keep])
+            ch_parts.append({key: v[:keep] for key, v in ch_i.items()})
             break
+        ts_parts.append(ts_i)
+        ch_parts.append(ch_i)
         y = jax.tree_util.tree_map(lambda a: a[-1], sol.states)
         t0 = float(sol.ts[-1])
         if bar is not None:
@@ -68,10 +94,25 @@ def run_case(params: Params, config: Config, progress: bool = True):
     wall = time.perf_counter() - start
     ts = np.concatenate(ts_parts)
     ch = {key: np.concatenate([c[key] for c in ch_parts]) for key in ch_parts[0]}
-    summ = {key: np.asarray(v) for key, v in summarize(jnp.asarray(ts), {k2: jnp.asarray(v) for k2, v in ch.items()}, config.t_acquire).items()}
+    if ts.size:
+        summ = {key: np.asarray(v) for key, v in
+                summarize(jnp.asarray(ts), {k2: jnp.asarray(v) for k2, v in ch.items()}, config.t_acquire).items()}
+    else:
+        summ = {}
     summ["wall_time_s"] = wall
+    summ["compile_time_s"] = compile_s
     summ["solver_ok"] = ok
+    summ["failure_time_s"] = t_fail
     return ts, ch, summ, ok
+
+
+def _finite_prefix(ts, ch: dict, t_fail: float) -> int:
+    """Number of leading output rows that are finite in every channel and saved before ``t_fail``."""
+    rows = ts < t_fail
+    for v in ch.values():
+        rows &= np.all(np.isfinite(np.asarray(v, dtype=float).reshape(len(ts), -1)), axis=1)
+    bad = np.flatnonzero(~rows)
+    return int(bad[0]) if bad.size else len(ts)
 
 
 def write_outputs(out_dir, case_name: str, config: Config, ts, ch: dict, summ: dict, plots: bool = True) -> dict:

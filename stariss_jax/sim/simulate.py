@@ -29,7 +29,9 @@ class Solution(eqx.Module):
         ts: save times (N,) [s]; states: ``State`` with a leading time axis N; channels: dict of output channels
             with a leading time axis; summary: dict of scalar (and per-array) summaries;
         ok: True when the solver finished and the final state is finite (diffrax failures and NaNs both clear
-            it); message: solver result code (0 = success) as an int array.
+            it); result_code: solver result code (0 = success) as an int array;
+        t_fail: time [s] at which the state first became non-finite (``inf`` when it never did): the end of the
+            first non-finite RK4 step, or the first non-finite save time of a diffrax solve.
     """
 
     ts: jax.Array
@@ -38,6 +40,7 @@ class Solution(eqx.Module):
     summary: dict
     ok: jax.Array
     result_code: jax.Array
+    t_fail: jax.Array
 
 
 def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
@@ -58,13 +61,14 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
         # the orbit frame depends on time only: evaluate it once, vectorised, on the RK4 stage grid
         f = lambda t, y, frame: derivative(t, y, params, config, frame, prep)  # noqa: E731
         frame_fn = lambda t: orbit_frame(t, params, config)  # noqa: E731
-        if config.orbit_sample_dt > 0:
-            frame_fn = sampled_fn(frame_fn, t0, n_save * config.save_every * config.dt, config.orbit_sample_dt)
-        ts, ys = rk4_solve(
+        if config.orbit_sample_steps > 0:
+            m = config.orbit_sample_steps
+            n_int = -(-(n_save * config.save_every) // m)  # static count of sample intervals
+            frame_fn = sampled_fn(frame_fn, t0, n_int, m * config.dt)
+        ts, ys, t_fail = rk4_solve(
             f, y0, config.dt, n_save, config.save_every, t0=t0, env_fn=frame_fn, discrete=discrete
         )
-        code = jnp.asarray(0)
-        return ts, ys, code
+        return ts, ys, jnp.asarray(0), t_fail
     term = diffrax.ODETerm(lambda t, y, args: derivative(t, y, params, config, None, prep))
     solver = {
         "tsit5": diffrax.Tsit5,
@@ -86,31 +90,64 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
         max_steps=config.max_steps,
         throw=False,
     )
-    return ts, sol.ys, jnp.asarray(sol.result._value)
+    finite = _finite_rows(sol.ys)
+    t_fail = jnp.where(jnp.all(finite), jnp.inf, ts[jnp.argmin(finite)])
+    return ts, sol.ys, jnp.asarray(sol.result._value), t_fail
+
+
+def _finite_rows(ys) -> jax.Array:
+    """(N,) True where every leaf of the saved state ``ys`` (leading time axis) is finite."""
+    leaves = jax.tree_util.tree_leaves(ys)
+    return jnp.all(jnp.stack([jnp.all(jnp.isfinite(a.reshape(a.shape[0], -1)), axis=1) for a in leaves]), axis=0)
 
 
 def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
     prep = prepare(params, config)  # parameter-only quantities (modal integrals), once per simulation
-    ts, ys, code = _solve_states(params, config, y0, t0, prep)
+    ts, ys, code, t_fail = _solve_states(params, config, y0, t0, prep)
     channels = jax.vmap(lambda t, y: diagnostics(t, y, params, config, prep))(ts, ys)
-    finite = jnp.all(jnp.stack([jnp.all(jnp.isfinite(leaf)) for leaf in jax.tree_util.tree_leaves(ys)]))
-    ok = jnp.logical_and(code == 0, finite)
+    ok = (code == 0) & ~jnp.isfinite(t_fail) & jnp.all(_finite_rows(ys))
     return Solution(
-        ts=ts, states=ys, channels=channels, summary=summarize(ts, channels, config.t_acquire), ok=ok, result_code=code
+        ts=ts, states=ys, channels=channels, summary=summarize(ts, channels, config.t_acquire), ok=ok,
+        result_code=code, t_fail=t_fail,
     )
 
 
 @eqx.filter_jit
+def _simulate_static(params: Params, static: Config, traced: dict, y0: State | None, t0) -> Solution:
+    return _simulate(params, static.merge(traced), y0, t0)
+
+
 def simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
-    """Integrate ``params`` under static ``config`` from ``t0`` [s] for ``config.t_end`` seconds.
+    """Integrate ``params`` under ``config`` from ``t0`` [s] for ``config.t_end`` seconds.
+
+    Compiled once per static half of ``config`` (:meth:`Config.split`): the step ``dt``, the horizon (at a fixed
+    step count), the tolerances and the smooth-form sharpness values are traced, so changing them does not
+    recompile.
 
     Args:
         params: parameters (any leaf may be traced: ``vmap``/``grad`` through this call).
-        config: static configuration.
+        config: configuration.
         y0: start state; ``None`` builds the initial state of ``params`` (t0 should then be 0).
         t0: start time [s] (used by chunked runs of the command line).
 
     Returns:
         :class:`Solution` with ``n_steps // save_every + 1`` saved points including the start.
     """
-    return _simulate(params, config, y0, t0)
+    static, traced = config.split()
+    return _simulate_static(params, static, traced, y0, jnp.asarray(t0, dtype=jnp.float64))
+
+
+def compile_simulation(params: Params, config: Config, y0: State, t0=0.0):
+    """Compile :func:`simulate` ahead of time for ``(params, config, y0)``; returns ``run(params, y0, t0)``.
+
+    ``run`` takes parameters and a start state of the same structure and shapes (and any traced values of
+    ``config`` were fixed at compile time). Used by the command line to time the compilation separately.
+    """
+    static, traced = config.split()
+    t0 = jnp.asarray(t0, dtype=jnp.float64)
+    compiled = _simulate_static.lower(params, static, traced, y0, t0).compile()
+
+    def run(p: Params, y: State, t) -> Solution:
+        return compiled(p, static, traced, y, jnp.asarray(t, dtype=jnp.float64))
+
+    return run
