@@ -12,6 +12,6 @@ import jax as _jax  # noqa: E402
 
 _jax.config.update("jax_enable_x64", True)
 
-__version__ = "0.1.0"
+from stariss_jax._version import __version__  # noqa: E402,F401
 
 from stariss_jax import paths  # noqa: E402,F401

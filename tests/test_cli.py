@@ -1,5 +1,6 @@
 """The command line, in-process (shares compiled code with the other tests) and as ``python -m``."""
 
+import hashlib
 import json
 import subprocess
 import sys
@@ -26,6 +27,14 @@ def test_run_writes_outputs(tmp_path, capsys):
     for key in REQUIRED_SUMMARY:
         assert key in s, key
     assert s["case"] == "phase1-baseline" and s["n_steps"] == 800 and len(s["peak_root_force_N"]) == 2
+    # provenance: the package version, the case file and its SHA-256 (hashlib on the file), the --set overrides
+    from stariss_jax import __version__
+    from stariss_jax.sim.case import builtin_cases
+
+    case_file = builtin_cases()["phase1-baseline"]
+    assert s["stariss_jax_version"] == __version__ and s["case_file"] == str(case_file.resolve())
+    assert s["case_sha256"] == hashlib.sha256(case_file.read_bytes()).hexdigest()
+    assert s["overrides"] == ["config.save_every=40", "acs.k_rate=2.5"]
     ts = np.load(out / "timeseries.npz")
     n = ts["t"].shape[0]
     assert n == 801 // 40 + 1

@@ -35,7 +35,10 @@ def _cmd_modes(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from stariss_jax._version import __version__
+
     parser = argparse.ArgumentParser(prog="stariss-jax", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"stariss-jax {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     from stariss_jax.cli import sim as cli_sim

@@ -38,7 +38,8 @@ def cmd_run(args) -> int:
 
     case, params, config = _load(args)
     ts, ch, summ, ok = run_case(params, config, progress=not args.no_progress)
-    summary = write_outputs(args.out, case.name, config, ts, ch, summ, plots=not args.no_plots)
+    summary = write_outputs(args.out, case.name, config, ts, ch, summ, plots=not args.no_plots,
+                            case_file=case.path, case_sha256=case.sha256, overrides=args.sets)
     keys = ("max_pointing_error_deg", "rms_pointing_error_deg", "max_rate_error_deg_s", "peak_root_force_N",
             "peak_root_moment_Nm", "angular_momentum_drift_rel", "energy_drift_rel", "wall_time_s")
     print(json.dumps({k: summary[k] for k in ("case",) + keys}, indent=2))

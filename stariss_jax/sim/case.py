@@ -9,6 +9,7 @@ two. Built-in cases live in ``data/cases/NAME.toml``.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import sys
 from pathlib import Path
 
@@ -24,7 +25,7 @@ from stariss_jax.bodies.flexible import FlexArrayParams
 from stariss_jax.bodies.rigid import DriverParams, RigidArrayParams, StationParams
 from stariss_jax.control.ocs_continuous import OcsParams
 from stariss_jax.control.simple_cmg import AcsParams
-from stariss_jax.paths import cases_dir, data_dir
+from stariss_jax.paths import cases_dir, data_search_path
 from stariss_jax.sim import actuators
 from stariss_jax.sim.model import Config, GuidanceParams, InitialParams, OrbitParams, Params, SunParams, get_path, set_path
 from stariss_jax.units import UnitError, quantity_to_si
@@ -381,7 +382,8 @@ def flex_arrays_from(table: dict, base_dir: Path) -> FlexArrayParams:
     """Flexible arrays from a case's ``[arrays]`` table (both arrays get the same modal data).
 
     Keys: ``modal_data`` (an inline table ``{ kind = "uniform-beam", ... }`` for analytic uniform-beam modes,
-    :func:`_analytic_beam`, or an NPZ path, relative to the case file or to the data folder; keys ``point_position``
+    :func:`_analytic_beam`, or an NPZ path, relative to the case file, else to the data folders of
+    :func:`stariss_jax.paths.data_search_path` (``$STARISS_DATA``, then the shipped data); keys ``point_position``
     (n, 3) [m], ``point_mass`` (n,) [kg], ``shapes`` (n, 3, N), ``frequency`` (N,) [rad/s], optional ``damping``
     (N,); or a ``modes.npz`` of ``stariss-jax modes``), optional ``n_modes`` (keep the first N), ``damping``
     (overrides the file's ratios), ``frame`` (3x3 matrix from the data frame to the driver frame, default
@@ -398,7 +400,7 @@ def flex_arrays_from(table: dict, base_dir: Path) -> FlexArrayParams:
         f, found = _analytic_beam(table["modal_data"]), Path("uniform-beam")
     else:
         rel = Path(str(table["modal_data"]))
-        candidates = [base_dir / rel, data_dir() / rel]
+        candidates = [base_dir / rel, *(folder / rel for folder in data_search_path())]
         found = next((c for c in candidates if c.is_file()), None)
         if found is None:
             raise CaseError(f"field 'arrays.modal_data': file '{rel}' not found (looked in {[str(c) for c in candidates]})")
@@ -472,10 +474,15 @@ def _optional_group(doc: dict, g: str):
 
 
 class Case:
-    """A loaded case: ``name``, ``path``, ``params`` (SI), ``config`` and the raw document."""
+    """A loaded case: ``name``, ``path``, ``params`` (SI), ``config``, the raw document and ``sha256``.
 
-    def __init__(self, name: str, path: Path, params: Params, config: Config, doc: dict):
+    ``sha256`` is the hex SHA-256 of the case file's bytes as read (recorded in ``summary.json`` so that a result
+    can be traced to the file that produced it); empty for a case not read from a file.
+    """
+
+    def __init__(self, name: str, path: Path, params: Params, config: Config, doc: dict, sha256: str = ""):
         self.name, self.path, self.params, self.config, self.doc = name, path, params, config, doc
+        self.sha256 = sha256
 
 
 def load_case(name_or_path: str) -> Case:
@@ -486,15 +493,18 @@ def load_case(name_or_path: str) -> Case:
         FileNotFoundError: no such case.
     """
     path = resolve_case(name_or_path)
+    raw = path.read_bytes()
     try:
-        doc = tomllib.loads(path.read_text())
+        doc = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise CaseError(f"{path}: not UTF-8 text (TOML files are UTF-8): {exc}") from exc
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{path}: malformed TOML: {exc}") from exc
     params = params_from_dict(doc, path.parent)
     config = _config_from(doc.get("config", {}))
     check_consistent(params, config)
     name = doc.get("case", {}).get("name", path.stem)
-    return Case(name, path, params, config, doc)
+    return Case(name, path, params, config, doc, sha256=hashlib.sha256(raw).hexdigest())
 
 
 def apply_overrides(params: Params, config: Config, assignments: list[str]) -> tuple[Params, Config]:

@@ -74,12 +74,24 @@ def run_case(params: Params, config: Config, progress: bool = True):
     return ts, ch, summ, ok
 
 
-def write_outputs(out_dir, case_name: str, config: Config, ts, ch: dict, summ: dict, plots: bool = True) -> dict:
-    """Write summary.json, timeseries.npz/.csv and plots/*.png atomically; returns the summary written."""
+def write_outputs(out_dir, case_name: str, config: Config, ts, ch: dict, summ: dict, plots: bool = True, *,
+                  case_file=None, case_sha256: str | None = None, overrides: list[str] | None = None) -> dict:
+    """Write summary.json, timeseries.npz/.csv and plots/*.png atomically; returns the summary written.
+
+    The summary records what produced it: ``stariss_jax_version``, ``case_file`` and ``case_sha256`` (hex SHA-256
+    of the case file's bytes, :attr:`stariss_jax.sim.case.Case.sha256`; ``null`` when not given) and the
+    ``--set`` ``overrides`` applied on top of the file.
+    """
+    from stariss_jax._version import __version__
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     summary = {
         "case": case_name,
+        "stariss_jax_version": __version__,
+        "case_file": None if case_file is None else str(Path(case_file).resolve()),
+        "case_sha256": case_sha256,
+        "overrides": list(overrides or []),
         "t_end_s": float(ts[-1]),
         "dt_s": config.dt,
         "n_steps": int(round(float(ts[-1] - ts[0]) / config.dt)),
