@@ -23,8 +23,8 @@ import shutil
 import subprocess
 import sys
 import sysconfig
-import zipfile
 import tarfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
