@@ -1,7 +1,8 @@
 """stariss-jax: a differentiable JAX simulator of space stations with controllable flexible solar arrays.
 
 A revival of STRISS (NASA CR-112145, Fairchild / Wolf R&D, 1972). Importing the package turns on float64
-(``jax_enable_x64``) and keeps JAX on the CPU unless the user has chosen a platform through ``JAX_PLATFORMS``.
+(``jax_enable_x64``, on whichever backend runs) and keeps JAX on the CPU unless the user has chosen a platform
+through ``JAX_PLATFORMS`` (``JAX_PLATFORMS=cuda`` with the ``cuda`` extra installed).
 """
 
 import os as _os

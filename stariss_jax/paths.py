@@ -52,7 +52,9 @@ def data_dir() -> Path:
     if env:
         path = Path(env).expanduser()
         if not path.is_dir():
-            raise FileNotFoundError(f"{DATA_ENV}={env!r} is not a folder (unset it to use the data shipped with stariss-jax)")
+            raise FileNotFoundError(
+                f"{DATA_ENV}={env!r} is not a folder (unset it to use the data shipped with stariss-jax)"
+            )
         return path
     return shipped_data_dir()
 

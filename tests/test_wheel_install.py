@@ -51,7 +51,9 @@ def _copy_sources(dst: Path) -> None:
 
 def _run(cmd, cwd, env, timeout=600):
     res = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
-    assert res.returncode == 0, f"{cmd} exited {res.returncode}\nstdout:\n{res.stdout[-4000:]}\nstderr:\n{res.stderr[-4000:]}"
+    assert res.returncode == 0, (
+        f"{cmd} exited {res.returncode}\nstdout:\n{res.stdout[-4000:]}\nstderr:\n{res.stderr[-4000:]}"
+    )
     return res.stdout
 
 
@@ -75,7 +77,8 @@ def _dependency_paths() -> list[str]:
 
 def test_wheel_installs_and_runs_outside_the_repository(tmp_path):
     assert ROOT not in tmp_path.resolve().parents
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "STARISS_DATA", "PYTHONSTARTUP")}
+    unset = ("PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP", "STARISS_DATA")
+    env = {k: v for k, v in os.environ.items() if k not in unset}
 
     # --- sdist and wheel
     src, dist = tmp_path / "src", tmp_path / "dist"
@@ -102,7 +105,8 @@ def test_wheel_installs_and_runs_outside_the_repository(tmp_path):
     py = bindir / ("python.exe" if os.name == "nt" else "python")
     _run([sys.executable, "-m", "pip", "--python", py, "install", "--no-deps", "--no-index", "--no-cache-dir",
           "--disable-pip-version-check", "-q", wheel], tmp_path, env)
-    site_dir = Path(_run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], tmp_path, env).strip())
+    purelib = _run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], tmp_path, env)
+    site_dir = Path(purelib.strip())
     assert (site_dir / "stariss_jax" / "__init__.py").is_file() and not list(site_dir.glob("__editable__*"))
     (site_dir / "_stariss_test_dependencies.pth").write_text("\n".join(_dependency_paths()) + "\n")
     shipped = site_dir / "stariss_jax" / "data"
@@ -139,7 +143,8 @@ def test_wheel_installs_and_runs_outside_the_repository(tmp_path):
     lines = _run([cli, "params", "mine.toml"], work, env).splitlines()
     (mass_line,) = [line for line in lines if line.startswith("arrays.point_mass ")]
     point_mass = json.loads(mass_line[len("arrays.point_mass"):].rsplit(" [", 1)[0])
-    assert [len(m) for m in point_mass] == [np.load(shipped / "arrays/phase1-standin/modes.npz")["point_mass"].size] * 2
+    n_points = np.load(shipped / "arrays" / "phase1-standin" / "modes.npz")["point_mass"].size
+    assert [len(m) for m in point_mass] == [n_points, n_points]
 
     structure = shipped / "structures" / "examples" / "table-6-2-cantilever.toml"
     _run([cli, "modes", structure, "--out", work / "modes"], work, env)
