@@ -9,6 +9,15 @@ import jax  # noqa: E402
 jax.config.update("jax_enable_x64", True)
 
 import stariss_jax  # noqa: E402,F401
+from stariss_jax import compilation_cache  # noqa: E402
+
+# The persistent compilation cache (issue 10): modules and the two xdist workers share compiled programs, and
+# jax.clear_caches() below then costs a disk read instead of a compilation. A folder inside the checkout, so a
+# fresh clone (CI) starts cold; STARISS_JAX_CACHE moves or disables it as for the command line.
+if compilation_cache.ENV_VAR in os.environ:
+    compilation_cache.enable()
+else:
+    compilation_cache.enable(os.path.join(os.path.dirname(os.path.dirname(__file__)), ".jax-cache"))
 
 
 import pytest  # noqa: E402
