@@ -48,6 +48,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.frames.rotations import skew
+from stariss_jax.params_spec import param
 
 N_SYNTHETIC = 6
 
@@ -69,15 +70,26 @@ class FlexArrayParams(eqx.Module):
             modes) given rigidly to the driver instead of the synthetic modes, shape () (4.1.4.3, line 1537).
     """
 
-    point_position: jax.Array
-    point_mass: jax.Array
-    shapes: jax.Array
-    frequency: jax.Array
-    damping: jax.Array
-    stiffness_scale: jax.Array
-    synthetic_frequency: jax.Array
-    synthetic_damping: jax.Array
-    synthetic_allocation: jax.Array
+    point_position: jax.Array = param("m", (2, "n_points", 3), "undeformed mass-point positions from the array "
+                                      "root, driver frame (from arrays.modal_data)", source="data")
+    point_mass: jax.Array = param("kg", (2, "n_points"), "mass-point masses (from arrays.modal_data)", positive=True,
+                                  source="data")
+    shapes: jax.Array = param("m", (2, "n_points", 3, "n_modes"), "cantilever mode shapes at the mass points, "
+                              "driver frame, per unit modal coordinate (from arrays.modal_data)", source="data")
+    frequency: jax.Array = param("rad/s", (2, "n_modes"), "cantilever natural frequencies at stiffness_scale = 1 "
+                                 "(from arrays.modal_data)", positive=True, source="data")
+    damping: jax.Array = param("1", (2, "n_modes"), "modal damping ratios (default: the modal data's, else 0)",
+                               interval=(0.0, float("inf")), broadcast=True)
+    stiffness_scale: jax.Array = param("1", (), "multiplies both arrays' stiffness (frequencies ~ its square root)",
+                                       positive=True, case_default=1.0)
+    synthetic_frequency: jax.Array = param("rad/s", (2, 6), "synthetic-mode frequencies (array_model = "
+                                           "'synthetic', 4.1.4.2: >> the highest cantilever frequency)",
+                                           positive=True, case_default=200.0, broadcast=True)
+    synthetic_damping: jax.Array = param("1", (2, 6), "synthetic-mode damping ratios (4.1.4.2: > 0.71)",
+                                         positive=True, case_default=0.8, broadcast=True)
+    synthetic_allocation: jax.Array = param("1", (), "fraction of the residual rigid inertia given rigidly to the "
+                                            "driver instead of the synthetic modes (4.1.4.3)", interval=(0.0, 1.0),
+                                            case_default=0.0)
 
 
 class ModalIntegrals(eqx.Module):

@@ -37,6 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.frames.rotations import rot1, rot3, skew
+from stariss_jax.params_spec import param
 
 #: Mirror matrices D_J of the report (4.1.1.5, line 617): driver 2 = diag(-1, 1, -1) driver 1.
 MIRROR = np.stack([np.eye(3), np.diag([-1.0, 1.0, -1.0])])
@@ -52,9 +53,9 @@ class StationParams(eqx.Module):
         cg: station CG from the station reference point, station frame [m], (3,).
     """
 
-    mass: jax.Array
-    inertia: jax.Array
-    cg: jax.Array
+    mass: jax.Array = param("kg", (), "station mass", positive=True)
+    inertia: jax.Array = param("kg*m^2", (3, 3), "station inertia about its CG, station frame", inertia=True)
+    cg: jax.Array = param("m", (3,), "station CG from the station reference point, station frame")
 
 
 class DriverParams(eqx.Module):
@@ -69,12 +70,13 @@ class DriverParams(eqx.Module):
         gear_ratio: roll-parallel gear ratio K_G [-] (station-side rate / array-side rate), (2,).
     """
 
-    mass: jax.Array
-    inertia: jax.Array
-    hinge: jax.Array
-    cg: jax.Array
-    root: jax.Array
-    gear_ratio: jax.Array
+    mass: jax.Array = param("kg", (2,), "driver masses", positive=True)
+    inertia: jax.Array = param("kg*m^2", (2, 3, 3), "driver inertias about their CGs, driver frames", inertia=True)
+    hinge: jax.Array = param("m", (2, 3), "hinge points h_J from the station reference point, station frame")
+    cg: jax.Array = param("m", (2, 3), "driver CGs r_J from their hinge points, driver frames")
+    root: jax.Array = param("m", (2, 3), "array roots l_J from the driver CGs, driver frames")
+    gear_ratio: jax.Array = param("1", (2,), "roll-parallel gear ratios K_G (station-side / array-side rate)",
+                                  positive=True)
 
 
 class RigidArrayParams(eqx.Module):
@@ -86,9 +88,10 @@ class RigidArrayParams(eqx.Module):
         cg: array CG from its root point, driver frame [m], (2, 3).
     """
 
-    mass: jax.Array
-    inertia: jax.Array
-    cg: jax.Array
+    mass: jax.Array = param("kg", (2,), "rigid array masses", positive=True)
+    inertia: jax.Array = param("kg*m^2", (2, 3, 3), "rigid array inertias about their CGs, driver frames",
+                               inertia=True)
+    cg: jax.Array = param("m", (2, 3), "rigid array CGs from their root points, driver frames")
 
 
 def driver_dcm(theta_J, J: int):

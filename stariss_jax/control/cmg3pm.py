@@ -41,6 +41,7 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.control import smooth as sm
+from stariss_jax.params_spec import param
 
 FT_LB = 1.3558179483314004  # N m per ft-lb
 SLUG_FT2 = 1.3558179483314004  # kg m^2 per slug ft^2
@@ -74,37 +75,116 @@ class CMG3PMParams(eqx.Module):
     v_stribeck rad/s, sharpness_rate s/rad (rate limiters).
     """
 
-    h: jnp.ndarray = eqx.field(converter=_f, default=2300.0 * FT_LB)
-    j_inner: jnp.ndarray = eqx.field(converter=_f, default=4.0 * SLUG_FT2)
-    j_outer: jnp.ndarray = eqx.field(converter=_f, default=4.0 * SLUG_FT2)
-    j_inner_y: jnp.ndarray = eqx.field(converter=_f, default=2.0 * SLUG_FT2)
-    j_inner_z: jnp.ndarray = eqx.field(converter=_f, default=4.0 * SLUG_FT2)
-    k_m1: jnp.ndarray = eqx.field(converter=_f, default=50.0 * 4.0 * SLUG_FT2)
-    k_m2: jnp.ndarray = eqx.field(converter=_f, default=50.0 * 8.0 * SLUG_FT2)
-    k_attitude: jnp.ndarray = eqx.field(converter=_f, default=tuple(2.0 * x for x in BASELINE_INERTIA_T))
-    k_rate: jnp.ndarray = eqx.field(converter=_f, default=tuple(2.0 * x for x in BASELINE_INERTIA_T))
-    k_torque_loop: jnp.ndarray = eqx.field(converter=_f, default=20.0)
-    k_antiwindup: jnp.ndarray = eqx.field(converter=_f, default=2.0)
-    k_p: jnp.ndarray = eqx.field(converter=_f, default=0.5)
-    k_ah: jnp.ndarray = eqx.field(converter=_f, default=0.05)
-    eps_sr: jnp.ndarray = eqx.field(converter=_f, default=0.01)
-    mu_sr: jnp.ndarray = eqx.field(converter=_f, default=10.0)
-    sr_dither: jnp.ndarray = eqx.field(converter=_f, default=0.5)
-    sr_dither_freq: jnp.ndarray = eqx.field(converter=_f, default=1.0)
-    rate_max_inner: jnp.ndarray = eqx.field(converter=_f, default=0.2)
-    rate_max_outer: jnp.ndarray = eqx.field(converter=_f, default=0.2)
-    gamma_max: jnp.ndarray = eqx.field(converter=_f, default=80.0 * 3.141592653589793 / 180.0)
-    k_limit: jnp.ndarray = eqx.field(converter=_f, default=2.0)
-    t_stick_inner: jnp.ndarray = eqx.field(converter=_f, default=1.0 * FT_LB)
-    t_run_inner: jnp.ndarray = eqx.field(converter=_f, default=0.7 * FT_LB)
-    t_stick_outer: jnp.ndarray = eqx.field(converter=_f, default=1.0 * FT_LB)
-    t_run_outer: jnp.ndarray = eqx.field(converter=_f, default=0.7 * FT_LB)
-    skew: jnp.ndarray = eqx.field(converter=_f, default=(0.0, 2.0943951023931953, 4.1887902047863905))
-    desat_band: jnp.ndarray = eqx.field(converter=_f, default=1.5)
-    k_desat: jnp.ndarray = eqx.field(converter=_f, default=0.01)
-    sharpness_fric: jnp.ndarray = eqx.field(converter=_f, default=200.0)
-    v_stribeck: jnp.ndarray = eqx.field(converter=_f, default=0.01)
-    sharpness_rate: jnp.ndarray = eqx.field(converter=_f, default=200.0)
+    h: jnp.ndarray = param(
+        "N*m*s", (), "wheel momentum of each CMG", positive=True,
+        converter=_f, default=2300.0 * FT_LB,
+    )
+    j_inner: jnp.ndarray = param(
+        "kg*m^2", (), "inner gimbal (+ wheel) inertia about its axis, J_Gi", positive=True,
+        converter=_f, default=4.0 * SLUG_FT2,
+    )
+    j_outer: jnp.ndarray = param(
+        "kg*m^2", (), "outer gimbal inertia about its axis, J_Go", positive=True,
+        converter=_f, default=4.0 * SLUG_FT2,
+    )
+    j_inner_y: jnp.ndarray = param(
+        "kg*m^2", (), "inner gimbal (+ wheel) inertia about its transverse y axis (I_Go(gamma), line 1759)",
+        positive=True,
+        converter=_f, default=2.0 * SLUG_FT2,
+    )
+    j_inner_z: jnp.ndarray = param(
+        "kg*m^2", (), "inner gimbal (+ wheel) inertia about its transverse z axis (I_Go(gamma), line 1759)",
+        positive=True,
+        converter=_f, default=4.0 * SLUG_FT2,
+    )
+    k_m1: jnp.ndarray = param(
+        "N*m*s/rad", (), "inner gimbal motor rate gain K_M1 (line 1787)", positive=True,
+        converter=_f, default=50.0 * 4.0 * SLUG_FT2,
+    )
+    k_m2: jnp.ndarray = param(
+        "N*m*s/rad", (), "outer gimbal motor rate gain K_M2 (line 1787)", positive=True,
+        converter=_f, default=50.0 * 8.0 * SLUG_FT2,
+    )
+    k_attitude: jnp.ndarray = param(
+        "N*m/rad", (3,), "attitude gain K_D per station axis (line 1853); set from acs.k_attitude * I_kk at run time",
+        source="derived",
+        converter=_f, default=tuple(2.0 * x for x in BASELINE_INERTIA_T),
+    )
+    k_rate: jnp.ndarray = param(
+        "N*m*s/rad", (3,), "rate gain K_R per station axis (line 1853); set from acs.k_rate * I_kk at run time",
+        source="derived",
+        converter=_f, default=tuple(2.0 * x for x in BASELINE_INERTIA_T),
+    )
+    k_torque_loop: jnp.ndarray = param(
+        "1/s", (), "torque-command integrator loop gain (line 1840)", positive=True,
+        converter=_f, default=20.0,
+    )
+    k_antiwindup: jnp.ndarray = param(
+        "1/s", (), "back-calculation gain of the torque integrator",
+        converter=_f, default=2.0,
+    )
+    k_p: jnp.ndarray = param("1/s", (), "inner gimbal distribution gain (line 1850)", converter=_f, default=0.5)
+    k_ah: jnp.ndarray = param("1/s", (), "null-motion anti-hang-up gain", converter=_f, default=0.05)
+    eps_sr: jnp.ndarray = param(
+        "1", (), "singularity-robust inverse damping, in units of h^2",
+        converter=_f, default=0.01,
+    )
+    mu_sr: jnp.ndarray = param(
+        "1", (), "decay of the SR damping with the singularity measure",
+        converter=_f, default=10.0,
+    )
+    sr_dither: jnp.ndarray = param(
+        "1", (), "off-diagonal dither amplitude of the SR inverse",
+        converter=_f, default=0.5,
+    )
+    sr_dither_freq: jnp.ndarray = param("rad/s", (), "off-diagonal dither frequency", converter=_f, default=1.0)
+    rate_max_inner: jnp.ndarray = param(
+        "rad/s", (), "inner gimbal-rate command limit", positive=True,
+        converter=_f, default=0.2,
+    )
+    rate_max_outer: jnp.ndarray = param(
+        "rad/s", (), "outer gimbal-rate command limit", positive=True,
+        converter=_f, default=0.2,
+    )
+    gamma_max: jnp.ndarray = param(
+        "rad", (), "inner gimbal angle limit", positive=True,
+        converter=_f, default=80.0 * 3.141592653589793 / 180.0,
+    )
+    k_limit: jnp.ndarray = param(
+        "1/s", (), "approach rate to the inner gimbal limit", positive=True,
+        converter=_f, default=2.0,
+    )
+    t_stick_inner: jnp.ndarray = param("N*m", (), "inner gimbal stiction torque", converter=_f, default=1.0 * FT_LB)
+    t_run_inner: jnp.ndarray = param(
+        "N*m", (), "inner gimbal running friction torque",
+        converter=_f, default=0.7 * FT_LB,
+    )
+    t_stick_outer: jnp.ndarray = param("N*m", (), "outer gimbal stiction torque", converter=_f, default=1.0 * FT_LB)
+    t_run_outer: jnp.ndarray = param(
+        "N*m", (), "outer gimbal running friction torque",
+        converter=_f, default=0.7 * FT_LB,
+    )
+    skew: jnp.ndarray = param(
+        "rad", (3,), "outer gimbal skew angles delta_i",
+        converter=_f, default=(0.0, 2.0943951023931953, 4.1887902047863905),
+    )
+    desat_band: jnp.ndarray = param(
+        "1", (), "momentum (in units of h) above which the jets unload the CMGs",
+        converter=_f, default=1.5,
+    )
+    k_desat: jnp.ndarray = param("1/s", (), "momentum unloading gain", converter=_f, default=0.01)
+    sharpness_fric: jnp.ndarray = param(
+        "s/rad", (), "friction sign sharpness of the smooth form", positive=True,
+        converter=_f, default=200.0,
+    )
+    v_stribeck: jnp.ndarray = param(
+        "rad/s", (), "Stribeck velocity of the smooth friction", positive=True,
+        converter=_f, default=0.01,
+    )
+    sharpness_rate: jnp.ndarray = param(
+        "s/rad", (), "rate-limiter sharpness of the smooth form", positive=True,
+        converter=_f, default=200.0,
+    )
 
 
 class CMG3PMState(eqx.Module):

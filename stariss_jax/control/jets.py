@@ -27,6 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.control import smooth as sm
+from stariss_jax.params_spec import param
 
 G0 = 9.80665  # m/s^2
 LBF = 4.4482216152605  # N
@@ -45,18 +46,40 @@ class JetsParams(eqx.Module):
     deadband; k_cmd (3,) (rad/s)/(N m); min_on_time () s; isp () s; sharpness () s/rad (smooth switch, 1/[E]).
     """
 
-    positions: jnp.ndarray = eqx.field(converter=_f)
-    directions: jnp.ndarray = eqx.field(converter=_f)
-    thrust: jnp.ndarray = eqx.field(converter=_f)
-    channel_map: jnp.ndarray = eqx.field(converter=_f)
-    cg_s: jnp.ndarray = eqx.field(converter=_f, default=(0.0, 0.0, 0.0))
-    k1: jnp.ndarray = eqx.field(converter=_f, default=(1.0, 1.0, 1.0))
-    k2: jnp.ndarray = eqx.field(converter=_f, default=(0.1, 0.1, 0.1))
-    e_db: jnp.ndarray = eqx.field(converter=_f, default=(0.1 * 0.5 * np.pi / 180.0,) * 3)
-    k_cmd: jnp.ndarray = eqx.field(converter=_f, default=(0.0, 0.0, 0.0))
-    min_on_time: jnp.ndarray = eqx.field(converter=_f, default=0.5)
-    isp: jnp.ndarray = eqx.field(converter=_f, default=220.0)
-    sharpness: jnp.ndarray = eqx.field(converter=_f, default=2.0e4)
+    positions: jnp.ndarray = param("m", ("n_jets", 3), "jet positions, station frame", converter=_f)
+    directions: jnp.ndarray = param("1", ("n_jets", 3), "unit thrust directions, station frame", converter=_f)
+    thrust: jnp.ndarray = param("N", ("n_jets",), "jet thrusts", positive=True, converter=_f)
+    channel_map: jnp.ndarray = param(
+        "1", ("n_jets", 6), "1 where jet n fires for channel c (+roll, -roll, +pitch, -pitch, +yaw, -yaw); "
+        "recomputed from a changed geometry unless given",
+        converter=_f,
+    )
+    cg_s: jnp.ndarray = param(
+        "m", (3,), "point the jet torques are taken about, station frame",
+        converter=_f, default=(0.0, 0.0, 0.0),
+    )
+    k1: jnp.ndarray = param(
+        "1", (3,), "switching-law gain K1 per station axis (3.1.2)",
+        converter=_f, default=(1.0, 1.0, 1.0),
+    )
+    k2: jnp.ndarray = param(
+        "1/s", (3,), "switching-law attitude gain K2 per station axis (3.1.2)",
+        converter=_f, default=(0.1, 0.1, 0.1),
+    )
+    e_db: jnp.ndarray = param(
+        "rad/s", (3,), "equivalent-error deadband E_DB per station axis",
+        converter=_f, default=(0.1 * 0.5 * np.pi / 180.0,) * 3,
+    )
+    k_cmd: jnp.ndarray = param(
+        "rad/s/N/m", (3,), "weight of the torque command (CMG desaturation) in the equivalent error",
+        converter=_f, default=(0.0, 0.0, 0.0),
+    )
+    min_on_time: jnp.ndarray = param("s", (), "minimum jet on-time", converter=_f, default=0.5)
+    isp: jnp.ndarray = param("s", (), "specific impulse (propellant use)", positive=True, converter=_f, default=220.0)
+    sharpness: jnp.ndarray = param(
+        "s/rad", (), "switch sharpness of the smooth form (1 / equivalent-error unit)", positive=True,
+        converter=_f, default=2.0e4,
+    )
 
 
 class JetsState(eqx.Module):

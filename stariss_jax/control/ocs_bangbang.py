@@ -28,6 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.control import smooth as sm
+from stariss_jax.params_spec import param
 
 FT_LB = 1.3558179483314004
 OZ_IN = 0.00706155181422  # N m per oz-in
@@ -42,16 +43,34 @@ class OCSBangBangParams(eqx.Module):
     the motor shaft (K_T N / R); back_emf () V s/rad (K_B); gear_ratio () [-] (K_G); coulomb () N m at the output
     shaft; sharpness_err () 1/rad and sharpness_fric () s/rad of the smooth forms."""
 
-    deadband: jnp.ndarray = eqx.field(converter=_f, default=5.0 * np.pi / 180.0)
-    tau_gen: jnp.ndarray = eqx.field(converter=_f, default=0.05)
-    amp_a: jnp.ndarray = eqx.field(converter=_f, default=28.0)
-    scale_g: jnp.ndarray = eqx.field(converter=_f, default=1.0)
-    motor_gain: jnp.ndarray = eqx.field(converter=_f, default=18.9 * OZ_IN / 3.3)
-    back_emf: jnp.ndarray = eqx.field(converter=_f, default=1.3)
-    gear_ratio: jnp.ndarray = eqx.field(converter=_f, default=6800.0)
-    coulomb: jnp.ndarray = eqx.field(converter=_f, default=1250.0 * FT_LB)
-    sharpness_err: jnp.ndarray = eqx.field(converter=_f, default=2000.0)
-    sharpness_fric: jnp.ndarray = eqx.field(converter=_f, default=1.0e4)
+    deadband: jnp.ndarray = param(
+        "rad", (), "error threshold that switches the drive on (3.2.2)",
+        converter=_f, default=5.0 * np.pi / 180.0,
+    )
+    tau_gen: jnp.ndarray = param(
+        "s", (), "bus-voltage generator time constant", positive=True,
+        converter=_f, default=0.05,
+    )
+    amp_a: jnp.ndarray = param("V", (), "generator amplification A per unit switch", converter=_f, default=28.0)
+    scale_g: jnp.ndarray = param("1", (), "generator scaling G", converter=_f, default=1.0)
+    motor_gain: jnp.ndarray = param(
+        "N*m/V", (), "motor gain K_T N / R at the motor shaft", positive=True,
+        converter=_f, default=18.9 * OZ_IN / 3.3,
+    )
+    back_emf: jnp.ndarray = param("V*s/rad", (), "back-EMF constant K_B", converter=_f, default=1.3)
+    gear_ratio: jnp.ndarray = param("1", (), "drive gear ratio K_G", positive=True, converter=_f, default=6800.0)
+    coulomb: jnp.ndarray = param(
+        "N*m", (), "Coulomb friction at the output shaft (note 1, line 477)",
+        converter=_f, default=1250.0 * FT_LB,
+    )
+    sharpness_err: jnp.ndarray = param(
+        "1/rad", (), "relay sharpness of the smooth form", positive=True,
+        converter=_f, default=2000.0,
+    )
+    sharpness_fric: jnp.ndarray = param(
+        "s/rad", (), "friction sign sharpness of the smooth form", positive=True,
+        converter=_f, default=1.0e4,
+    )
 
 
 class OCSBangBangState(eqx.Module):

@@ -21,6 +21,8 @@ from __future__ import annotations
 import equinox as eqx
 import jax
 
+from stariss_jax.params_spec import param
+
 
 class OcsParams(eqx.Module):
     """Continuous OCS parameters (all drivers and axes share them).
@@ -30,11 +32,11 @@ class OcsParams(eqx.Module):
         tau_error, tau_rate, tau_torque: filter time constants [s].
     """
 
-    k_angle: jax.Array
-    k_rate: jax.Array
-    tau_error: jax.Array
-    tau_rate: jax.Array
-    tau_torque: jax.Array
+    k_angle: jax.Array = param("1/s^2", (), "angle gain of the continuous OCS (omega^2 of the rigid loop, 4.1.5.4)")
+    k_rate: jax.Array = param("1/s", (), "rate gain of the continuous OCS (2 zeta omega)")
+    tau_error: jax.Array = param("s", (), "sun-tracking error filter time constant", positive=True)
+    tau_rate: jax.Array = param("s", (), "axis-rate filter time constant", positive=True)
+    tau_torque: jax.Array = param("s", (), "drive motor lag time constant (3.2.1)", positive=True)
 
 
 def ocs_continuous(err, rate, e_hat, r_hat, t_hat, inertia_axis, p: OcsParams):

@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.control.smooth import saturation
+from stariss_jax.params_spec import param
 
 
 class AcsParams(eqx.Module):
@@ -30,10 +31,12 @@ class AcsParams(eqx.Module):
         torque_limit: output torque limit per station axis [N m] (simplified CMG only).
     """
 
-    k_attitude: jax.Array
-    k_rate: jax.Array
-    tau_lag: jax.Array
-    torque_limit: jax.Array
+    k_attitude: jax.Array = param("1/s^2", (), "attitude gain: torque = I_kk k_attitude error (omega_n^2 of the "
+                                  "rigid loop)")
+    k_rate: jax.Array = param("1/s", (), "rate gain (2 zeta omega_n of the rigid loop)")
+    tau_lag: jax.Array = param("s", (), "lag time constant of the lead-lag compensator (simplified CMG, Fig 3-2)",
+                               positive=True)
+    torque_limit: jax.Array = param("N*m", (), "output torque limit per station axis (simplified CMG)", positive=True)
 
 
 def simple_cmg(phi_eps, y, inertia_diag, p: AcsParams, sharpness=None):

@@ -23,6 +23,7 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from stariss_jax.control import smooth as sm
+from stariss_jax.params_spec import param
 
 FT_LB = 1.3558179483314004
 
@@ -35,13 +36,28 @@ class WobbleParams(eqx.Module):
     """h () N m s; j_gimbal () kg m^2; k_motor () N m s/rad; k_lag () 1/s; rate_max () rad/s; eps_rate () rad/s;
     sharpness_rate () s/rad (smooth rate limiter). Values not in the report: assumptions (data/control)."""
 
-    h: jnp.ndarray = eqx.field(converter=_f, default=2300.0 * FT_LB)
-    j_gimbal: jnp.ndarray = eqx.field(converter=_f, default=8.0 * FT_LB)
-    k_motor: jnp.ndarray = eqx.field(converter=_f, default=50.0 * 8.0 * FT_LB)
-    k_lag: jnp.ndarray = eqx.field(converter=_f, default=5.0)
-    rate_max: jnp.ndarray = eqx.field(converter=_f, default=2.0)
-    eps_rate: jnp.ndarray = eqx.field(converter=_f, default=1e-4)
-    sharpness_rate: jnp.ndarray = eqx.field(converter=_f, default=100.0)
+    h: jnp.ndarray = param(
+        "N*m*s", (), "wobble-damper wheel momentum", positive=True,
+        converter=_f, default=2300.0 * FT_LB,
+    )
+    j_gimbal: jnp.ndarray = param(
+        "kg*m^2", (), "gimbal inertia about the spin axis", positive=True,
+        converter=_f, default=8.0 * FT_LB,
+    )
+    k_motor: jnp.ndarray = param(
+        "N*m*s/rad", (), "gimbal motor rate gain", positive=True,
+        converter=_f, default=50.0 * 8.0 * FT_LB,
+    )
+    k_lag: jnp.ndarray = param("1/s", (), "steering gain toward the 90-deg lag", converter=_f, default=5.0)
+    rate_max: jnp.ndarray = param("rad/s", (), "gimbal-rate command limit", positive=True, converter=_f, default=2.0)
+    eps_rate: jnp.ndarray = param(
+        "rad/s", (), "transverse-rate regularisation of the steering law", positive=True,
+        converter=_f, default=1e-4,
+    )
+    sharpness_rate: jnp.ndarray = param(
+        "s/rad", (), "rate-limiter sharpness of the smooth form", positive=True,
+        converter=_f, default=100.0,
+    )
 
 
 class WobbleState(eqx.Module):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+import typing
 from pathlib import Path
 
 import jax.numpy as jnp
@@ -21,12 +22,11 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from stariss_jax.bodies.flexible import FlexArrayParams
-from stariss_jax.bodies.rigid import DriverParams, RigidArrayParams, StationParams
-from stariss_jax.control.ocs_continuous import OcsParams
-from stariss_jax.control.simple_cmg import AcsParams
+from stariss_jax.bodies.rigid import RigidArrayParams
+from stariss_jax.params_spec import ParamSpec, UndeclaredParameter, declared, spec_tree
 from stariss_jax.paths import cases_dir, data_dir
 from stariss_jax.sim import actuators
-from stariss_jax.sim.model import Config, GuidanceParams, InitialParams, OrbitParams, Params, SunParams, get_path, set_path
+from stariss_jax.sim.model import Config, Params, get_path, set_path
 from stariss_jax.units import UnitError, quantity_to_si
 
 
@@ -34,122 +34,64 @@ class CaseError(ValueError):
     """A malformed or physically inconsistent case file; the message names the field."""
 
 
-#: SI unit, expected shape and whether the value must be > 0, for every parameter path.
-PARAM_SCHEMA: dict[str, tuple[str, tuple[int, ...], bool]] = {
-    "station.mass": ("kg", (), True),
-    "station.inertia": ("kg*m^2", (3, 3), False),
-    "station.cg": ("m", (3,), False),
-    "drivers.mass": ("kg", (2,), True),
-    "drivers.inertia": ("kg*m^2", (2, 3, 3), False),
-    "drivers.hinge": ("m", (2, 3), False),
-    "drivers.cg": ("m", (2, 3), False),
-    "drivers.root": ("m", (2, 3), False),
-    "drivers.gear_ratio": ("1", (2,), True),
-    "arrays.mass": ("kg", (2,), True),
-    "arrays.inertia": ("kg*m^2", (2, 3, 3), False),
-    "arrays.cg": ("m", (2, 3), False),
-    "acs.k_attitude": ("1/s^2", (), False),
-    "acs.k_rate": ("1/s", (), False),
-    "acs.tau_lag": ("s", (), True),
-    "acs.torque_limit": ("N*m", (), True),
-    "ocs.k_angle": ("1/s^2", (), False),
-    "ocs.k_rate": ("1/s", (), False),
-    "ocs.tau_error": ("s", (), True),
-    "ocs.tau_rate": ("s", (), True),
-    "ocs.tau_torque": ("s", (), True),
-    "orbit.altitude": ("m", (), True),
-    "orbit.eccentricity": ("1", (), False),
-    "orbit.inclination": ("rad", (), False),
-    "orbit.raan": ("rad", (), False),
-    "orbit.arg_perigee": ("rad", (), False),
-    "orbit.u0": ("rad", (), False),
-    "sun.gamma": ("rad", (), False),
-    "sun.delta": ("rad", (), False),
-    "guidance.alpha_c": ("rad", (), False),
-    "guidance.beta_c": ("rad", (), False),
-    "guidance.gamma_c": ("rad", (), False),
-    "initial.attitude": ("rad", (3,), False),
-    "initial.rate_offset": ("rad/s", (3,), False),
-    "initial.driver_angles": ("rad", (2, 2), False),
-    "initial.driver_rates": ("rad/s", (2, 2), False),
-}
-
-#: Parameter paths of flexible arrays (``config.array_model`` = ``"hybrid"`` or ``"synthetic"``): ``None`` shapes
-#: depend on the modal data (n points, N modes). Only the last four can be written in the case file or by
-#: ``--set``; the mass points, shapes and frequencies come from the file named by ``arrays.modal_data``.
-FLEX_ARRAY_SCHEMA: dict[str, tuple[str, tuple[int, ...] | None, bool]] = {
-    "arrays.point_position": ("m", None, False),
-    "arrays.point_mass": ("kg", None, True),
-    "arrays.shapes": ("m", None, False),
-    "arrays.frequency": ("rad/s", None, True),
-    "arrays.damping": ("1", None, False),
-    "arrays.stiffness_scale": ("1", (), True),
-    "arrays.synthetic_frequency": ("rad/s", (2, 6), True),
-    "arrays.synthetic_damping": ("1", (2, 6), True),
-    "arrays.synthetic_allocation": ("1", (), False),
-}
-#: Defaults of the flexible-array case keys (synthetic modes: 4.1.4.2 asks sigma_s >> sigma_max, zeta_s > 0.71).
-FLEX_DEFAULTS = {"stiffness_scale": 1.0, "synthetic_frequency": "200 rad/s", "synthetic_damping": 0.8,
-                 "synthetic_allocation": 0.0}
-
-
-def schema_for(params: Params) -> dict:
-    """The parameter schema of ``params``: :data:`PARAM_SCHEMA`, with the flexible-array paths when it has them."""
-    if isinstance(params.arrays, FlexArrayParams):
-        out = {k: v for k, v in PARAM_SCHEMA.items() if not k.startswith("arrays.")}
-        out.update(FLEX_ARRAY_SCHEMA)
-        return out
-    return dict(PARAM_SCHEMA)
-
-
-# Full actuators (issue 5). These sections are optional: a missing section or field takes the default of
-# stariss_jax.sim.actuators (report values, or documented assumptions: docs/control.md, data/control/).
-_CMG3PM_SCHEMA = {
-    "h": ("N*m*s", (), True), "j_inner": ("kg*m^2", (), True), "j_outer": ("kg*m^2", (), True),
-    "j_inner_y": ("kg*m^2", (), True), "j_inner_z": ("kg*m^2", (), True),
-    "k_m1": ("N*m*s/rad", (), True), "k_m2": ("N*m*s/rad", (), True),
-    "k_torque_loop": ("1/s", (), True), "k_antiwindup": ("1/s", (), False), "k_p": ("1/s", (), False),
-    "k_ah": ("1/s", (), False), "eps_sr": ("1", (), False), "mu_sr": ("1", (), False), "sr_dither": ("1", (), False),
-    "sr_dither_freq": ("rad/s", (), False), "rate_max_inner": ("rad/s", (), True),
-    "rate_max_outer": ("rad/s", (), True), "gamma_max": ("rad", (), True), "k_limit": ("1/s", (), True),
-    "t_stick_inner": ("N*m", (), False), "t_run_inner": ("N*m", (), False), "t_stick_outer": ("N*m", (), False),
-    "t_run_outer": ("N*m", (), False), "skew": ("rad", (3,), False), "desat_band": ("1", (), False),
-    "k_desat": ("1/s", (), False), "sharpness_fric": ("s/rad", (), True), "v_stribeck": ("rad/s", (), True),
-    "sharpness_rate": ("s/rad", (), True),
-}
-
-
-def _jets_schema(n):
-    return {
-        "positions": ("m", (n, 3), False), "directions": ("1", (n, 3), False), "thrust": ("N", (n,), True),
-        "channel_map": ("1", (n, 6), False), "cg_s": ("m", (3,), False), "k1": ("1", (3,), False),
-        "k2": ("1/s", (3,), False), "e_db": ("rad/s", (3,), False), "k_cmd": ("rad/s/N/m", (3,), False),
-        "min_on_time": ("s", (), False), "isp": ("s", (), True), "sharpness": ("s/rad", (), True),
-    }
-
-
-_WOBBLE_SCHEMA = {
-    "h": ("N*m*s", (), True), "j_gimbal": ("kg*m^2", (), True), "k_motor": ("N*m*s/rad", (), True),
-    "k_lag": ("1/s", (), False), "rate_max": ("rad/s", (), True), "eps_rate": ("rad/s", (), True),
-    "sharpness_rate": ("s/rad", (), True),
-}
-_OCS_BB_SCHEMA = {
-    "deadband": ("rad", (), False), "tau_gen": ("s", (), True), "amp_a": ("V", (), False), "scale_g": ("1", (), False),
-    "motor_gain": ("N*m/V", (), True), "back_emf": ("V*s/rad", (), False), "gear_ratio": ("1", (), True),
-    "coulomb": ("N*m", (), False), "sharpness_err": ("1/rad", (), True), "sharpness_fric": ("s/rad", (), True),
-}
-#: optional groups -> (schema, default factory)
+#: Params groups a case may leave out or give in part (the full actuators, issue 5): group -> factory of its
+#: defaults (report values, or documented assumptions: docs/control.md, data/control/). Every other group of
+#: ``Params`` is a required section whose declared case keys are all required unless they declare a default.
 OPTIONAL_GROUPS = {
-    "cmg3pm": (_CMG3PM_SCHEMA, actuators.default_cmg3pm),
-    "rcs16": (_jets_schema(16), actuators.default_rcs16),
-    "rcs6": (_jets_schema(6), actuators.default_rcs6),
-    "wobble": (_WOBBLE_SCHEMA, actuators.default_wobble),
-    "ocs_bb": (_OCS_BB_SCHEMA, actuators.default_ocs_bb),
+    "cmg3pm": actuators.default_cmg3pm,
+    "rcs16": actuators.default_rcs16,
+    "rcs6": actuators.default_rcs6,
+    "wobble": actuators.default_wobble,
+    "ocs_bb": actuators.default_ocs_bb,
 }
-_REQUIRED_GROUPS = sorted({p.split(".")[0] for p in PARAM_SCHEMA})
-for _g, (_schema, _) in OPTIONAL_GROUPS.items():
-    for _k, _v in _schema.items():
-        PARAM_SCHEMA[f"{_g}.{_k}"] = _v
+
+
+def group_classes(array_model: str = "rigid") -> dict[str, type]:
+    """``Params`` group name -> its class (from ``Params``' annotations), ``arrays`` chosen by ``array_model``."""
+    hints = typing.get_type_hints(Params)
+    out = {}
+    for f in dataclasses.fields(Params):
+        if f.name == "arrays":
+            out[f.name] = RigidArrayParams if array_model == "rigid" else FlexArrayParams
+        else:
+            out[f.name] = hints[f.name]
+    return out
+
+
+def schema_for(params: Params) -> dict[str, ParamSpec]:
+    """Dotted path -> declaration (:class:`~stariss_jax.params_spec.ParamSpec`) of every leaf of ``params``.
+
+    Derived from the field declarations of the loaded tree, so it has the flexible-array paths exactly when
+    ``params.arrays`` is flexible, and the actuator groups' paths (jets sized by the case's jet sets).
+    """
+    try:
+        return spec_tree(params)
+    except UndeclaredParameter as exc:  # pragma: no cover - guarded by tests/test_params_spec.py
+        raise CaseError(str(exc)) from exc
+
+
+def spec_of(params: Params, path: str, use: str) -> ParamSpec:
+    """The declaration of ``path`` in ``params`` for ``use`` (``"--set"``, ``"--param"``, ``"--wrt"``).
+
+    ``--set`` accepts case keys; ``--param``/``--wrt`` (sweep, sensitivity) accept every leaf that is a real
+    input of the run (case keys and modal data), not the ones overwritten at run time.
+
+    Raises:
+        CaseError: naming ``path`` when the loaded case has no such leaf or it cannot be used that way.
+    """
+    schema = schema_for(params)
+    if path not in schema:
+        group = path.split(".", 1)[0]
+        near = sorted(p for p in schema if p.startswith(group + "."))
+        hint = f" (paths of '{group}': {', '.join(near)})" if near else ""
+        raise CaseError(f"{use} '{path}': unknown parameter path for this case{hint}; see 'stariss-jax params CASE'")
+    spec = schema[path]
+    if spec.source == "derived":
+        raise CaseError(f"{use} '{path}': derived at run time, not an input ({spec.doc})")
+    if use == "--set" and spec.source != "case":
+        raise CaseError(f"{use} '{path}': comes from a data file ({spec.doc}); change the file in the case instead")
+    return spec
+
 
 _CONFIG_TIME = {"dt", "t_end", "t_acquire", "orbit_sample_dt"}
 _CONFIG_KEYS = {f.name for f in dataclasses.fields(Config)}
@@ -180,21 +122,38 @@ def resolve_case(name_or_path: str) -> Path:
     raise FileNotFoundError(f"case '{name_or_path}' is neither a file nor a built-in case ({', '.join(cases)})")
 
 
-def _convert(path: str, value, schema=None) -> np.ndarray:
-    unit, shape, positive = (schema or PARAM_SCHEMA)[path]
-    expect = None if unit == "1" else unit
+def _convert(path: str, value, spec: ParamSpec, shape: tuple[int, ...]) -> np.ndarray:
+    """A case-file or ``--set`` value of ``path`` -> SI float array of ``shape``, checked against ``spec``."""
+    expect = None if spec.unit == "1" else spec.unit
     try:
         arr = quantity_to_si(value, path, expect)
     except UnitError as exc:
         raise CaseError(str(exc)) from exc
-    if shape is not None and arr.shape != shape:
-        if shape == (2, 6) and arr.shape in ((), (6,)):  # one value (or one per synthetic mode) for both arrays
-            arr = np.broadcast_to(arr, shape).copy()
-        else:
-            raise CaseError(f"field '{path}': expected shape {shape}, got {arr.shape}")
-    if positive and np.any(arr <= 0):
-        raise CaseError(f"field '{path}': must be positive, got {arr.tolist()}")
+    if arr.shape != tuple(shape):
+        try:
+            if not spec.broadcast:
+                raise ValueError
+            arr = np.broadcast_to(arr, shape).copy()  # one value for both arrays / every mode
+        except ValueError:
+            raise CaseError(f"field '{path}': expected shape {tuple(shape)}, got {arr.shape}") from None
+    check_value(path, arr, spec)
     return arr
+
+
+def check_value(path: str, arr: np.ndarray, spec: ParamSpec) -> None:
+    """Raise ``CaseError`` naming ``path`` when ``arr`` breaks ``spec`` (finite, positive, interval, inertia)."""
+    arr = np.asarray(arr, dtype=float)
+    shown = arr.tolist() if arr.size <= 12 else f"min {arr.min():g} (of {arr.size} values)"
+    if not np.all(np.isfinite(arr)):
+        raise CaseError(f"field '{path}': non-finite value {shown}")
+    if spec.positive and np.any(arr <= 0):
+        raise CaseError(f"field '{path}': must be positive, got {shown}")
+    if spec.interval is not None:
+        lo, hi = spec.interval
+        if np.any(arr < lo) or np.any(arr >= hi):
+            raise CaseError(f"field '{path}': must be in [{lo:g}, {hi:g}), got {shown}")
+    if spec.inertia:
+        _check_inertia(path, arr)
 
 
 def _check_inertia(path: str, I: np.ndarray) -> None:
@@ -281,45 +240,52 @@ def _group(doc: dict, name: str) -> dict:
 
 
 def params_from_dict(doc: dict, base_dir: Path | None = None) -> Params:
-    """Build ``Params`` from a parsed case document (every field required, unknown fields rejected).
+    """Build ``Params`` from a parsed case document (declared case keys required unless they have a default,
+    unknown keys rejected; units, shapes and ranges from the field declarations, :mod:`stariss_jax.params_spec`).
 
     With ``config.array_model`` = ``"hybrid"``/``"synthetic"`` the ``[arrays]`` section describes flexible arrays
     (:func:`flex_arrays_from`); file names in it are relative to ``base_dir`` (the case file's folder).
     """
     model = doc.get("config", {}).get("array_model", "rigid")
-    flex = model != "rigid"
-    groups = [g for g in _REQUIRED_GROUPS if not (flex and g == "arrays")]
-    values: dict[str, np.ndarray] = {}
-    for g in groups:
-        table = _group(doc, g)
-        wanted = {p.split(".", 1)[1] for p in PARAM_SCHEMA if p.startswith(g + ".")}
-        for key in table:
-            if key not in wanted:
-                raise CaseError(f"field '{g}.{key}': unknown key (known: {sorted(wanted)})")
-        for key in sorted(wanted):
-            path = f"{g}.{key}"
-            if key not in table:
-                raise CaseError(f"field '{path}' is missing (unit {PARAM_SCHEMA[path][0]})")
-            values[path] = _convert(path, table[key])
-    for path in ("station.inertia", "drivers.inertia") + (() if flex else ("arrays.inertia",)):
-        _check_inertia(path, values[path])
-    if not 0.0 <= float(values["orbit.eccentricity"]) < 1.0:
-        raise CaseError("field 'orbit.eccentricity': must be in [0, 1)")
-    groups_of = {
-        "station": StationParams, "drivers": DriverParams, "arrays": RigidArrayParams, "acs": AcsParams,
-        "ocs": OcsParams, "orbit": OrbitParams, "sun": SunParams, "guidance": GuidanceParams,
-        "initial": InitialParams,
-    }
-    fields = {g: {} for g in groups_of}
-    for path, x in values.items():
-        g, key = path.split(".", 1)
-        fields[g][key] = jnp.asarray(x)
-    built = {g: cls(**fields[g]) for g, cls in groups_of.items() if not (flex and g == "arrays")}
-    if flex:
-        built["arrays"] = flex_arrays_from(_group(doc, "arrays"), base_dir or Path.cwd())
-    for g in OPTIONAL_GROUPS:
-        built[g] = _optional_group(doc, g)
+    built = {}
+    for g, cls in group_classes(model).items():
+        if g in OPTIONAL_GROUPS:
+            built[g] = _optional_group(doc, g)
+        elif cls is FlexArrayParams:
+            built[g] = flex_arrays_from(_group(doc, g), base_dir or Path.cwd())
+        else:
+            built[g] = _required_group(g, cls, _group(doc, g))
     return Params(**built)
+
+
+def _case_keys(cls) -> dict[str, ParamSpec]:
+    return {k: sp for k, sp in declared(cls).items() if sp.source == "case"}
+
+
+def _check_keys(g: str, table: dict, known) -> None:
+    for key in table:
+        if key not in known:
+            raise CaseError(f"field '{g}.{key}': unknown key (known: {sorted(known)})")
+
+
+def _case_value(g: str, key: str, table: dict, spec: ParamSpec, shape) -> np.ndarray:
+    """The value of ``g.key`` from its section (or the declared default), converted and checked."""
+    path = f"{g}.{key}"
+    if key in table:
+        raw = table[key]
+    elif spec.default is not None:
+        raw = {"value": spec.default, "unit": spec.unit}
+    else:
+        raise CaseError(f"field '{path}' is missing (unit {spec.unit}, shape {spec.shape_text()}: {spec.doc})")
+    return _convert(path, raw, spec, shape)
+
+
+def _required_group(g: str, cls, table: dict):
+    """A required section: every declared field of ``cls`` from the case (fixed shapes)."""
+    specs = declared(cls)
+    _check_keys(g, table, _case_keys(cls))
+    values = {key: jnp.asarray(_case_value(g, key, table, sp, sp.concrete())) for key, sp in specs.items()}
+    return cls(**values)
 
 
 def _npz_fields(path: Path) -> dict:
@@ -387,8 +353,8 @@ def flex_arrays_from(table: dict, base_dir: Path) -> FlexArrayParams:
     (overrides the file's ratios), ``frame`` (3x3 matrix from the data frame to the driver frame, default
     identity), ``stiffness_scale``, ``synthetic_frequency``, ``synthetic_damping``, ``synthetic_allocation``.
     """
-    known = {"modal_data", "n_modes", "damping", "frame", "stiffness_scale", "synthetic_frequency", "synthetic_damping",
-             "synthetic_allocation"}
+    flex_keys = _case_keys(FlexArrayParams)
+    known = {"modal_data", "n_modes", "frame"} | set(flex_keys)
     for key in table:
         if key not in known:
             raise CaseError(f"field 'arrays.{key}': unknown key for flexible arrays (known: {sorted(known)})")
@@ -406,61 +372,53 @@ def flex_arrays_from(table: dict, base_dir: Path) -> FlexArrayParams:
     n_modes = int(table.get("n_modes", f["frequency"].shape[0]))
     if not 1 <= n_modes <= f["frequency"].shape[0]:
         raise CaseError(f"field 'arrays.n_modes': must be in 1..{f['frequency'].shape[0]}, got {n_modes}")
-    pos, pm, shapes, freq = f["point_position"], f["point_mass"], f["shapes"][..., :n_modes], f["frequency"][:n_modes]
-    n = pm.shape[0]
-    for name, arr, shape in (("point_position", pos, (n, 3)), ("shapes", shapes, (n, 3, n_modes))):
-        if arr.shape != shape:
-            raise CaseError(f"field 'arrays.modal_data' ({found.name}): '{name}' has shape {arr.shape}, expected {shape}")
-    for name, arr in (("point_position", pos), ("point_mass", pm), ("shapes", shapes), ("frequency", freq)):
-        if not np.all(np.isfinite(arr)):
-            raise CaseError(f"field 'arrays.modal_data' ({found.name}): '{name}' has non-finite values")
-    if np.any(pm <= 0):
-        raise CaseError(f"field 'arrays.modal_data' ({found.name}): 'point_mass' must be positive")
-    if np.any(freq <= 0):
-        raise CaseError(f"field 'arrays.modal_data' ({found.name}): cantilever 'frequency' must be positive")
-    mu = np.einsum("k,kai,kai->i", pm, shapes, shapes)
-    if np.any(mu <= 0):
-        raise CaseError(f"field 'arrays.modal_data' ({found.name}): a mode shape has zero generalised mass")
-    if "damping" in table:
-        damping = np.broadcast_to(np.asarray(table["damping"], dtype=float), (n_modes,))
-    else:
-        damping = f.get("damping", np.zeros(n_modes))[:n_modes]
-    if np.any(np.asarray(damping) < 0):
-        raise CaseError("field 'arrays.damping': damping ratios must be >= 0")
+    data = {"point_position": f["point_position"], "point_mass": f["point_mass"],
+            "shapes": f["shapes"][..., :n_modes], "frequency": f["frequency"][:n_modes]}
     if "frame" in table:
         C = np.asarray(table["frame"], dtype=float)
         if C.shape != (3, 3) or not np.allclose(C @ C.T, np.eye(3), atol=1e-9):
             raise CaseError("field 'arrays.frame': expected a 3x3 rotation matrix (data frame -> driver frame)")
-        pos = pos @ C.T
-        shapes = np.einsum("ab,kbi->kai", C, shapes)
-    scalars = {}
-    for key in ("stiffness_scale", "synthetic_frequency", "synthetic_damping", "synthetic_allocation"):
-        scalars[key] = _convert(f"arrays.{key}", table.get(key, FLEX_DEFAULTS[key]), FLEX_ARRAY_SCHEMA)
-    if not 0.0 <= float(scalars["synthetic_allocation"]) < 1.0:
-        raise CaseError("field 'arrays.synthetic_allocation': must be in [0, 1)")
-    two = lambda a: jnp.asarray(np.stack([a, a]))  # noqa: E731
-    return FlexArrayParams(
-        point_position=two(pos), point_mass=two(pm), shapes=two(shapes), frequency=two(freq),
-        damping=two(np.asarray(damping, dtype=float)), stiffness_scale=jnp.asarray(scalars["stiffness_scale"]),
-        synthetic_frequency=jnp.asarray(scalars["synthetic_frequency"]),
-        synthetic_damping=jnp.asarray(scalars["synthetic_damping"]),
-        synthetic_allocation=jnp.asarray(scalars["synthetic_allocation"]),
-    )
+    # both arrays get the same modal data: the declared shapes have a leading axis of 2
+    values, sizes = {}, {}
+    for key, spec in declared(FlexArrayParams).items():
+        if spec.source != "data":
+            continue
+        arr = np.stack([data[key], data[key]])
+        try:
+            spec.bind(arr.shape, f"arrays.{key}", sizes)
+            check_value(f"arrays.{key}", arr, spec)
+        except (ValueError, CaseError) as exc:
+            raise CaseError(f"field 'arrays.modal_data' ({found.name}): '{key}': {exc}") from exc
+        values[key] = arr
+    pm, shapes = data["point_mass"], data["shapes"]
+    mu = np.einsum("k,kai,kai->i", pm, shapes, shapes)
+    if np.any(mu <= 0):
+        raise CaseError(f"field 'arrays.modal_data' ({found.name}): a mode shape has zero generalised mass")
+    if "frame" in table:
+        values["point_position"] = values["point_position"] @ C.T
+        values["shapes"] = np.einsum("ab,jkbi->jkai", C, values["shapes"])
+    file_damping = f.get("damping", np.zeros(f["frequency"].shape[0]))[:n_modes]
+    for key, spec in flex_keys.items():
+        shape = spec.concrete(sizes)
+        if key == "damping" and key not in table:  # the modal data's ratios (0 when the file has none)
+            values[key] = _convert("arrays.damping", {"value": file_damping.tolist(), "unit": "1"}, spec, shape)
+        else:
+            values[key] = _case_value("arrays", key, table, spec, shape)
+    return FlexArrayParams(**{k: jnp.asarray(v) for k, v in values.items()})
 
 
 def _optional_group(doc: dict, g: str):
     """An actuator group: defaults, with the fields the case gives replaced (units converted, shapes checked).
     For the jet groups, a changed geometry without an explicit ``channel_map`` gets its channel map recomputed."""
-    schema, default = OPTIONAL_GROUPS[g]
-    obj = default()
+    obj = OPTIONAL_GROUPS[g]()
+    specs = _case_keys(type(obj))
     table = doc.get(g, {})
     if not isinstance(table, dict):
         raise CaseError(f"field '{g}': expected a table")
-    for key in table:
-        if key not in schema:
-            raise CaseError(f"field '{g}.{key}': unknown key (known: {sorted(schema)})")
+    _check_keys(g, table, specs)
     for key, val in table.items():
-        obj = set_path(obj, key, _convert(f"{g}.{key}", val))
+        shape = np.shape(getattr(obj, key))  # the default's shape (jets: sized by the jet set)
+        obj = set_path(obj, key, _convert(f"{g}.{key}", val, specs[key], shape))
     geometry = {"positions", "directions", "thrust", "cg_s"}
     if g in ("rcs16", "rcs6") and "channel_map" not in table and table.keys() & geometry:
         try:
@@ -514,15 +472,10 @@ def apply_overrides(params: Params, config: Config, assignments: list[str]) -> t
         if path.startswith("config."):
             config = _config_from({path.split(".", 1)[1]: val}, config)
             continue
-        schema = schema_for(params)
-        if path not in schema or schema[path][1] is None:
-            raise CaseError(f"--set '{path}': unknown or file-only parameter path (see 'stariss-jax params CASE')")
-        unit = schema[path][0]
+        spec = spec_of(params, path, "--set")
         if isinstance(val, (int, float, list)) and not isinstance(val, bool):
-            val = {"value": val, "unit": "" if unit == "1" else unit}
-        arr = _convert(path, val, schema)
-        if path.endswith("inertia"):
-            _check_inertia(path, arr)
+            val = {"value": val, "unit": "" if spec.unit == "1" else spec.unit}
+        arr = _convert(path, val, spec, np.shape(get_path(params, path)))
         params = set_path(params, path, arr)
     check_consistent(params, config)
     return params, config
@@ -539,9 +492,6 @@ def check_consistent(params: Params, config: Config) -> None:
         )
 
 
-def describe_params(params: Params) -> list[tuple[str, object, str]]:
-    """(path, value as nested list, SI unit) for every parameter path, in schema order."""
-    rows = []
-    for path, (unit, _, _) in schema_for(params).items():
-        rows.append((path, np.asarray(get_path(params, path)).tolist(), unit))
-    return rows
+def describe_params(params: Params) -> list[tuple[str, object, ParamSpec]]:
+    """(path, value as nested list, declaration) for every leaf of ``params``, in declaration order."""
+    return [(path, np.asarray(get_path(params, path)).tolist(), spec) for path, spec in schema_for(params).items()]

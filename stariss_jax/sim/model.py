@@ -23,6 +23,7 @@ from stariss_jax.control.ocs_bangbang import OCSBangBangParams
 from stariss_jax.control.ocs_continuous import OcsParams
 from stariss_jax.control.simple_cmg import AcsParams
 from stariss_jax.control.wobble import WobbleParams
+from stariss_jax.params_spec import param
 from stariss_jax.sim.actuators import ActuatorState
 
 
@@ -37,27 +38,28 @@ class OrbitParams(eqx.Module):
         u0: mean argument of latitude at epoch, argp + M0 [rad].
     """
 
-    altitude: jax.Array
-    eccentricity: jax.Array
-    inclination: jax.Array
-    raan: jax.Array
-    arg_perigee: jax.Array
-    u0: jax.Array
+    altitude: jax.Array = param("m", (), "semi-major axis minus the Earth's equatorial radius (EGM96)", positive=True)
+    eccentricity: jax.Array = param("1", (), "mean eccentricity (the circular model ignores it)",
+                                    interval=(0.0, 1.0))
+    inclination: jax.Array = param("rad", (), "mean inclination")
+    raan: jax.Array = param("rad", (), "mean right ascension of the ascending node")
+    arg_perigee: jax.Array = param("rad", (), "mean argument of perigee (the circular model ignores it)")
+    u0: jax.Array = param("rad", (), "mean argument of latitude at epoch, argp + M0")
 
 
 class SunParams(eqx.Module):
     """Sun direction angles of 4.1.5.2: gamma (ecliptic longitude) and delta (obliquity) [rad]."""
 
-    gamma: jax.Array
-    delta: jax.Array
+    gamma: jax.Array = param("rad", (), "sun ecliptic longitude (4.1.5.2)")
+    delta: jax.Array = param("rad", (), "obliquity of the ecliptic (4.1.5.2)")
 
 
 class GuidanceParams(eqx.Module):
     """Commanded Euler angles relative to RTN (4.1.1.3) [rad]; default earth pointing (-90 deg, 0, 0)."""
 
-    alpha_c: jax.Array
-    beta_c: jax.Array
-    gamma_c: jax.Array
+    alpha_c: jax.Array = param("rad", (), "commanded Euler angle alpha relative to RTN (4.1.1.3)")
+    beta_c: jax.Array = param("rad", (), "commanded Euler angle beta relative to RTN (4.1.1.3)")
+    gamma_c: jax.Array = param("rad", (), "commanded Euler angle gamma relative to RTN (4.1.1.3)")
 
 
 class InitialParams(eqx.Module):
@@ -70,10 +72,11 @@ class InitialParams(eqx.Module):
         driver_rates: array-side rates (phi_J', psi_J') (2, 2) [rad/s].
     """
 
-    attitude: jax.Array
-    rate_offset: jax.Array
-    driver_angles: jax.Array
-    driver_rates: jax.Array
+    attitude: jax.Array = param("rad", (3,), "station Euler angles (alpha, beta, gamma) relative to RTN at t = 0")
+    rate_offset: jax.Array = param("rad/s", (3,), "station angular velocity relative to RTN at t = 0, station axes")
+    driver_angles: jax.Array = param("rad", (2, 2), "driver angles (phi_J, psi_J) at t = 0 (ignored when "
+                                     "config.drivers_start_on_sun)")
+    driver_rates: jax.Array = param("rad/s", (2, 2), "array-side driver rates (phi_J', psi_J') at t = 0")
 
 
 class Params(eqx.Module):
