@@ -39,6 +39,11 @@ def _jsonable(obj):
     return obj
 
 
+def write_text_atomic(path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically (temp file + rename)."""
+    _atomic_write_bytes(path, text.encode())
+
+
 def write_json_atomic(path, obj, indent: int = 2) -> None:
     """Write ``obj`` (numpy values allowed) as JSON to ``path`` atomically (temp file + rename)."""
     _atomic_write_bytes(path, (json.dumps(_jsonable(obj), indent=indent) + "\n").encode())
@@ -67,7 +72,7 @@ def write_csv_atomic(path, arrays: dict) -> None:
         n = a.shape[0] if n is None else n
         if a.shape[0] != n:
             continue
-        flat = a.reshape(n, -1)
+        flat = a.reshape(n, int(np.prod(a.shape[1:], dtype=int)))  # (n, 0) for an empty channel
         if a.ndim == 1:
             names.append(key)
         else:

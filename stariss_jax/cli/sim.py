@@ -50,12 +50,20 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _value_text(value) -> str:
+    """The value as JSON, or a summary (shape, range) for a leaf of more than 12 elements."""
+    arr = np.asarray(value)
+    if arr.size <= 12:
+        return json.dumps(value)
+    return f"<shape {arr.shape}, min {arr.min():.6g}, max {arr.max():.6g}>"
+
+
 def cmd_params(args) -> int:
     from stariss_jax.sim.case import describe_params, load_case
 
     case = load_case(args.case)
-    for path, value, unit in describe_params(case.params):
-        print(f"{path:<28} {json.dumps(value):<60} [{unit}]")
+    for path, value, spec in describe_params(case.params):
+        print(f"{path:<30} {_value_text(value):<60} [{spec.unit}]  {spec.doc}")
     print(f"# config: {case.config}")
     return 0
 
@@ -78,15 +86,19 @@ def _parse_values(text: str) -> list[float]:
 
 def cmd_sweep(args) -> int:
     from stariss_jax.analysis.sweep import sweep
-    from stariss_jax.sim.case import PARAM_SCHEMA
     from stariss_jax.outputs import write_json_atomic
+    from stariss_jax.sim.case import spec_of
+    from stariss_jax.sim.model import get_path
     from stariss_jax.sim.summary import SCALAR_KEYS
 
     case, params, config = _load(args)
-    if args.param not in PARAM_SCHEMA:
-        raise KeyError(f"--param '{args.param}': unknown parameter path (see 'stariss-jax params CASE')")
+    spec = spec_of(params, args.param, "--param")  # against the loaded case's own declarations
+    if args.objective and args.objective not in SCALAR_KEYS:
+        raise KeyError(f"--objective '{args.objective}' is not a scalar summary key ({list(SCALAR_KEYS)})")
     values = _parse_values(args.values)
-    res = sweep(params, config, args.param, np.array(values))
+    leaf_shape = np.shape(get_path(params, args.param))
+    batch = np.broadcast_to(np.reshape(values, (-1,) + (1,) * len(leaf_shape)), (len(values),) + leaf_shape)
+    res = sweep(params, config, args.param, batch)
     rows = []
     for i, v in enumerate(values):
         row = {"value": v, "ok": bool(res["ok"][i])}
@@ -94,11 +106,9 @@ def cmd_sweep(args) -> int:
             if k != "ok":
                 row[k] = np.asarray(arr[i]).tolist()
         rows.append(row)
-    out = {"case": case.name, "param": args.param, "unit": PARAM_SCHEMA[args.param][0], "values": values,
+    out = {"case": case.name, "param": args.param, "unit": spec.unit, "values": values,
            "objective": args.objective, "runs": rows}
     if args.objective:
-        if args.objective not in SCALAR_KEYS:
-            raise KeyError(f"--objective '{args.objective}' is not a scalar summary key ({list(SCALAR_KEYS)})")
         out["objective_values"] = [r[args.objective] for r in rows]
     write_json_atomic(f"{args.out}/sweep.json", out)
     for r in rows:
@@ -110,15 +120,14 @@ def cmd_sweep(args) -> int:
 
 def cmd_sensitivity(args) -> int:
     from stariss_jax.analysis.sensitivity import sensitivity
-    from stariss_jax.sim.case import PARAM_SCHEMA
+    from stariss_jax.sim.case import spec_of
 
     case, params, config = _load(args)
-    for p in args.wrt:
-        if p not in PARAM_SCHEMA:
-            raise KeyError(f"--wrt '{p}': unknown parameter path (see 'stariss-jax params CASE')")
+    units = {p: spec_of(params, p, "--wrt").unit for p in args.wrt}  # against the loaded case's declarations
     val, grads = sensitivity(params, config, args.objective, args.wrt)
     print(json.dumps({"objective": args.objective, "value": float(val),
-                      "gradient": {k: np.asarray(g).tolist() for k, g in grads.items()}}, indent=2))
+                      "gradient": {k: np.asarray(g).tolist() for k, g in grads.items()},
+                      "wrt_unit": units}, indent=2))  # gradient: objective units per SI unit of the path
     return 0
 
 
@@ -141,7 +150,8 @@ def add_subcommands(sub) -> None:
     p = sub.add_parser("sweep", help="one vmapped run over several values of a parameter")
     p.add_argument("case")
     p.add_argument("--param", required=True, help="parameter path")
-    p.add_argument("--values", required=True, help="comma-separated values in the path's SI unit")
+    p.add_argument("--values", required=True,
+                   help="comma-separated values in the path's SI unit (one value fills every element of the leaf)")
     p.add_argument("--objective", default=None, help="scalar summary key to report")
     p.add_argument("--out", default="./stariss-out", help="output folder for sweep.json")
     _add_run_options(p)

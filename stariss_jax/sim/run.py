@@ -14,7 +14,9 @@ from stariss_jax.outputs import write_csv_atomic, write_json_atomic, write_npz_a
 from stariss_jax.sim.simulate import simulate
 from stariss_jax.sim.summary import summarize
 
-#: Channels written to timeseries.npz/csv (besides ``t``).
+#: Channels every run has, written first to timeseries.npz/csv (after ``t``); every other channel of the run
+#: (flexible arrays: ``modal_coordinate``, ``base_acceleration``; actuators: ``cmg_*``, ``jet_*``, ``ocs_*``,
+#: ``wobble_*``, ...) follows in name order (:func:`series_for_output`).
 CHANNELS = (
     "station_rate", "attitude_error", "rate_error", "driver_angle", "driver_rate", "array_error", "drive_torque",
     "motor_torque", "station_side_rate", "control_torque", "root_force", "root_moment", "constraint_torque",
@@ -74,6 +76,18 @@ def run_case(params: Params, config: Config, progress: bool = True):
     return ts, ch, summ, ok
 
 
+def series_for_output(ts, ch: dict) -> dict:
+    """``{"t": ts, **channels}`` with every channel of the run: :data:`CHANNELS` first, then the rest by name.
+
+    Multi-dimensional channels stay whole in the NPZ; the CSV writer flattens them into columns named
+    ``name[i][j]`` (:func:`stariss_jax.outputs.write_csv_atomic`).
+    """
+    series = {"t": np.asarray(ts)}
+    series.update({k: np.asarray(ch[k]) for k in CHANNELS if k in ch})
+    series.update({k: np.asarray(ch[k]) for k in sorted(ch) if k not in series})
+    return series
+
+
 def write_outputs(out_dir, case_name: str, config: Config, ts, ch: dict, summ: dict, plots: bool = True) -> dict:
     """Write summary.json, timeseries.npz/.csv and plots/*.png atomically; returns the summary written."""
     out = Path(out_dir)
@@ -88,8 +102,7 @@ def write_outputs(out_dir, case_name: str, config: Config, ts, ch: dict, summ: d
         "ocs": config.ocs,
     }
     summary.update({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in summ.items()})
-    series = {"t": ts}
-    series.update({k: ch[k] for k in CHANNELS if k in ch})
+    series = series_for_output(ts, ch)
     write_npz_atomic(out / "timeseries.npz", series)
     write_csv_atomic(out / "timeseries.csv", series)
     if plots:
