@@ -33,6 +33,10 @@ def test_run_writes_outputs(tmp_path, capsys):
         assert ts[key].shape == (n,) + shape, key
     header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
     assert header[0] == "t" and "root_moment[1][2]" in header
+    # the flexible arrays' channels are written too (12 cantilever modes per array in phase1-baseline)
+    assert ts["modal_coordinate"].shape == (n, 2, 12) and ts["base_acceleration"].shape[:2] == (n, 2)
+    assert "modal_coordinate[1][11]" in header and "base_acceleration[0][0]" in header
+    assert np.all(ts["modal_coordinate"][0] == 0.0)  # the arrays start undeformed
     for png in ("attitude_errors.png", "array_angles.png", "root_loads.png"):
         assert (out / "plots" / png).stat().st_size > 1000
     # the summary is computed from the written channels (independent recomputation)
@@ -72,6 +76,86 @@ def test_sweep_and_sensitivity_commands(tmp_path, capsys):
     js = json.loads(capsys.readouterr().out)
     assert js["objective"] == "rms_pointing_error_deg" and set(js["gradient"]) == {"acs.k_rate", "ocs.tau_error"}
     assert all(np.isfinite(v) for v in js["gradient"].values())
+
+
+def _csv_columns(path):
+    lines = path.read_text().splitlines()
+    names = lines[0].split(",")
+    table = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
+    return dict(zip(names, table.T))
+
+
+def test_run_writes_every_actuator_channel(tmp_path):
+    """One short run with every full-actuator family (3PM CMG, RCS desaturation jets, wobble damper, bang-bang
+    OCS): timeseries.npz holds every channel of the solution, and timeseries.csv the same numbers, flattened
+    (C order) into columns named ``channel[i][j]``."""
+    import equinox as eqx
+
+    from stariss_jax.sim.case import apply_overrides, load_case
+    from stariss_jax.sim.simulate import simulate
+
+    sets = ["config.cmg_desat=rcs6", "config.wobble_damper=true", "config.ocs=bangbang"]
+    out = tmp_path / "act"
+    argv = ["run", "phase1-cmg3pm", "--t-end", "0.5", "--out", str(out), "--no-plots", "--no-progress"]
+    assert main(argv + [a for s in sets for a in ("--set", s)]) == 0
+    ts = np.load(out / "timeseries.npz")
+    for name in ("cmg_gimbal_inner", "cmg_gimbal_outer", "cmg_momentum", "cmg_torque_demand", "desat_request",
+                 "jet_firing", "jet_force", "propellant", "wobble_angle", "wobble_momentum", "ocs_switch",
+                 "ocs_voltage", "ocs_motor_torque", "actuator_momentum"):
+        assert name in ts.files, name
+    c = load_case("phase1-cmg3pm")
+    params, config = apply_overrides(c.params, c.config, sets + ["config.t_end=0.5 s"])
+    shapes = eqx.filter_eval_shape(simulate, params, config).channels  # what the solution has (traced only)
+    assert set(ts.files) == {"t"} | set(shapes)
+    n = ts["t"].shape[0]
+    for key, sd in shapes.items():
+        assert ts[key].shape == (n,) + tuple(sd.shape[1:]), key
+    cols = _csv_columns(out / "timeseries.csv")
+    assert len(cols) == sum(int(np.prod(ts[k].shape[1:])) for k in ts.files)
+    for key in ts.files:
+        flat = ts[key].reshape(n, -1)
+        for j, idx in enumerate(np.ndindex(*ts[key].shape[1:])):
+            name = key + "".join(f"[{i}]" for i in idx)
+            # %.10e keeps 11 significant digits: relative rounding <= 5e-11
+            np.testing.assert_allclose(cols[name], flat[:, j], rtol=1e-10, atol=0.0, err_msg=name)
+
+
+def test_flexible_array_path_in_sweep_and_sensitivity(tmp_path, capsys):
+    """``arrays.stiffness_scale`` (a flexible-array path) is accepted by sweep and sensitivity on phase1-baseline;
+    the CLI's reverse-mode gradient matches a central finite difference through the Python API."""
+    from stariss_jax.analysis.sweep import sweep
+    from stariss_jax.sim.case import apply_overrides, load_case
+
+    path, obj, h = "arrays.stiffness_scale", "rms_root_moment_Nm", 1e-3
+    common = ["--t-end", "2", "--set", "config.save_every=40"]
+    rc = main(["sweep", "phase1-baseline", "--param", path, "--values", f"{1 - h!r},{1 + h!r}", "--objective", obj,
+               "--out", str(tmp_path)] + common)
+    assert rc == 0
+    sw = json.loads((tmp_path / "sweep.json").read_text())
+    assert sw["param"] == path and sw["unit"] == "1" and len(sw["objective_values"]) == 2
+    capsys.readouterr()
+    assert main(["sensitivity", "phase1-baseline", "--objective", obj, "--wrt", path] + common) == 0
+    js = json.loads(capsys.readouterr().out)
+    g_cli = js["gradient"][path]
+    # central difference of the same objective and configuration, through the Python API
+    c = load_case("phase1-baseline")
+    params, config = apply_overrides(c.params, c.config, ["config.save_every=40", "config.t_end=2 s"])
+    f = np.asarray(sweep(params, config, path, np.array([1 - h, 1 + h]))[obj])
+    np.testing.assert_allclose(sw["objective_values"], f, rtol=1e-12)  # the CLI sweep varied the same leaf
+    fd = (f[1] - f[0]) / (2 * h)
+    assert abs(g_cli) > 1e-3 * abs(js["value"])  # a real sensitivity, well above round-off
+    # central difference: truncation ~ h^2 |f'''| / 6, round-off ~ 1e-13 |f| / h; both far below 1e-5 |f'|
+    np.testing.assert_allclose(g_cli, fd, rtol=1e-5)
+
+
+def test_study_paths_are_checked_against_the_loaded_case(tmp_path, capsys):
+    # a rigid-array case has no arrays.stiffness_scale; a derived leaf is not a study variable
+    assert main(["sweep", "phase1-rigid", "--param", "arrays.stiffness_scale", "--values", "1,2",
+                 "--out", str(tmp_path)]) == 2
+    assert "arrays.stiffness_scale" in capsys.readouterr().err
+    assert main(["sensitivity", "phase1-cmg3pm", "--objective", "rms_pointing_error_deg",
+                 "--wrt", "cmg3pm.k_rate"]) == 2
+    assert "derived" in capsys.readouterr().err
 
 
 def test_python_dash_m_entry_point():
