@@ -4,6 +4,11 @@ A case has the sections ``[case]``, ``[config]``, ``[station]``, ``[drivers]``, 
 ``[orbit]``, ``[sun]``, ``[guidance]``, ``[initial]``. Quantities carry units: ``"200 s"`` or
 ``{ value = [..], unit = "slug*ft^2" }`` (see :mod:`stariss_jax.units`). Per-driver quantities are lists of
 two. Built-in cases live in ``data/cases/NAME.toml``.
+
+Nothing here lists parameters: the keys of each section, their SI units, shapes, ranges and defaults are the
+field declarations of the ``Params`` classes (:func:`stariss_jax.params_spec.param`), read through
+:func:`schema_for` / :func:`~stariss_jax.params_spec.declared`. The optional sections ``[cmg3pm]``, ``[rcs16]``,
+``[rcs6]``, ``[wobble]``, ``[ocs_bb]`` start from :data:`OPTIONAL_GROUPS`' defaults.
 """
 
 from __future__ import annotations
