@@ -3,7 +3,7 @@
 Read from the source (``ast``), not by importing, so a lazy import inside a function counts too:
 - nothing under ``stariss_jax.sim`` imports ``stariss_jax.analysis`` or ``stariss_jax.cli``;
 - ``stariss_jax.structures`` imports neither ``sim`` nor ``cli``;
-- the top-level utilities (``units``, ``outputs``) import no other stariss_jax module.
+- the top-level utilities (``units``, ``outputs``, ``params_spec``) import no other stariss_jax module.
 """
 
 import ast
@@ -47,7 +47,7 @@ def test_subpackage_does_not_import_upward(subpackage, forbidden):
     assert _offenders(subpackage, forbidden) == []
 
 
-@pytest.mark.parametrize("module", ["units.py", "outputs.py"])
+@pytest.mark.parametrize("module", ["units.py", "outputs.py", "params_spec.py"])
 def test_top_level_utilities_are_leaves(module):
     assert _imports(PKG / module) == set()
 
