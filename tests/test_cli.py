@@ -62,22 +62,6 @@ def test_params_cases_and_errors(capsys, tmp_path):
     assert "acs.nope" in capsys.readouterr().err
 
 
-def test_sweep_and_sensitivity_commands(tmp_path, capsys):
-    rc = main(["sweep", "phase1-baseline", "--param", "acs.k_rate", "--values", "1.5,3", "--objective",
-               "rms_pointing_error_deg", "--t-end", "2", "--set", "config.save_every=40", "--out", str(tmp_path)])
-    assert rc == 0
-    sw = json.loads((tmp_path / "sweep.json").read_text())
-    assert sw["values"] == [1.5, 3.0] and len(sw["runs"]) == 2 and len(sw["objective_values"]) == 2
-    assert "max_pointing_error_deg" in sw["runs"][0]
-    capsys.readouterr()
-    rc = main(["sensitivity", "phase1-baseline", "--objective", "rms_pointing_error_deg", "--wrt", "acs.k_rate",
-               "--wrt", "ocs.tau_error", "--t-end", "2", "--set", "config.save_every=40"])
-    assert rc == 0
-    js = json.loads(capsys.readouterr().out)
-    assert js["objective"] == "rms_pointing_error_deg" and set(js["gradient"]) == {"acs.k_rate", "ocs.tau_error"}
-    assert all(np.isfinite(v) for v in js["gradient"].values())
-
-
 def _csv_columns(path):
     lines = path.read_text().splitlines()
     names = lines[0].split(",")
@@ -120,32 +104,47 @@ def test_run_writes_every_actuator_channel(tmp_path):
             np.testing.assert_allclose(cols[name], flat[:, j], rtol=1e-10, atol=0.0, err_msg=name)
 
 
-def test_flexible_array_path_in_sweep_and_sensitivity(tmp_path, capsys):
-    """``arrays.stiffness_scale`` (a flexible-array path) is accepted by sweep and sensitivity on phase1-baseline;
-    the CLI's reverse-mode gradient matches a central finite difference through the Python API."""
+def test_sweep_and_sensitivity_commands(tmp_path, capsys):
+    """sweep and sensitivity on phase1-baseline, with a controller path and a flexible-array path
+    (``arrays.stiffness_scale``): the CLI's reverse-mode gradient matches a finite difference through the Python
+    API. One sensitivity call takes every path, so the suite compiles this gradient once."""
     from stariss_jax.analysis.sweep import sweep
     from stariss_jax.sim.case import apply_overrides, load_case
 
-    path, obj, h = "arrays.stiffness_scale", "rms_root_moment_Nm", 1e-3
-    common = ["--t-end", "2", "--set", "config.save_every=40"]
-    rc = main(["sweep", "phase1-baseline", "--param", path, "--values", f"{1 - h!r},{1 + h!r}", "--objective", obj,
-               "--out", str(tmp_path)] + common)
+    rc = main(["sweep", "phase1-baseline", "--param", "acs.k_rate", "--values", "1.5,3", "--objective",
+               "rms_pointing_error_deg", "--t-end", "2", "--set", "config.save_every=40", "--out", str(tmp_path)])
     assert rc == 0
     sw = json.loads((tmp_path / "sweep.json").read_text())
-    assert sw["param"] == path and sw["unit"] == "1" and len(sw["objective_values"]) == 2
+    assert sw["values"] == [1.5, 3.0] and len(sw["runs"]) == 2 and len(sw["objective_values"]) == 2
+    assert "max_pointing_error_deg" in sw["runs"][0]
+
+    path, obj, h = "arrays.stiffness_scale", "rms_root_moment_Nm", 1e-3
+    points = 1.0 + h * np.array([-2.0, -1.0, 1.0, 2.0])
+    common = ["--t-end", "2", "--set", "config.save_every=40"]
+    rc = main(["sweep", "phase1-baseline", "--param", path, "--values", ",".join(repr(float(v)) for v in points),
+               "--objective", obj, "--out", str(tmp_path)] + common)
+    assert rc == 0
+    sw = json.loads((tmp_path / "sweep.json").read_text())
+    assert sw["param"] == path and sw["unit"] == "1" and len(sw["objective_values"]) == 4
     capsys.readouterr()
-    assert main(["sensitivity", "phase1-baseline", "--objective", obj, "--wrt", path] + common) == 0
+    wrt = ["acs.k_rate", "ocs.tau_error", path]
+    assert main(["sensitivity", "phase1-baseline", "--objective", obj] + [a for p in wrt for a in ("--wrt", p)]
+                + common) == 0
     js = json.loads(capsys.readouterr().out)
+    assert js["objective"] == obj and set(js["gradient"]) == set(wrt) and js["wrt_unit"][path] == "1"
+    assert all(np.isfinite(v) for v in js["gradient"].values())
     g_cli = js["gradient"][path]
-    # central difference of the same objective and configuration, through the Python API
+    # finite difference of the same objective and configuration, through the Python API
     c = load_case("phase1-baseline")
     params, config = apply_overrides(c.params, c.config, ["config.save_every=40", "config.t_end=2 s"])
-    f = np.asarray(sweep(params, config, path, np.array([1 - h, 1 + h]))[obj])
+    f = np.asarray(sweep(params, config, path, points)[obj])
     np.testing.assert_allclose(sw["objective_values"], f, rtol=1e-12)  # the CLI sweep varied the same leaf
-    fd = (f[1] - f[0]) / (2 * h)
     assert abs(g_cli) > 1e-3 * abs(js["value"])  # a real sensitivity, well above round-off
-    # central difference: truncation ~ h^2 |f'''| / 6, round-off ~ 1e-13 |f| / h; both far below 1e-5 |f'|
-    np.testing.assert_allclose(g_cli, fd, rtol=1e-5)
+    # Fourth-order central stencil. The plain central difference at this h is off by ~1.6e-5 relative (h^2 f'''/6:
+    # the root moment oscillates at the modal frequencies, which scale as sqrt(stiffness_scale)); the stencil's
+    # h^4 f^(5)/30 is ~1e-9 relative and its round-off ~1e-13 |f| / h ~ 1e-8 relative (measured agreement 5e-8).
+    fd = (8.0 * (f[2] - f[1]) - (f[3] - f[0])) / (12.0 * h)
+    np.testing.assert_allclose(g_cli, fd, rtol=1e-6)
 
 
 def test_study_paths_are_checked_against_the_loaded_case(tmp_path, capsys):
