@@ -179,9 +179,10 @@ def declared_rates(params, config) -> list[tuple[str, complex]]:
             for idx in np.ndindex(*sf.shape):
                 out.append((f"synthetic mode {idx[-1] + 1} of array {idx[0] + 1}",
                             -sz[idx] * sf[idx] + 1j * sf[idx] * np.sqrt(1.0 - sz[idx] ** 2)))
-    for path, value, unit in describe_params(params):
+    for path, value, spec in describe_params(params):
+        unit = spec.unit
         group, name = path.split(".", 1)
-        if group not in active or group == "arrays":
+        if group not in active or group == "arrays" or spec.source == "derived":
             continue
         vals = np.atleast_1d(np.asarray(value, dtype=float))
         if unit == "s" and name.startswith("tau"):
