@@ -76,7 +76,7 @@ def _le(case, name, value, limit, unit):
 @register("actuators-requirements",
           "baseline bodies with each full actuator set vs the 3.1 requirement (+-0.25 deg, 0.05 deg/s) "
           "after acquisition")
-def case_actuators_requirements():
+def case_actuators_requirements(reduced: bool = False):
     rows = []
     c = "actuators-requirements"
     runs = [("phase1-cmg3pm", 60.0, None), ("phase1-jets16", 120.0, None), ("phase1-jets6", 120.0, None),
@@ -91,7 +91,7 @@ def case_actuators_requirements():
 @register("actuators-gradients",
           "d RMS pointing / d (acs.k_attitude, acs.k_rate, ocs_bb.tau_gen) through the smooth forms vs central "
           "differences")
-def case_actuators_gradients():
+def case_actuators_gradients(reduced: bool = False):
     import jax
     import jax.numpy as jnp
 

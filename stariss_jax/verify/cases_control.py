@@ -374,7 +374,7 @@ def _ge(case, name, value, limit, unit):
 
 @register("cmg-momentum", "3PM CMG absorbs a station rate disturbance; I w + H_cmg conserved (no external torque): "
                           "rigid test stand and the full system (station + arrays + CMG rotors, phase1-cmg3pm)")
-def case_cmg_momentum():
+def case_cmg_momentum(reduced: bool = False):
     w0 = np.array([1e-4, 2e-4, -1.5e-4])
     h = simulate_station_cmg(C.CMG3PMParams(), w0, t_end=30.0)
     l0 = np.asarray(h["L0_i"])
@@ -397,7 +397,7 @@ def _system_rows():
 
 
 @register("cmg-loop", "linearised CMG attitude loop: 1.414 rad/s, zeta 0.707 (3.1.1) with documented gains")
-def case_cmg_loop():
+def case_cmg_loop(reduced: bool = False):
     inertia = np.asarray(I_BASE)
     wn_a, z_a = dominant_modes(cmg_closed_loop_matrix(C.CMG3PMParams()))  # K_D = K_R = 2 I (defaults)
     kd, kr = cmg_gains_for()
@@ -414,7 +414,7 @@ def case_cmg_loop():
 
 
 @register("cmg-hangup", "anti-hang-up null motion escapes the antiparallel singular state")
-def case_cmg_hangup():
+def case_cmg_hangup(reduced: bool = False):
     m0, ty0 = cmg_hangup_run(0.0, dither=0.0)
     m1, ty1 = cmg_hangup_run(C.CMG3PMParams().k_ah)
     return [
@@ -427,7 +427,7 @@ def case_cmg_hangup():
 
 
 @register("rcs-limit-cycle", "16-jet RCS minimum-impulse limit cycle (pitch) vs phase-plane closed form")
-def case_rcs_limit_cycle():
+def case_rcs_limit_cycle(reduced: bool = False):
     sim, cf = jets_limit_cycle()
     return [
         Row("rcs-limit-cycle", "limit-cycle period [s]", sim["period"], cf["period"], 1e-3),
@@ -438,7 +438,7 @@ def case_rcs_limit_cycle():
 
 
 @register("ocs-gain", "continuous OCS: K_theta = 530.4 (Eq 3, 3.2.1) and 1 deg following error at orbital rate")
-def case_ocs_gain():
+def case_ocs_gain(reduced: bool = False):
     k_theta = R.ocs_k_theta()
     e_ss = R.ocs_following_error_sim(k_theta)
     return [
@@ -450,7 +450,7 @@ def case_ocs_gain():
 
 
 @register("ocs-bang-bang", "bang-bang OCS limit cycle vs square-wave closed form; stick/slip at 1250 ft-lb")
-def case_ocs_bang_bang():
+def case_ocs_bang_bang(reduced: bool = False):
     lc = ocs_limit_cycle()
     ss = ocs_stick_slip()
     rs = ocs_restick()
@@ -470,7 +470,7 @@ def case_ocs_bang_bang():
 
 
 @register("wobble-damper", "wobble damper removes nutation of a spinning station; momentum conserved")
-def case_wobble():
+def case_wobble(reduced: bool = False):
     inertia = np.array([1.56e7, 3.0e7, 4.5e7]) * 0.1129848290276167  # Fig 2-5 artificial-G station
     w0 = np.array([0.4, 4e-3, 0.0])
     h = simulate_wobble(W.WobbleParams(), w0, inertia, 60.0)
@@ -489,7 +489,7 @@ def case_wobble():
 
 @register("acs-rigid-requirements",
           "rigid baseline station: CMG and RCS against the 3.1 requirements (+-0.25 deg, 0.05 deg/s)")
-def case_acs_rigid_requirements():
+def case_acs_rigid_requirements(reduced: bool = False):
     """Rigid Fig 2-4 station (no arrays: the flexible closed loop needs the simulator core). The 3.1.1 loop
     (K_D = K_R = 2 I) saturates the CMG momentum for a 0.2-deg error; a 0.2 rad/s loop meets the requirement.
     The 16-jet RCS with the 0.5-deg deadband limit-cycles at +-0.48 deg (meets the +-1 deg docking

@@ -71,7 +71,7 @@ def string_frequencies(T: float, m: float, a: float, n: int) -> np.ndarray:
 
 
 @register("string-clusters", "zero-G rollup array string-mode clusters of Tables A-3/A-4 vs beaded-string closed form")
-def string_clusters() -> list[Row]:
+def string_clusters(reduced: bool = False) -> list[Row]:
     p = string_parameters()
     f = string_frequencies(p["T"], p["m"], p["a"], p["n"])
     rows = []
@@ -87,7 +87,7 @@ def string_clusters() -> list[Row]:
 
 @register("string-clusters-artificial-g",
           "artificial-G array string clusters of Table A-13 vs beaded-string closed form (T = 340 lb)")
-def string_clusters_artificial_g() -> list[Row]:
+def string_clusters_artificial_g(reduced: bool = False) -> list[Row]:
     """Table A-13 clusters (modes 4-8, 12-16, 21-25) against 3 beads of Table A-14 at 252 in under 340 lb.
 
     The table sits uniformly 0.46 % below the closed form (data/structures/artificial-g-array/README.md); the
@@ -118,7 +118,7 @@ _ORDINAL = {"First": 1, "Second": 2, "Third": 3, "Fourth": 4, "Fifth": 5, "Sixth
 
 @register("rollup-strip-modes",
           "Phase I rollup array strip torsion/bending clusters of Tables 5-2/5-3 vs beaded-strip closed form")
-def rollup_strip_modes() -> list[Row]:
+def rollup_strip_modes(reduced: bool = False) -> list[Row]:
     """Phase I membrane strips as two beaded edge lines joined by Ross's consistent membrane element.
 
     Each strip (Table 5-1 layout, data/structures/phase1-rollup/README.md) has two edge lines of 7 interior
@@ -159,7 +159,7 @@ def string_with_end_spring(T: float, m: float, a: float, n: int, k_end: float) -
 
 @register("string-clusters-out-of-plane",
           "zero-G array out-of-plane string clusters (A-5/A-6) vs beaded string with the 3.33 lb/in end spring")
-def string_clusters_out_of_plane() -> list[Row]:
+def string_clusters_out_of_plane(reduced: bool = False) -> list[Row]:
     """Out-of-plane strip clusters of Tables A-5 and A-6 (lines 5482-5565).
 
     The same strings as ``string-clusters`` (T = 22.2 lb, 5 beads of 32.3 lb, a = 168 in) plus a grounded

@@ -545,13 +545,13 @@ def _table_6_1_rows(cid="table-6-1"):
 
 
 @register("table-6-1", "Table 6-1: free-free beam = 2 analytic cantilevers (25 points) + rigid centre via mechanics")
-def case_table_6_1() -> list[Row]:
+def case_table_6_1(reduced: bool = False) -> list[Row]:
     """Table 6-1 (lines 4951-4963) through our modal integrals and hybrid mechanics (drivers locked)."""
     return _table_6_1_rows()
 
 
 @register("free-free-step", "Step force at the beam centre: quarter-span shear, N = 1..5 modes vs all-mode FE")
-def case_free_free_step() -> list[Row]:
+def case_free_free_step(reduced: bool = False) -> list[Row]:
     """6.1.1 transient (lines 4966-4975): quarter-span shear vs a direct integration of a 102-element FE beam."""
     cid = "free-free-step"
     r = free_free_step()
@@ -590,7 +590,7 @@ def case_free_free_step() -> list[Row]:
 
 
 @register("rigid-appendage-step", "6.1.2: rigid arrays on a rigid station, step force: root loads vs closed form")
-def case_rigid_appendage_step() -> list[Row]:
+def case_rigid_appendage_step(reduced: bool = False) -> list[Row]:
     """Root force/moment of locked rigid arrays under a step force off the CM vs the rigid-body closed form."""
     cid = "rigid-appendage-step"
     rows = []

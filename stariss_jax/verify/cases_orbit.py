@@ -67,7 +67,7 @@ def zonal_errors(elements, times, rtol=1e-10, energy_correction=True, zonal_shor
 
 
 @register("orbit-zonal", "Brouwer-Lyddane J2..J5 vs DOP853 of the zonal field: position error [m] / limit")
-def case_orbit_zonal() -> list[Row]:
+def case_orbit_zonal(reduced: bool = False) -> list[Row]:
     """Brouwer-Lyddane J2..J5 vs DOP853 of the zonal field: position error [m] / limit."""
     rows = []
     for name, el in ZONAL_ORBITS.items():
@@ -79,7 +79,7 @@ def case_orbit_zonal() -> list[Row]:
 
 
 @register("orbit-zonal-extended", "as orbit-zonal with the J3..J5 short-period terms (zonal_short_period=True)")
-def case_orbit_zonal_extended() -> list[Row]:
+def case_orbit_zonal_extended(reduced: bool = False) -> list[Row]:
     """As orbit-zonal with the J3..J5 short-period terms (zonal_short_period=True)."""
     rows = []
     times = np.arange(60.0, 6000.0 + 1.0, 60.0)
@@ -95,7 +95,7 @@ def case_orbit_zonal_extended() -> list[Row]:
 
 
 @register("orbit-critical", "Brouwer-Lyddane at the critical inclination (63.43 deg, e=0.01) vs DOP853, 1 day")
-def case_orbit_critical() -> list[Row]:
+def case_orbit_critical(reduced: bool = False) -> list[Row]:
     """Brouwer-Lyddane at the critical inclination (63.43 deg, e=0.01) vs DOP853, 1 day."""
     err, _ = zonal_errors(CRITICAL_ORBIT, [6000.0, 86400.0])
     return [Row("orbit-critical", "i=63.435 |dr| at 6000 s [m], limit 100", float(err[0]), 0.0,
@@ -124,7 +124,7 @@ def _kepler_numpy(el, t, mu):
 
 
 @register("orbit-kepler-limit", "J2..J5 = 0: Brouwer-Lyddane equals two-body motion to round-off")
-def case_orbit_kepler_limit() -> list[Row]:
+def case_orbit_kepler_limit(reduced: bool = False) -> list[Row]:
     """J2..J5 = 0: Brouwer-Lyddane equals two-body motion to round-off."""
     import jax.numpy as jnp
 
@@ -144,7 +144,7 @@ def case_orbit_kepler_limit() -> list[Row]:
 
 
 @register("orbit-roundtrip", "osculating_to_mean(mean_to_osculating(x)) == x")
-def case_orbit_roundtrip() -> list[Row]:
+def case_orbit_roundtrip(reduced: bool = False) -> list[Row]:
     """osculating_to_mean(mean_to_osculating(x)) == x."""
     import jax.numpy as jnp
 
@@ -162,7 +162,7 @@ def case_orbit_roundtrip() -> list[Row]:
 
 
 @register("orbit-gradient", "d(position)/d(mean elements) of propagate vs central finite differences")
-def case_orbit_gradient() -> list[Row]:
+def case_orbit_gradient(reduced: bool = False) -> list[Row]:
     """d(position)/d(mean elements) of propagate vs central finite differences."""
     import jax
     import jax.numpy as jnp
@@ -189,7 +189,7 @@ def case_orbit_gradient() -> list[Row]:
 
 
 @register("orbit-sun", "Almanac low-precision Sun vs Meeus example 25.b (1992 Oct 13.0 TD), deg")
-def case_orbit_sun() -> list[Row]:
+def case_orbit_sun(reduced: bool = False) -> list[Row]:
     """Almanac low-precision Sun vs Meeus example 25.b (1992 Oct 13.0 TD), deg."""
     from stariss_jax.orbit import julian_date, right_ascension_declination, sun_almanac
 

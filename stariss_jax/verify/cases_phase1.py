@@ -16,7 +16,7 @@ def _case(name, sets=(), **cfg):
 
 
 @register("phase1-reference", "JAX core vs the NumPy reference in the report's A1..A16 form (instantaneous)")
-def _reference():
+def _reference(reduced: bool = False):
     import jax
 
     from stariss_jax.reference.phase1 import Phase1Reference, data_from_params
@@ -45,7 +45,7 @@ def _reference():
 
 
 @register("phase1-conservation", "phase1-free over 200 s: angular momentum and energy conserved")
-def _conservation():
+def _conservation(reduced: bool = False):
     from stariss_jax.sim.simulate import simulate
 
     p, config = _case("phase1-free", t_end=200.0, dt=0.01, save_every=1000)
@@ -58,7 +58,7 @@ def _conservation():
 
 
 @register("phase1-requirements", "phase1-baseline closed loop vs the +-0.25 deg / 0.05 deg/s requirement (3.1)")
-def _requirements():
+def _requirements(reduced: bool = False):
     from stariss_jax.sim.simulate import simulate
 
     p, config = _case("phase1-baseline", t_end=100.0)

@@ -4,11 +4,42 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import inspect
 import math
 import pkgutil
 from typing import Callable
 
-_CASES: dict[str, tuple[Callable[[], list["Row"]], str]] = {}
+#: Cases whose expected run time (full size) is at most this many seconds form the quick set: what
+#: ``stariss-jax verify`` runs when no id is given.
+QUICK_LIMIT_S = 20.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    """One registered verification case.
+
+    Attributes:
+        id: case identifier, e.g. ``"table-6-1"``.
+        fn: ``fn(reduced: bool = False) -> list[Row]``; ``reduced=True`` runs a smaller size of the same
+            comparison (fewer steps, shorter horizon, fewer modes or samples) against the same reference.
+        description: one line for ``stariss-jax verify --list``.
+        expected_s: expected wall time [s] of the full-size case run alone in a fresh process (compilation
+            included), measured on the development machine (2 shared x86 cores; see the registration); ``None``
+            when not measured.
+    """
+
+    id: str
+    fn: Callable[..., list["Row"]]
+    description: str
+    expected_s: float | None
+
+    @property
+    def quick(self) -> bool:
+        """Whether the case belongs to the quick set (``expected_s <= QUICK_LIMIT_S``)."""
+        return self.expected_s is not None and self.expected_s <= QUICK_LIMIT_S
+
+
+_CASES: dict[str, Case] = {}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,14 +86,32 @@ class Row:
         }
 
 
-def register(case_id: str, description: str = ""):
-    """Decorator: register ``fn() -> list[Row]`` as verification case ``case_id``."""
+def register(case_id: str, description: str = "", *, expected_s: float | None = None):
+    """Decorator: register ``fn(reduced: bool = False) -> list[Row]`` as verification case ``case_id``.
+
+    Args:
+        case_id: the id ``stariss-jax verify`` takes.
+        description: one line (default: the first line of the function's docstring).
+        expected_s: expected wall time [s] at full size, run alone in a fresh process, compilation included
+            (measured with ``studies/benchmarks/time_verify_cases.py``); it decides the quick set
+            (:data:`QUICK_LIMIT_S`) and is shown by ``stariss-jax verify --list``.
+
+    Raises:
+        ValueError: a case registered twice, a function without the ``reduced`` parameter, or a negative
+            ``expected_s``.
+    """
 
     def deco(fn):
         if case_id in _CASES:
             raise ValueError(f"verification case {case_id!r} registered twice")
+        if "reduced" not in inspect.signature(fn).parameters:
+            raise ValueError(f"verification case {case_id!r}: its function must take a 'reduced' argument")
+        if expected_s is not None and not (math.isfinite(expected_s) and expected_s >= 0):
+            raise ValueError(f"verification case {case_id!r}: expected_s must be a finite number >= 0, "
+                             f"got {expected_s!r}")
         doc_lines = (fn.__doc__ or "").strip().splitlines()
-        _CASES[case_id] = (fn, description or (doc_lines[0] if doc_lines else ""))
+        _CASES[case_id] = Case(case_id, fn, description or (doc_lines[0] if doc_lines else ""),
+                               None if expected_s is None else float(expected_s))
         return fn
 
     return deco
@@ -79,11 +128,26 @@ def _discover() -> None:
 def all_cases() -> dict[str, str]:
     """Map of case id to one-line description, in registration order."""
     _discover()
-    return {k: v[1] for k, v in _CASES.items()}
+    return {k: c.description for k, c in _CASES.items()}
 
 
-def run_cases(ids: list[str] | None = None) -> list[Row]:
+def case_list() -> list[Case]:
+    """The registered cases, in registration order."""
+    _discover()
+    return list(_CASES.values())
+
+
+def quick_case_ids() -> list[str]:
+    """Ids of the quick set (expected full-size time <= :data:`QUICK_LIMIT_S`), in registration order."""
+    return [c.id for c in case_list() if c.quick]
+
+
+def run_cases(ids: list[str] | None = None, *, reduced: bool = False) -> list[Row]:
     """Run the named cases (all when ``ids`` is empty) and return their rows.
+
+    Args:
+        ids: case ids; every registered case when empty or ``None``.
+        reduced: run each case at its reduced size (the size the test suite uses).
 
     Raises:
         KeyError: naming an unknown case id.
@@ -95,7 +159,7 @@ def run_cases(ids: list[str] | None = None) -> list[Row]:
         raise KeyError(f"unknown verification case(s) {unknown}; known: {sorted(_CASES)}")
     rows: list[Row] = []
     for i in ids:
-        rows.extend(_CASES[i][0]())
+        rows.extend(_CASES[i].fn(reduced=reduced))
     return rows
 
 
