@@ -77,10 +77,18 @@ def _le(case, name, value, limit, unit):
           "baseline bodies with each full actuator set vs the 3.1 requirement (+-0.25 deg, 0.05 deg/s) "
           "after acquisition")
 def case_actuators_requirements(reduced: bool = False):
+    """Peak pointing and rate errors after each case's ``t_acquire`` (20 s; 60 s for the jets) against the 3.1
+    limits. Reduced: 30 / 80 / 80 / 40 s instead of 60 / 120 / 120 / 60 s, i.e. windows of 10-20 s after
+    acquisition instead of 40-60 s; the limits are the requirement's (not size-dependent). The 30 s run of
+    phase1-cmg3pm shares its compiled program with ``cmg-momentum``'s system rows."""
     rows = []
     c = "actuators-requirements"
-    runs = [("phase1-cmg3pm", 60.0, None), ("phase1-jets16", 120.0, None), ("phase1-jets6", 120.0, None),
-            ("phase1-bangbang-ocs", 60.0, off_sun_state)]
+    if reduced:
+        runs = [("phase1-cmg3pm", 30.0, None), ("phase1-jets16", 80.0, None), ("phase1-jets6", 80.0, None),
+                ("phase1-bangbang-ocs", 40.0, off_sun_state)]
+    else:
+        runs = [("phase1-cmg3pm", 60.0, None), ("phase1-jets16", 120.0, None), ("phase1-jets6", 120.0, None),
+                ("phase1-bangbang-ocs", 60.0, off_sun_state)]
     for name, t_end, y0_fn in runs:
         phi, rate = _closed_loop(name, t_end, y0_fn)
         rows.append(_le(c, f"{name} ({t_end:.0f} s): peak pointing error", phi, REQ_DEG, "deg"))
@@ -92,13 +100,18 @@ def case_actuators_requirements(reduced: bool = False):
           "d RMS pointing / d (acs.k_attitude, acs.k_rate, ocs_bb.tau_gen) through the smooth forms vs central "
           "differences")
 def case_actuators_gradients(reduced: bool = False):
+    """Forward-mode derivatives vs central differences (relative step 1e-4: truncation ~1e-8 relative, round-off
+    of the run ~1e-10 / 1e-4 = 1e-6), tolerance 1e-4 relative. Reduced: 4 s (800 steps) instead of 8 s; the
+    off-sun bang-bang drive breaks away and runs within the first seconds, so all three derivatives are
+    nonzero there too, and the difference-quotient errors do not grow with a shorter run."""
     import jax
     import jax.numpy as jnp
 
     from stariss_jax.sim.model import set_path
     from stariss_jax.sim.simulate import simulate
 
-    p0, config = _case("phase1-cmg3pm", ["config.ocs=bangbang"], t_end=8.0, actuator_sharpness=1.0,
+    p0, config = _case("phase1-cmg3pm", ["config.ocs=bangbang"], t_end=4.0 if reduced else 8.0,
+                       actuator_sharpness=1.0,
                        orbit_model="circular")
     y0 = off_sun_state(p0, config)
     paths = ("acs.k_attitude", "acs.k_rate", "ocs_bb.tau_gen")

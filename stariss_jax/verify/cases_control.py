@@ -174,7 +174,14 @@ def cmg_hangup_run(k_ah, t_end=12.0, dt=C.RECOMMENDED_DT, torque_yaw=300.0, dith
                        t_run_outer=0.7 * stiction)
     s0 = C.cmg3pm_initial_state()
     s0 = eqx_replace(s0, alpha=np.deg2rad([0.0, 60.0, -60.0]))
-    inp = C.CMG3PMInputs(jnp.zeros(3), jnp.zeros(3), jnp.zeros(3), jnp.array([0.0, 0.0, torque_yaw]))
+    m, ty = _hangup(p, s0, jnp.asarray(torque_yaw, float), n=int(round(t_end / dt)), dt=float(dt))
+    return np.asarray(m), np.asarray(ty)
+
+
+@functools.partial(jax.jit, static_argnames=("n", "dt"))
+def _hangup(p, s0, torque_yaw, *, n, dt):
+    """Compiled once per (n, dt): the parameters (anti-hang-up gain, dither, friction) are traced."""
+    inp = C.CMG3PMInputs(jnp.zeros(3), jnp.zeros(3), jnp.zeros(3), jnp.zeros(3).at[2].set(torque_yaw))
 
     def g(z):
         d, out = C.cmg3pm_derivative(z[0], z[1], p, inp, False)
@@ -185,8 +192,8 @@ def cmg_hangup_run(k_ah, t_end=12.0, dt=C.RECOMMENDED_DT, torque_yaw=300.0, dith
         sn, _imp = C.cmg3pm_discrete_update(c[1], sn, p, inp, dt)
         return (t, sn), (out["singularity"], out["torque_on_station_s"][2])
 
-    _, (m, ty) = jax.lax.scan(body, (jnp.zeros(()), s0), None, length=int(round(t_end / dt)))
-    return np.asarray(m), np.asarray(ty)
+    _, (m, ty) = jax.lax.scan(body, (jnp.zeros(()), s0), None, length=n)
+    return m, ty
 
 
 def cmg_rms_pointing(scale_kd, scale_kr, t_end=10.0, dt=C.RECOMMENDED_DT):
@@ -200,7 +207,16 @@ def cmg_rms_pointing(scale_kd, scale_kr, t_end=10.0, dt=C.RECOMMENDED_DT):
 
 # ------------------------------------------------------------------------------------------------ jets rig
 def simulate_jets_axis(p: J.JetsParams, axis, inertia, theta0, rate0, t_end, dt, smooth=False):
-    """Single-axis rigid station (angle theta about ``axis``) under the jets. Returns histories."""
+    """Single-axis rigid station (angle theta about ``axis``) under the jets. Returns histories.
+
+    Compiled once per (axis, number of steps, dt, smooth); parameters and initial conditions are traced."""
+    ys, ch, jsf = _sim_jets(p, jnp.asarray(inertia, float), jnp.asarray(theta0, float), jnp.asarray(rate0, float),
+                            axis=int(axis), n=int(round(t_end / dt)), dt=float(dt), smooth=bool(smooth))
+    return np.asarray(ys), np.asarray(ch), jsf
+
+
+@functools.partial(jax.jit, static_argnames=("axis", "n", "dt", "smooth"))
+def _sim_jets(p, inertia, theta0, rate0, *, axis, n, dt, smooth):
     e_ax = jnp.zeros(3).at[axis].set(1.0)
 
     def inputs(y):
@@ -220,9 +236,8 @@ def simulate_jets_axis(p: J.JetsParams, axis, inertia, theta0, rate0, t_end, dt,
             js = J.jets_discrete_update(js, p, inputs(yn), dt)
         return (yn, js), (yn, o["channels"][2 * axis] - o["channels"][2 * axis + 1])
 
-    n = int(round(t_end / dt))
-    (yf, jsf), (ys, ch) = jax.lax.scan(body, (jnp.array([theta0, rate0]), J.jets_initial_state()), None, length=n)
-    return np.asarray(ys), np.asarray(ch), jsf
+    (yf, jsf), (ys, ch) = jax.lax.scan(body, (jnp.stack([theta0, rate0]), J.jets_initial_state()), None, length=n)
+    return ys, ch, jsf
 
 
 def jets_limit_cycle(dt=0.01, axis=1, min_on=1.0, n_periods=2.2):
@@ -335,10 +350,20 @@ def ocs_rms_error(tau_gen, t_end=60.0, dt=0.005):
 
 # ------------------------------------------------------------------------------------------------ wobble rig
 def simulate_wobble(p: W.WobbleParams, w0, inertia, t_end, dt=0.005, active=True, use_inertia=True):
-    inertia = jnp.asarray(inertia)
-    i_in = jnp.diag(inertia) if use_inertia else None
+    """Rigid spinning station + wobble damper. Returns dict of histories (per step end).
+
+    Compiled once per (number of steps, dt, use_inertia): the parameters (``active=False`` sets the gimbal
+    servo gain ``k_lag`` to 0), initial rates and inertia are traced."""
     if not active:
         p = eqx_replace(p, k_lag=0.0)
+    h = _sim_wobble(p, jnp.asarray(w0, float), jnp.asarray(inertia, float), n=int(round(t_end / dt)), dt=float(dt),
+                    use_inertia=bool(use_inertia))
+    return jax.tree.map(np.asarray, h)
+
+
+@functools.partial(jax.jit, static_argnames=("n", "dt", "use_inertia"))
+def _sim_wobble(p, w0, inertia, *, n, dt, use_inertia):
+    i_in = jnp.diag(inertia) if use_inertia else None
 
     def f(y):
         q, w, ws = y
@@ -354,9 +379,9 @@ def simulate_wobble(p: W.WobbleParams, w0, inertia, t_end, dt=0.005, active=True
         nut = jnp.array([w[1] + hs[1] / (inertia[1] - inertia[0]), w[2] + hs[2] / (inertia[2] - inertia[0])])
         return yn, dict(w=w, L_i=dcm_is(q) @ (inertia * w + hs), nutation=jnp.linalg.norm(nut))
 
-    y0 = (jnp.array([1.0, 0, 0, 0]), jnp.asarray(w0, float), W.wobble_initial_state(-np.pi / 2))
-    _, h = jax.lax.scan(body, y0, None, length=int(round(t_end / dt)))
-    return jax.tree.map(np.asarray, h)
+    y0 = (jnp.array([1.0, 0, 0, 0]), w0, W.wobble_initial_state(-np.pi / 2))
+    _, h = jax.lax.scan(body, y0, None, length=n)
+    return h
 
 
 # ------------------------------------------------------------------------------------------------ cases
@@ -375,17 +400,21 @@ def _ge(case, name, value, limit, unit):
 @register("cmg-momentum", "3PM CMG absorbs a station rate disturbance; I w + H_cmg conserved (no external torque): "
                           "rigid test stand and the full system (station + arrays + CMG rotors, phase1-cmg3pm)")
 def case_cmg_momentum(reduced: bool = False):
+    """The same in both sizes: 30 s of the test stand (a compiled program shared with ``acs-rigid-requirements``)
+    and 30 s of phase1-cmg3pm (shared with the reduced ``actuators-requirements``); compilation, not the steps,
+    is most of its time."""
     w0 = np.array([1e-4, 2e-4, -1.5e-4])
-    h = simulate_station_cmg(C.CMG3PMParams(), w0, t_end=30.0)
+    t_end = 30.0
+    h = simulate_station_cmg(C.CMG3PMParams(), w0, t_end=t_end)
     l0 = np.asarray(h["L0_i"])
     drift = float(np.max(np.abs(np.asarray(h["L_i"]) - l0)))
     w_end = float(np.linalg.norm(h["w"][-1]))
     return [
         Row("cmg-momentum", "max |L_i(t) - L_i(0)| / |L_i(0)| [-]", drift / np.linalg.norm(l0), 0.0, 1e-8,
             scale=1.0),
-        Row("cmg-momentum", "|w(30 s)| / |w(0)| (disturbance absorbed) [-]", w_end / np.linalg.norm(w0), 0.0, 1e-2,
-            scale=1.0),
-        Row("cmg-momentum", "|H_cmg(30 s)| = |I w0| [N m s]", float(np.linalg.norm(h["H_s"][-1])),
+        Row("cmg-momentum", f"|w({t_end:g} s)| / |w(0)| (disturbance absorbed) [-]", w_end / np.linalg.norm(w0),
+            0.0, 1e-2, scale=1.0),
+        Row("cmg-momentum", f"|H_cmg({t_end:g} s)| = |I w0| [N m s]", float(np.linalg.norm(h["H_s"][-1])),
             float(np.linalg.norm(np.asarray(I_BASE) * w0)), 1e-2),
     ] + _system_rows()
 
@@ -393,11 +422,12 @@ def case_cmg_momentum(reduced: bool = False):
 def _system_rows():
     from stariss_jax.verify.cases_actuators import cmg_momentum_system_rows
 
-    return cmg_momentum_system_rows()
+    return cmg_momentum_system_rows(t_end=30.0)
 
 
 @register("cmg-loop", "linearised CMG attitude loop: 1.414 rad/s, zeta 0.707 (3.1.1) with documented gains")
 def case_cmg_loop(reduced: bool = False):
+    """Eigen-analysis of the linearised loop: no size to reduce (``reduced`` runs the same)."""
     inertia = np.asarray(I_BASE)
     wn_a, z_a = dominant_modes(cmg_closed_loop_matrix(C.CMG3PMParams()))  # K_D = K_R = 2 I (defaults)
     kd, kr = cmg_gains_for()
@@ -415,6 +445,8 @@ def case_cmg_loop(reduced: bool = False):
 
 @register("cmg-hangup", "anti-hang-up null motion escapes the antiparallel singular state")
 def case_cmg_hangup(reduced: bool = False):
+    """12 s in both sizes: the escape from the singular state takes ~10 s (singularity measure 0.29 at 8 s,
+    0.63 at 10 s, 0.99 at 12 s), so a shorter run would not check it. Both runs share one compiled program."""
     m0, ty0 = cmg_hangup_run(0.0, dither=0.0)
     m1, ty1 = cmg_hangup_run(C.CMG3PMParams().k_ah)
     return [
@@ -428,6 +460,7 @@ def case_cmg_hangup(reduced: bool = False):
 
 @register("rcs-limit-cycle", "16-jet RCS minimum-impulse limit cycle (pitch) vs phase-plane closed form")
 def case_rcs_limit_cycle(reduced: bool = False):
+    """2.2 limit-cycle periods in both sizes: the period needs two pulse starts (a few seconds of CPU)."""
     sim, cf = jets_limit_cycle()
     return [
         Row("rcs-limit-cycle", "limit-cycle period [s]", sim["period"], cf["period"], 1e-3),
@@ -439,8 +472,12 @@ def case_rcs_limit_cycle(reduced: bool = False):
 
 @register("ocs-gain", "continuous OCS: K_theta = 530.4 (Eq 3, 3.2.1) and 1 deg following error at orbital rate")
 def case_ocs_gain(reduced: bool = False):
+    """Closed forms and one scipy integration (reduced: fewer samples of the same exact integration)."""
     k_theta = R.ocs_k_theta()
-    e_ss = R.ocs_following_error_sim(k_theta)
+    # scipy lsim interpolates the input linearly between samples, which is exact for the ramp command: the
+    # sample count does not change the result (only the 400 s horizon matters, for the transient to decay), so
+    # the reduced size takes 4001 samples instead of 100001 with the same tolerance
+    e_ss = R.ocs_following_error_sim(k_theta, n=4001 if reduced else 100001)
     return [
         Row("ocs-gain", "K_theta = K_B K_G theta'/e_ss [V/rad]", k_theta, 530.4, 1e-3),
         Row("ocs-gain", "Eq 4 gain K_G K_B / K_theta (erratum 16.68, printed 166.8) [s]", R.eq4_constant(k_theta),
@@ -451,7 +488,12 @@ def case_ocs_gain(reduced: bool = False):
 
 @register("ocs-bang-bang", "bang-bang OCS limit cycle vs square-wave closed form; stick/slip at 1250 ft-lb")
 def case_ocs_bang_bang(reduced: bool = False):
-    lc = ocs_limit_cycle()
+    """Reduced: the limit cycle runs 300 s instead of 480 s (two switch-ons at ~83 s and ~228 s and their
+    switch-offs instead of three; the period is then one interval instead of the mean of two, and the on-time
+    the mean over the first two cycles instead of cycles 2-3). The first cycle starts from the same stuck,
+    discharged state as the later ones, so the closed form applies to it too and the tolerances stay: they are
+    set by the 5 ms step (one step = 3e-5 of the period), not by the number of cycles."""
+    lc = ocs_limit_cycle(t_end=300.0 if reduced else 480.0)
     ss = ocs_stick_slip()
     rs = ocs_restick()
     i_stick = int(np.argmax(rs["stuck"] > 0.5))
@@ -471,14 +513,18 @@ def case_ocs_bang_bang(reduced: bool = False):
 
 @register("wobble-damper", "wobble damper removes nutation of a spinning station; momentum conserved")
 def case_wobble(reduced: bool = False):
+    """Reduced: 30 s instead of 60 s. The nutation has fallen to 3e-3 of its initial value by 30 s (7e-6 at
+    40-60 s), inside the same 0.02 bound; the undamped run's last 10 s and the momentum bound (round-off over
+    the steps) are horizon-independent checks."""
     inertia = np.array([1.56e7, 3.0e7, 4.5e7]) * 0.1129848290276167  # Fig 2-5 artificial-G station
     w0 = np.array([0.4, 4e-3, 0.0])
-    h = simulate_wobble(W.WobbleParams(), w0, inertia, 60.0)
-    h_off = simulate_wobble(W.WobbleParams(), w0, inertia, 60.0, active=False)
+    t_end = 30.0 if reduced else 60.0
+    h = simulate_wobble(W.WobbleParams(), w0, inertia, t_end)
+    h_off = simulate_wobble(W.WobbleParams(), w0, inertia, t_end, active=False)
     l0 = h["L_i"][0]
     n0 = float(h["nutation"][0])
     return [
-        Row("wobble-damper", "nutation about the tilted-spin equilibrium after 60 s / initial [-]",
+        Row("wobble-damper", f"nutation about the tilted-spin equilibrium after {t_end:g} s / initial [-]",
             float(h["nutation"][-1]) / n0, 0.0, 0.02, scale=1.0),
         _ge("wobble-damper", "undamped (gimbal servo off): nutation in the last 10 s / initial",
             float(np.max(h_off["nutation"][-2000:]) / n0), 0.5, "-"),
@@ -493,7 +539,10 @@ def case_acs_rigid_requirements(reduced: bool = False):
     """Rigid Fig 2-4 station (no arrays: the flexible closed loop needs the simulator core). The 3.1.1 loop
     (K_D = K_R = 2 I) saturates the CMG momentum for a 0.2-deg error; a 0.2 rad/s loop meets the requirement.
     The 16-jet RCS with the 0.5-deg deadband limit-cycles at +-0.48 deg (meets the +-1 deg docking
-    requirement only); a 0.2-deg deadband meets +-0.25 deg."""
+    requirement only); a 0.2-deg deadband meets +-0.25 deg.
+
+    The same in both sizes: the 30 s settling row needs the 30 s, and the CMG test stand's program is shared
+    with ``cmg-momentum``, the jets' with ``rcs-limit-cycle``."""
     inertia = np.asarray(I_BASE)
     phi0, w0 = np.deg2rad([0.2, 0.2, 0.2]), np.deg2rad([0.01, -0.01, 0.01])
     wn = 0.2

@@ -362,15 +362,16 @@ W_FF5 = (29.84513021 / (2 * L_HALF)) ** 2 * np.sqrt(EI / M_LEN)  # 5th symmetric
 SIGMA_LP = np.sqrt(2 * np.log(100.0)) / W_FF5  # Gaussian low-pass with gain 1e-2 at W_FF5 [s]
 
 
-def free_free_step(n_half=51):
-    """Quarter-span shear of the N-mode model (N = 1..5) vs the all-mode FE direct integration.
+def free_free_step(n_half=51, modes=(1, 2, 3, 4, 5)):
+    """Quarter-span shear of the N-mode model (N in ``modes``) vs the all-mode FE direct integration.
 
     Returns dict with ``t``, ``V`` {N: (2, n_t)}, ``R`` {N: the dict of :func:`step_shear_modal`}, ``V_fe``
     (2, n_t), ``V_fe_coarse`` (the 25-element-per-half FE), the low-passed RMS errors ``err`` {N} and ``err_raw`` {N} over the window
     ``[0, T1 / 2]`` (T1 the first free-free period) normalised by ``F / 4``, the mesh difference ``err_mesh``.
     """
-    if n_half in _STEP_CACHE:
-        return _STEP_CACHE[n_half]
+    key = (n_half, tuple(modes))
+    if key in _STEP_CACHE:
+        return _STEP_CACHE[key]
     t = np.linspace(0.0, T1, N_SAMPLES)                # one fundamental period
     dt = t[1] - t[0]
     V_fe = step_shear_fe(t, n_half, rtol=1e-9)
@@ -380,14 +381,14 @@ def free_free_step(n_half=51):
     ref_lp = lp(V_fe[0])
     rms = lambda x: float(np.sqrt(np.mean(x[sel] ** 2)) / 0.25)  # noqa: E731
     V, R, err, err_raw = {}, {}, {}, {}
-    for N in range(1, 6):
+    for N in modes:
         R[N] = step_shear_modal(N, t)
         V[N] = R[N]["V"]
         err[N] = rms(lp(V[N][0]) - ref_lp)
         err_raw[N] = rms(V[N][0] - V_fe[0])
     res = dict(t=t, V=V, R=R, V_fe=V_fe, V_fe_coarse=V_c, err=err, err_raw=err_raw,
                err_mesh=rms(lp(V_c[0]) - ref_lp))
-    _STEP_CACHE[n_half] = res
+    _STEP_CACHE[key] = res
     return res
 
 
@@ -456,15 +457,24 @@ def rigid_step_closed_form(params, theta, force, torque, t):
 def rigid_step_sim(params, config, force, torque, dt, n_steps):
     """Root loads from OUR rigid-array :func:`mechanics` in our RK4 loop over the speeds ``nu`` (drivers locked,
     angles fixed), the applied load through ``q_app``. Returns ``(F (n, 2, 3), M (n, 2, 3))`` at steps 0..n-1."""
+    F, M = rigid_step_sims([params], config, [force], [torque], dt, n_steps)
+    return F[0], M[0]
+
+
+def rigid_step_sims(params_list, config, forces, torques, dt, n_steps):
+    """:func:`rigid_step_sim` for several parameter sets and loads sharing one ``config`` (one compiled,
+    vmapped program). Returns ``(F (b, n, 2, 3), M (b, n, 2, 3))``."""
     import jax
     import jax.numpy as jnp
 
     from stariss_jax.sim.dynamics import mechanics, prepare
 
-    q = jnp.concatenate([jnp.asarray(force, float), jnp.asarray(torque, float), jnp.zeros(4)])
+    qs = jnp.stack([jnp.concatenate([jnp.asarray(f, float), jnp.asarray(t, float), jnp.zeros(4)])
+                    for f, t in zip(forces, torques)])
+    stacked = jax.tree.map(lambda *x: jnp.stack([jnp.asarray(v) for v in x]), *params_list)
     z2 = jnp.zeros((2, 2))
 
-    def run(params):
+    def run(params, q):
         from stariss_jax.sim.actuators import initial_actuator_state
         from stariss_jax.sim.model import State
 
@@ -478,7 +488,7 @@ def rigid_step_sim(params, config, force, torque, dt, n_steps):
         loads = jax.vmap(f)(ys)
         return loads["root_force"], loads["root_moment"]
 
-    F, M = jax.jit(run)(params)
+    F, M = jax.jit(jax.vmap(run))(stacked, qs)
     return np.asarray(F), np.asarray(M)
 
 
@@ -499,7 +509,7 @@ def rigid_appendage_params(theta_deg=((0.0, 0.0), (0.0, 0.0)), station_cg=(2.0, 
 
 
 # ------------------------------------------------------------------------------------------------ registration
-def _table_6_1_rows(cid="table-6-1"):
+def _table_6_1_rows(cid="table-6-1", modes=(1, 2, 3, 4, 5)):
     from scipy.linalg import eigh
 
     from stariss_jax.bodies import beam_modes as bm
@@ -509,7 +519,7 @@ def _table_6_1_rows(cid="table-6-1"):
     beta = uniform_cantilever_modes(5)
     sig = (np.cosh(beta) + np.cos(beta)) / (np.sinh(beta) + np.sin(beta))
     L_cont = 2 * sig / beta  # int_0^1 phi_k dxi of the normalised continuous cantilever modes (closed form)
-    for N in range(1, 6):
+    for N in modes:
         r = coupled_modes(N)
         ws = r["omega"][r["symmetric"]] / W_FF1
         wa = r["omega"][~r["symmetric"]] / W_FF1
@@ -546,23 +556,39 @@ def _table_6_1_rows(cid="table-6-1"):
 
 @register("table-6-1", "Table 6-1: free-free beam = 2 analytic cantilevers (25 points) + rigid centre via mechanics")
 def case_table_6_1(reduced: bool = False) -> list[Row]:
-    """Table 6-1 (lines 4951-4963) through our modal integrals and hybrid mechanics (drivers locked)."""
-    return _table_6_1_rows()
+    """Table 6-1 (lines 4951-4963) through our modal integrals and hybrid mechanics (drivers locked).
+
+    Reduced: the 1- and 5-mode models only (Table 6-1's first and last coupled columns, the 5-mode
+    antisymmetric rows) instead of N = 1..5: each N compiles the mechanics once, which is the cost. The rows of
+    each N are those of the full case with the same tolerances."""
+    return _table_6_1_rows(modes=REDUCED_MODES if reduced else (1, 2, 3, 4, 5))
+
+
+#: Mode counts of the reduced ``table-6-1`` and ``free-free-step`` (they share the linearisations).
+REDUCED_MODES = (1, 5)
 
 
 @register("free-free-step", "Step force at the beam centre: quarter-span shear, N = 1..5 modes vs all-mode FE")
 def case_free_free_step(reduced: bool = False) -> list[Row]:
-    """6.1.1 transient (lines 4966-4975): quarter-span shear vs a direct integration of a 102-element FE beam."""
+    """6.1.1 transient (lines 4966-4975): quarter-span shear vs a direct integration of a 102-element FE beam.
+
+    Reduced: the 1- and 5-mode models instead of N = 1..5 (the improvement row then compares 5 modes with 1;
+    the 5-mode bound, the FE references and the recovery rows are those of the full case), and the RK4 row
+    runs the 5-mode model (already linearised) instead of the 3-mode one, at dt = 1.25e-4 s over the same half
+    period: its difference from the linear solution is RK4 truncation, ~ (w_max dt)^4 with w_max ~ 220 rad/s
+    for 5 modes (measured 1.5e-5 at dt = 5e-4, 9.4e-7 at 2.5e-4: dt^4), so the step is halved twice to stay
+    well inside the same 1e-6 bound."""
     cid = "free-free-step"
-    r = free_free_step()
+    modes = REDUCED_MODES if reduced else (1, 2, 3, 4, 5)
+    r = free_free_step(modes=modes)
     rows = []
     prev = None
-    for N in range(1, 6):
+    for N in modes:
         if prev is not None:
-            # agreement improves as modes are added: the error may not exceed that with one mode fewer
-            rows.append(Row(cid, f"{N}-mode low-passed shear RMS error <= {N - 1}-mode error [F/4]", r["err"][N],
-                            0.0, prev, scale=1.0))
-        prev = r["err"][N]
+            # agreement improves as modes are added: the error may not exceed that with fewer modes
+            rows.append(Row(cid, f"{N}-mode low-passed shear RMS error <= {prev}-mode error [F/4]", r["err"][N],
+                            0.0, r["err"][prev], scale=1.0))
+        prev = N
     # 5 modes: below the FE reference's own mesh sensitivity under the same filter (25 vs 51 elements per half)
     rows.append(Row(cid, "5-mode low-passed shear RMS error over [0, T1/2] [F/4]", r["err"][5], 0.0, 0.02, scale=1.0))
     rows.append(Row(cid, "FE mesh sensitivity (25 vs 51 elements per half), same filter [F/4]", r["err_mesh"], 0.0,
@@ -579,10 +605,11 @@ def case_free_free_step(reduced: bool = False) -> list[Row]:
         # Newton on the centre body: R_1 + R_2 + m_c a_c = F (the step, 1 N)
         rows.append(Row(cid, f"{N}-mode centre balance R_1 + R_2 + m_c a_c - F, max abs [F]",
                         float(np.abs(s["R_mech"].sum(0) + m_c * s["a_centre"] - 1.0).max()), 0.0, 1e-9, scale=1.0))
-    # the full nonlinear mechanics in our RK4 loop reproduces the linear modal response (3 modes)
-    t, V = step_shear_rk4(3, 5e-4, 1124)
-    Vl = step_shear_modal(3, t)["V"]
-    rows.append(Row(cid, "3-mode shear: RK4 over full mechanics vs linear modal solution, max abs [F]",
+    # the full nonlinear mechanics in our RK4 loop reproduces the linear modal response
+    n_rk4, dt_rk4, steps_rk4 = (5, 1.25e-4, 4496) if reduced else (3, 5e-4, 1124)
+    t, V = step_shear_rk4(n_rk4, dt_rk4, steps_rk4)
+    Vl = step_shear_modal(n_rk4, t)["V"]
+    rows.append(Row(cid, f"{n_rk4}-mode shear: RK4 over full mechanics vs linear modal solution, max abs [F]",
                     float(np.abs(V - Vl).max()), 0.0, 1e-6, scale=1.0))
     rows.append(Row(cid, "shear symmetry array 1 vs array 2 (5 modes), max abs [F]",
                     float(np.abs(r["V"][5][0] - r["V"][5][1]).max()), 0.0, 1e-10, scale=1.0))
@@ -591,15 +618,23 @@ def case_free_free_step(reduced: bool = False) -> list[Row]:
 
 @register("rigid-appendage-step", "6.1.2: rigid arrays on a rigid station, step force: root loads vs closed form")
 def case_rigid_appendage_step(reduced: bool = False) -> list[Row]:
-    """Root force/moment of locked rigid arrays under a step force off the CM vs the rigid-body closed form."""
+    """Root force/moment of locked rigid arrays under a step force off the CM vs the rigid-body closed form.
+
+    The planar and the 3-D runs share one compiled (vmapped) program. Reduced: 10 s (1000 steps) instead of
+    20 s, rows at 0, 5 and 10 s. The moment axis is principal, so the angular acceleration is constant and RK4
+    reproduces the closed form to round-off, which accumulates with the steps: the same bounds hold with more
+    margin on the shorter run."""
     cid = "rigid-appendage-step"
     rows = []
     p, c = rigid_appendage_params()
     F, T = np.array([0.0, 1e5, 0.0]), np.zeros(3)
-    dt, n = 0.01, 2001
-    Fs, Ms = rigid_step_sim(p, c, F, T, dt, n)
+    dt, n = 0.01, (1001 if reduced else 2001)
+    p3, _ = rigid_appendage_params(((20.0, 10.0), (-15.0, 5.0)))  # the same config as the planar run
+    F3, T3 = np.array([1e4, 2e4, -5e3]), np.array([3e4, -1e4, 2e4])
+    Fb, Mb = rigid_step_sims([p, p3], c, [F, F3], [T, T3], dt, n)
+    Fs, Ms, Fs3, Ms3 = Fb[0], Mb[0], Fb[1], Mb[1]
     th = np.asarray(p.initial.driver_angles)
-    for i in (0, 1000, 2000):
+    for i in (0, (n - 1) // 2, n - 1):
         Fc, Mc = rigid_step_closed_form(p, th, F, T, i * dt)
         for J in range(2):
             sF, sM = np.abs(Fc[J]).max(), np.abs(Mc[J]).max()
@@ -608,10 +643,8 @@ def case_rigid_appendage_step(reduced: bool = False) -> list[Row]:
             rows.append(Row(cid, f"planar, t = {i * dt:g} s: array {J + 1} root moment, max abs error / max |M_J|",
                             float(np.abs(Ms[i, J] - Mc[J]).max() / sM), 0.0, 1e-8, scale=1.0))
     Fc, _ = rigid_step_closed_form(p, th, F, T, (n - 1) * dt)
-    rows.append(Row(cid, "planar, t = 20 s: array 1 centripetal root force X_A [N]", Fs[-1, 0, 0], Fc[0, 0], 1e-7))
-    p3, c3 = rigid_appendage_params(((20.0, 10.0), (-15.0, 5.0)))
-    F3, T3 = np.array([1e4, 2e4, -5e3]), np.array([3e4, -1e4, 2e4])
-    Fs3, Ms3 = rigid_step_sim(p3, c3, F3, T3, dt, 2)
+    rows.append(Row(cid, f"planar, t = {(n - 1) * dt:g} s: array 1 centripetal root force X_A [N]", Fs[-1, 0, 0],
+                    Fc[0, 0], 1e-7))
     Fc3, Mc3 = rigid_step_closed_form(p3, np.asarray(p3.initial.driver_angles), F3, T3, 0.0)
     for J in range(2):
         rows.append(Row(cid, f"3-D, drivers locked at (20,10)/(-15,5) deg, t = 0: array {J + 1} root force [rel]",

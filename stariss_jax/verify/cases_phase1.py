@@ -17,6 +17,7 @@ def _case(name, sets=(), **cfg):
 
 @register("phase1-reference", "JAX core vs the NumPy reference in the report's A1..A16 form (instantaneous)")
 def _reference(reduced: bool = False):
+    """Two instantaneous evaluations (free and locked drives): nothing to reduce."""
     import jax
 
     from stariss_jax.reference.phase1 import Phase1Reference, data_from_params
@@ -46,9 +47,16 @@ def _reference(reduced: bool = False):
 
 @register("phase1-conservation", "phase1-free over 200 s: angular momentum and energy conserved")
 def _conservation(reduced: bool = False):
+    """Reduced: 20 s instead of 200 s (2000 RK4 steps instead of 20000; saved every 2 s). The bounds are those
+    of the full run: the momentum drift is round-off accumulation and the energy drift truncation error, both
+    growing with the number of steps, so they hold with more margin on the shorter run; the drivers and the
+    station still turn (nonzero initial rates), so the check is not vacuous."""
     from stariss_jax.sim.simulate import simulate
 
-    p, config = _case("phase1-free", t_end=200.0, dt=0.01, save_every=1000)
+    if reduced:
+        p, config = _case("phase1-free", t_end=20.0, dt=0.01, save_every=200)
+    else:
+        p, config = _case("phase1-free", t_end=200.0, dt=0.01, save_every=1000)
     s = simulate(p, config).summary
     return [
         Row("phase1-conservation", "angular momentum drift (rel.) [-]", float(s["angular_momentum_drift_rel"]), 0.0,
@@ -59,9 +67,12 @@ def _conservation(reduced: bool = False):
 
 @register("phase1-requirements", "phase1-baseline closed loop vs the +-0.25 deg / 0.05 deg/s requirement (3.1)")
 def _requirements(reduced: bool = False):
+    """Reduced: 40 s instead of 100 s, i.e. a requirement window of 20 s after the 20 s acquisition instead of
+    80 s. The limits are the requirement's (not size-dependent); the shorter run checks the first 20 s of the
+    window."""
     from stariss_jax.sim.simulate import simulate
 
-    p, config = _case("phase1-baseline", t_end=100.0)
+    p, config = _case("phase1-baseline", t_end=40.0 if reduced else 100.0)
     s = simulate(p, config).summary
     # ours / limit must be <= 1: reference 0 with the limit as the scale gives rel_err = value / limit
     return [

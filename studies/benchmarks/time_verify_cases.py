@@ -1,19 +1,23 @@
-"""Wall time of each ``stariss-jax verify`` case, each in a fresh Python process (cold: compilation included).
+"""Run time of each ``stariss-jax verify`` case, each in a fresh Python process (cold: compilation included).
 
-The numbers fill ``expected_s`` of the registrations in ``stariss_jax/verify/cases_*.py`` (what ``stariss-jax
-verify --list`` shows). Usage::
+Reports the wall time and the CPU time (user + system) of the child process. The CPU time fills ``expected_s``
+of the registrations in ``stariss_jax/verify/cases_*.py`` (what ``stariss-jax verify --list`` shows): on a
+machine shared with other jobs the wall time grows with the load, the CPU time much less, and for these
+mostly single-threaded runs it is about the wall time on an idle core. Usage::
 
     python studies/benchmarks/time_verify_cases.py [--reduced] [--timeout 900] [--out results/verify_times.json] [IDS]
 
 A case that runs past ``--timeout`` is reported as timed out (its time is then a lower bound). Each case runs
 alone in its process, so the time includes importing JAX and compiling everything the case needs; run on an
-otherwise idle machine for numbers worth quoting.
+otherwise idle machine for wall times worth quoting.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import subprocess
 import sys
 import time
@@ -28,20 +32,27 @@ print("RESULT", time.perf_counter() - t0, len(rows), sum(not r.passed for r in r
 """
 
 
+def _cpu_children() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def time_case(case_id: str, reduced: bool, timeout: float) -> dict:
-    t0 = time.perf_counter()
+    """Run one case in a child process; wall and CPU seconds, rows and failures (or ``timed_out`` / ``error``)."""
+    t0, c0 = time.perf_counter(), _cpu_children()
+    out = {"id": case_id, "reduced": reduced, "load_1min": os.getloadavg()[0]}
     try:
         p = subprocess.run([sys.executable, "-c", _CHILD, case_id, "1" if reduced else "0"], capture_output=True,
                            text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
-        return {"id": case_id, "reduced": reduced, "wall_s": time.perf_counter() - t0, "timed_out": True}
-    wall = time.perf_counter() - t0
+        # the killed child is reaped by subprocess.run, so its CPU time is counted
+        return dict(out, wall_s=time.perf_counter() - t0, cpu_s=_cpu_children() - c0, timed_out=True)
+    out.update(wall_s=time.perf_counter() - t0, cpu_s=_cpu_children() - c0)
     line = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT")]
     if p.returncode != 0 or not line:
-        return {"id": case_id, "reduced": reduced, "wall_s": wall, "error": p.stderr[-2000:]}
+        return dict(out, error=p.stderr[-2000:])
     _, in_s, n_rows, n_fail = line[0].split()
-    return {"id": case_id, "reduced": reduced, "wall_s": wall, "in_process_s": float(in_s), "rows": int(n_rows),
-            "failed": int(n_fail)}
+    return dict(out, in_process_s=float(in_s), rows=int(n_rows), failed=int(n_fail))
 
 
 def main(argv=None) -> int:
