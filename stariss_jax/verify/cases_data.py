@@ -72,6 +72,7 @@ def string_frequencies(T: float, m: float, a: float, n: int) -> np.ndarray:
 
 @register("string-clusters", "zero-G rollup array string-mode clusters of Tables A-3/A-4 vs beaded-string closed form")
 def string_clusters(reduced: bool = False) -> list[Row]:
+    """The same in both sizes (closed forms on the transcribed tables: nothing to reduce)."""
     p = string_parameters()
     f = string_frequencies(p["T"], p["m"], p["a"], p["n"])
     rows = []
@@ -92,6 +93,8 @@ def string_clusters_artificial_g(reduced: bool = False) -> list[Row]:
 
     The table sits uniformly 0.46 % below the closed form (data/structures/artificial-g-array/README.md); the
     tolerance 0.6 % accepts that offset and nothing larger.
+
+    The same in both sizes (closed forms on the transcribed tables: nothing to reduce).
     """
     nodes = load_table("artificial-g-array/table_a_14_nodes")
     ten = load_table("artificial-g-array/tensions")
@@ -128,6 +131,8 @@ def rollup_strip_modes(reduced: bool = False) -> list[Row]:
     Torsion (edges in antiphase): the consistent bilinear membrane element (Figure 5-4a with the factor l2)
     gives 1/3 of the in-phase stiffness, the lumped edge masses the same inertia, so f_k / sqrt(3).
     Each row compares one closed form with the median of the modes the report describes as that cluster.
+
+    The same in both sizes (closed forms on the transcribed tables: nothing to reduce).
     """
     memb = load_table("phase1-rollup/membrane_properties").printed
     nodes = load_table("phase1-rollup/table_5_1_nodal_weights")
@@ -168,6 +173,8 @@ def string_clusters_out_of_plane(reduced: bool = False) -> list[Row]:
     row compares the closed form with the median of the table modes within 1 % (4 % for the fifth) of it.
     The four lower clusters agree to 0.05 %; the fifth (about 1.02 Hz) is 2.2 % below the model (a spring of
     3.18 lb/in would fit it), hence its wider tolerance.
+
+    The same in both sizes (closed forms on the transcribed tables: nothing to reduce).
     """
     p = string_parameters()
     mem = load_table("lmsc-zero-g-array/table_5_18_members")

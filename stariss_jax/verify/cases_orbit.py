@@ -68,11 +68,15 @@ def zonal_errors(elements, times, rtol=1e-10, energy_correction=True, zonal_shor
 
 @register("orbit-zonal", "Brouwer-Lyddane J2..J5 vs DOP853 of the zonal field: position error [m] / limit")
 def case_orbit_zonal(reduced: bool = False) -> list[Row]:
-    """Brouwer-Lyddane J2..J5 vs DOP853 of the zonal field: position error [m] / limit."""
+    """Brouwer-Lyddane J2..J5 vs DOP853 of the zonal field: position error [m] / limit.
+
+    Reduced: the 6000 s horizon only (limit 100 m), not the 1-day one (2000 m): the DOP853 reference
+    integrations are most of the time. The limits are the issue's, per horizon."""
     rows = []
+    horizons = HORIZONS[:1] if reduced else HORIZONS
     for name, el in ZONAL_ORBITS.items():
-        err, _ = zonal_errors(el, [h[0] for h in HORIZONS])
-        for (t, lim), e in zip(HORIZONS, err):
+        err, _ = zonal_errors(el, [h[0] for h in horizons])
+        for (t, lim), e in zip(horizons, err):
             rows.append(Row("orbit-zonal", f"{name} |dr| at {t:.0f} s [m], limit {lim:.0f}",
                             float(e), 0.0, 1.0, scale=lim))
     return rows
@@ -80,28 +84,38 @@ def case_orbit_zonal(reduced: bool = False) -> list[Row]:
 
 @register("orbit-zonal-extended", "as orbit-zonal with the J3..J5 short-period terms (zonal_short_period=True)")
 def case_orbit_zonal_extended(reduced: bool = False) -> list[Row]:
-    """As orbit-zonal with the J3..J5 short-period terms (zonal_short_period=True)."""
+    """As orbit-zonal with the J3..J5 short-period terms (zonal_short_period=True).
+
+    Reduced: the rows over 0-6000 s only (limit 100 m), not the 1-day row (2000 m)."""
     rows = []
     times = np.arange(60.0, 6000.0 + 1.0, 60.0)
     for name, el in ZONAL_ORBITS.items():
-        err, _ = zonal_errors(el, np.concatenate([times, [86400.0]]), zonal_short_period=True)
-        rows.append(Row("orbit-zonal-extended", f"{name} |dr| at 6000 s [m], limit 100", float(err[-2]), 0.0, 1.0,
-                        scale=100.0))
-        rows.append(Row("orbit-zonal-extended", f"{name} max |dr| 0-6000 s [m], limit 100", float(err[:-1].max()),
-                        0.0, 1.0, scale=100.0))
-        rows.append(Row("orbit-zonal-extended", f"{name} |dr| at 86400 s [m], limit 2000", float(err[-1]), 0.0,
-                        1.0, scale=2000.0))
+        err, _ = zonal_errors(el, times if reduced else np.concatenate([times, [86400.0]]),
+                              zonal_short_period=True)
+        err_orbit = err[: len(times)]  # 60 .. 6000 s
+        rows.append(Row("orbit-zonal-extended", f"{name} |dr| at 6000 s [m], limit 100", float(err_orbit[-1]), 0.0,
+                        1.0, scale=100.0))
+        rows.append(Row("orbit-zonal-extended", f"{name} max |dr| 0-6000 s [m], limit 100",
+                        float(err_orbit.max()), 0.0, 1.0, scale=100.0))
+        if not reduced:
+            rows.append(Row("orbit-zonal-extended", f"{name} |dr| at 86400 s [m], limit 2000", float(err[-1]), 0.0,
+                            1.0, scale=2000.0))
     return rows
 
 
 @register("orbit-critical", "Brouwer-Lyddane at the critical inclination (63.43 deg, e=0.01) vs DOP853, 1 day")
 def case_orbit_critical(reduced: bool = False) -> list[Row]:
-    """Brouwer-Lyddane at the critical inclination (63.43 deg, e=0.01) vs DOP853, 1 day."""
-    err, _ = zonal_errors(CRITICAL_ORBIT, [6000.0, 86400.0])
-    return [Row("orbit-critical", "i=63.435 |dr| at 6000 s [m], limit 100", float(err[0]), 0.0,
-                1.0, scale=100.0),
-            Row("orbit-critical", "i=63.435 |dr| at 86400 s [m], limit 2000", float(err[1]),
-                0.0, 1.0, scale=2000.0)]
+    """Brouwer-Lyddane at the critical inclination (63.43 deg, e=0.01) vs DOP853, 1 day.
+
+    Reduced: the 6000 s row only (limit 100 m); the critical-inclination terms (1 / (1 - 5 cos^2 i)) enter
+    the solution from the start, so a mishandled singularity shows at 6000 s already."""
+    err, _ = zonal_errors(CRITICAL_ORBIT, [6000.0] if reduced else [6000.0, 86400.0])
+    rows = [Row("orbit-critical", "i=63.435 |dr| at 6000 s [m], limit 100", float(err[0]), 0.0,
+                1.0, scale=100.0)]
+    if not reduced:
+        rows.append(Row("orbit-critical", "i=63.435 |dr| at 86400 s [m], limit 2000", float(err[1]),
+                        0.0, 1.0, scale=2000.0))
+    return rows
 
 
 def _kepler_numpy(el, t, mu):
@@ -125,7 +139,10 @@ def _kepler_numpy(el, t, mu):
 
 @register("orbit-kepler-limit", "J2..J5 = 0: Brouwer-Lyddane equals two-body motion to round-off")
 def case_orbit_kepler_limit(reduced: bool = False) -> list[Row]:
-    """J2..J5 = 0: Brouwer-Lyddane equals two-body motion to round-off."""
+    """J2..J5 = 0: Brouwer-Lyddane equals two-body motion to round-off.
+
+    The same in both sizes (a closed form and its jitted evaluation: nothing to reduce).
+    """
     import jax.numpy as jnp
 
     from stariss_jax.orbit import DEFAULT_EARTH
@@ -145,7 +162,10 @@ def case_orbit_kepler_limit(reduced: bool = False) -> list[Row]:
 
 @register("orbit-roundtrip", "osculating_to_mean(mean_to_osculating(x)) == x")
 def case_orbit_roundtrip(reduced: bool = False) -> list[Row]:
-    """osculating_to_mean(mean_to_osculating(x)) == x."""
+    """osculating_to_mean(mean_to_osculating(x)) == x.
+
+    The same in both sizes (a closed form and its jitted evaluation: nothing to reduce).
+    """
     import jax.numpy as jnp
 
     mean_to_osculating, osculating_to_mean = _jit("mean_to_osculating"), _jit("osculating_to_mean")
@@ -163,7 +183,10 @@ def case_orbit_roundtrip(reduced: bool = False) -> list[Row]:
 
 @register("orbit-gradient", "d(position)/d(mean elements) of propagate vs central finite differences")
 def case_orbit_gradient(reduced: bool = False) -> list[Row]:
-    """d(position)/d(mean elements) of propagate vs central finite differences."""
+    """d(position)/d(mean elements) of propagate vs central finite differences.
+
+    The same in both sizes (a closed form and its jitted evaluation: nothing to reduce).
+    """
     import jax
     import jax.numpy as jnp
 
@@ -190,7 +213,10 @@ def case_orbit_gradient(reduced: bool = False) -> list[Row]:
 
 @register("orbit-sun", "Almanac low-precision Sun vs Meeus example 25.b (1992 Oct 13.0 TD), deg")
 def case_orbit_sun(reduced: bool = False) -> list[Row]:
-    """Almanac low-precision Sun vs Meeus example 25.b (1992 Oct 13.0 TD), deg."""
+    """Almanac low-precision Sun vs Meeus example 25.b (1992 Oct 13.0 TD), deg.
+
+    The same in both sizes (a closed form and its jitted evaluation: nothing to reduce).
+    """
     from stariss_jax.orbit import julian_date, right_ascension_declination, sun_almanac
 
     jd = julian_date(1992, 10, 13)

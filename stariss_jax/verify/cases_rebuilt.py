@@ -54,6 +54,7 @@ def _clusters_rows(cid, label, f, f_closed, per, tol, window=1e-3):
 
 @register("rebuild-phase1", "Phase I rollup array structure files (out of plane, in plane) vs Tables 5-2..5-5")
 def case_rebuild_phase1(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
 
     cid = "rebuild-phase1"
@@ -97,6 +98,7 @@ def case_rebuild_phase1(reduced: bool = False) -> list[Row]:
 
 @register("rebuild-lmsc-zero-g", "zero-G LMSC array structure files vs Tables A-3..A-6, 5-20 (clusters, boom modes)")
 def case_rebuild_lmsc(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
     from stariss_jax.verify.cases_data import string_frequencies
 
@@ -130,6 +132,7 @@ def case_rebuild_lmsc(reduced: bool = False) -> list[Row]:
 
 @register("rebuild-artificial-g-array", "artificial-G array structure file vs Table A-13 clusters, Table 5-22 spin law")
 def case_rebuild_artificial_g_array(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
     from stariss_jax.structures import gyroscopic, io
     from stariss_jax.verify.cases_data import string_frequencies
@@ -169,6 +172,7 @@ def _free_spin_elastic(folder: str, rpm, n: int, f_min: float = 0.5) -> np.ndarr
 
 @register("rebuild-nar-zero-g-station", "zero-G NAR station structure file vs Tables 5-15/A-1 (free-free)")
 def case_rebuild_nar_station(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
 
     cid = "rebuild-nar-zero-g-station"
@@ -193,6 +197,7 @@ def case_rebuild_nar_station(reduced: bool = False) -> list[Row]:
 
 @register("rebuild-artificial-g-station", "artificial-G station structure file vs Table A-8, Table 5-17 spin trend")
 def case_rebuild_artificial_g_station(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
 
     cid = "rebuild-artificial-g-station"
@@ -229,6 +234,7 @@ def _foldout_reference(case: str) -> np.ndarray:
 
 @register("rebuild-boeing-foldout", "Boeing foldout panel array structure files vs Tables 5-8..5-11 (layout reconstructed)")
 def case_rebuild_boeing_foldout(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
 
     cid = "rebuild-boeing-foldout"

@@ -25,7 +25,10 @@ def _jit(f):
 # ---------------------------------------------------------------------------------------------- table-6-2
 @register("table-6-2", "Table 6-2 cantilever: inferred 4-point model vs NASTRAN/Gupta; fine mesh vs continuous")
 def case_table_6_2(reduced: bool = False) -> list[Row]:
-    """Table 6-2 (lines 5127-5153) frequencies and 4-point shapes; fine-mesh convergence to the continuous beam."""
+    """Table 6-2 (lines 5127-5153) frequencies and 4-point shapes; fine-mesh convergence to the continuous beam.
+
+    The same in both sizes: small fixed models whose cost is compiling the eigen-solutions, not their size.
+    """
     from stariss_jax.reference import structures_ref as ref
     from stariss_jax.structures import examples as ex
     from stariss_jax.structures import io as sio
@@ -128,7 +131,10 @@ _TABLE_6_1 = table_6_1()  # data/verification/table_6_1.csv (lines 4951-4963)
 
 @register("table-6-1-fe", "Table 6-1 from FE cantilever modes + rigid centre (hybrid coordinates)")
 def case_table_6_1_fe(reduced: bool = False) -> list[Row]:
-    """Table 6-1 ratios f_n / f_1,free-free from finite-element cantilever modes (20 consistent elements)."""
+    """Table 6-1 ratios f_n / f_1,free-free from finite-element cantilever modes (20 consistent elements).
+
+    The same in both sizes: small fixed models whose cost is compiling the eigen-solutions, not their size.
+    """
     cid = "table-6-1-fe"
     r = table_6_1_fe()
     rows = [Row(cid, "half-beam mass r^T M r / (m l) [-]", r["half_mass"], 1.0, 1e-12)]
@@ -188,7 +194,10 @@ def report_spin_bands(which: str, rotational_centrifugal=False):
 
 @register("gyro-matrices", "Coriolis/centrifugal matrices from Tables A-9/A-10, A-14/A-15 vs A-11/A-12, A-16/A-17")
 def case_gyro_matrices(reduced: bool = False) -> list[Row]:
-    """G and K_c generated from node masses/inertias against the report's listings (spin about z)."""
+    """G and K_c generated from node masses/inertias against the report's listings (spin about z).
+
+    The same in both sizes: small fixed models whose cost is compiling the eigen-solutions, not their size.
+    """
     from stariss_jax.reference import structures_ref as ref
     from stariss_jax.structures import report_data as rd
 
@@ -313,7 +322,10 @@ def surrogate_spinning_array():
 
 @register("spin-trend", "Spin-rate trends: Table 5-22 law, surrogate array, Southwell rotating beam, oscillator")
 def case_spin_trend(reduced: bool = False) -> list[Row]:
-    """In-plane modes fall with spin and out-of-plane modes stay (Table 5-22); rotating beam; spinning oscillator."""
+    """In-plane modes fall with spin and out-of-plane modes stay (Table 5-22); rotating beam; spinning oscillator.
+
+    The same in both sizes: small fixed models whose cost is compiling the eigen-solutions, not their size.
+    """
     from stariss_jax.structures import assembly as asm
     from stariss_jax.structures import examples as ex
     from stariss_jax.structures import gyroscopic as gy
@@ -403,7 +415,10 @@ def case_spin_trend(reduced: bool = False) -> list[Row]:
 @register("free-free-rigid", "Free-free rigid-body modes carry total mass/inertia; orthogonality; SciPy reference")
 def case_free_free(reduced: bool = False) -> list[Row]:
     """A 3-D frame with beams, strings, a membrane, springs, a rigid link and point masses (free-free and
-    cantilevered/pre-stressed), against element-data totals and the SciPy reference."""
+    cantilevered/pre-stressed), against element-data totals and the SciPy reference.
+
+    The same in both sizes: small fixed models whose cost is compiling the eigen-solutions, not their size.
+    """
     from stariss_jax.reference import structures_ref as ref
     from stariss_jax.structures import io as sio
     from stariss_jax.structures import modal

@@ -1,0 +1,32 @@
+"""Every registered ``stariss-jax verify`` case passes at its reduced size.
+
+Each case's reduced size (``fn(reduced=True)``: fewer steps, a shorter horizon, fewer modes or samples) checks
+the same physics against the same independent reference; the case's docstring says what is reduced and why
+its tolerances still hold. The full sizes are what ``stariss-jax verify`` runs (several cases are also run at
+full size by the topic test files). Cases whose reduced runs share compiled programs (e.g. ``table-6-1`` and
+``free-free-step``, ``cmg-momentum`` and ``actuators-requirements``) are in this one file, so that they run in
+one worker process and compile once.
+"""
+
+import pytest
+
+from stariss_jax.verify.registry import case_list, run_cases
+
+CASE_IDS = [c.id for c in case_list()]
+
+
+def test_registry_is_complete():
+    # every case declares its expected run time (it decides the quick set of `stariss-jax verify`)
+    cases = case_list()
+    assert len(cases) == len(CASE_IDS) >= 38
+    missing = [c.id for c in cases if c.expected_s is None]
+    assert not missing, f"cases without expected_s: {missing}"
+
+
+@pytest.mark.parametrize("case_id", CASE_IDS)
+def test_case_passes_at_reduced_size(case_id):
+    rows = run_cases([case_id], reduced=True)
+    assert rows, f"{case_id} returned no rows"
+    assert {r.id for r in rows} == {case_id}
+    bad = [(r.quantity, r.ours, r.reference, r.rel_err, r.tol) for r in rows if not r.passed]
+    assert not bad, bad
