@@ -24,8 +24,8 @@ def _print_case_list(cases, quick_limit_s: float) -> None:
     tq = sum(c.expected_s for c in quick)
     ts = sum(c.expected_s or 0.0 for c in slow)
     print(f"{len(cases)} cases: {len(quick)} quick (expected <= {quick_limit_s:g} s each, {_fmt_seconds(tq)} in all), "
-          f"{len(slow)} slow ({_fmt_seconds(ts)} in all). Expected times: full size, each case alone in a fresh "
-          "process, compilation included, on 2 shared x86 cores.")
+          f"{len(slow)} slow ({_fmt_seconds(ts)} in all). Expected: CPU time at full size, each case alone in a "
+          "fresh process, compilation included (docs/verify.md); cases run together share compilations.")
     print("`stariss-jax verify` runs the quick set, `stariss-jax verify --all` every case, "
           "`stariss-jax verify ID ...` the named ones; add --reduced for the reduced sizes the tests use.")
 

@@ -1,4 +1,12 @@
-"""Registry of verification cases used by ``stariss-jax verify`` and by the tests."""
+"""Registry of verification cases used by ``stariss-jax verify`` and by the tests.
+
+Each case is registered with its expected run time ``expected_s``: the CPU time (user + system) of the case at
+full size run alone in a fresh process (importing JAX and compiling included), measured with
+``studies/benchmarks/time_verify_cases.py`` on the development machine (2 x86 cores shared with other jobs,
+load average 10-14; CPU time rather than wall time because the wall time there grew 2-5x with the load, the
+CPU time is close to the wall time on an idle core). ``docs/verify.md`` describes the quick set and the
+reduced sizes.
+"""
 
 from __future__ import annotations
 
@@ -23,9 +31,9 @@ class Case:
         fn: ``fn(reduced: bool = False) -> list[Row]``; ``reduced=True`` runs a smaller size of the same
             comparison (fewer steps, shorter horizon, fewer modes or samples) against the same reference.
         description: one line for ``stariss-jax verify --list``.
-        expected_s: expected wall time [s] of the full-size case run alone in a fresh process (compilation
-            included), measured on the development machine (2 shared x86 cores; see the registration); ``None``
-            when not measured.
+        expected_s: expected run time [s] of the full-size case run alone in a fresh process (compilation
+            included): CPU time measured on the development machine (module docstring); ``None`` when not
+            measured.
     """
 
     id: str
@@ -92,8 +100,8 @@ def register(case_id: str, description: str = "", *, expected_s: float | None = 
     Args:
         case_id: the id ``stariss-jax verify`` takes.
         description: one line (default: the first line of the function's docstring).
-        expected_s: expected wall time [s] at full size, run alone in a fresh process, compilation included
-            (measured with ``studies/benchmarks/time_verify_cases.py``); it decides the quick set
+        expected_s: expected run time [s] at full size, run alone in a fresh process, compilation included
+            (the ``cpu_s`` of ``studies/benchmarks/time_verify_cases.py``); it decides the quick set
             (:data:`QUICK_LIMIT_S`) and is shown by ``stariss-jax verify --list``.
 
     Raises:
