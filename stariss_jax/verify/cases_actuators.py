@@ -13,6 +13,12 @@ from stariss_jax.verify.registry import Row, register
 
 REQ_DEG, REQ_RATE = 0.25, 0.05  # 3.1 line 256
 
+# expected_s of the two cases below: estimated, not measured at full size (the full runs did not fit the
+# measurement's time limit on the loaded development machine). actuators-requirements: the reduced size
+# measured 159 s of CPU in a fresh process, of which 8.3 s running its 230 simulated seconds (a second,
+# compiled run); full = compilation + 8.3 s x 360/230 ~ 164 s. actuators-gradients: reduced 52 s, almost all
+# compilation; the steps (10 primal-equivalent runs of 800-1600 steps at ~180 us) add ~1.5 s at full size.
+
 
 def _case(name, sets=(), **cfg):
     from stariss_jax.sim.case import apply_overrides, load_case
@@ -75,7 +81,7 @@ def _le(case, name, value, limit, unit):
 
 @register("actuators-requirements",
           "baseline bodies with each full actuator set vs the 3.1 requirement (+-0.25 deg, 0.05 deg/s) "
-          "after acquisition")
+          "after acquisition", expected_s=160)
 def case_actuators_requirements(reduced: bool = False):
     """Peak pointing and rate errors after each case's ``t_acquire`` (20 s; 60 s for the jets) against the 3.1
     limits. Reduced: 30 / 80 / 80 / 40 s instead of 60 / 120 / 120 / 60 s, i.e. windows of 10-20 s after
@@ -98,7 +104,7 @@ def case_actuators_requirements(reduced: bool = False):
 
 @register("actuators-gradients",
           "d RMS pointing / d (acs.k_attitude, acs.k_rate, ocs_bb.tau_gen) through the smooth forms vs central "
-          "differences")
+          "differences", expected_s=53)
 def case_actuators_gradients(reduced: bool = False):
     """Forward-mode derivatives vs central differences (relative step 1e-4: truncation ~1e-8 relative, round-off
     of the run ~1e-10 / 1e-4 = 1e-6), tolerance 1e-4 relative. Reduced: 4 s (800 steps) instead of 8 s; the

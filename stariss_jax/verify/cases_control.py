@@ -398,7 +398,8 @@ def _ge(case, name, value, limit, unit):
 
 
 @register("cmg-momentum", "3PM CMG absorbs a station rate disturbance; I w + H_cmg conserved (no external torque): "
-                          "rigid test stand and the full system (station + arrays + CMG rotors, phase1-cmg3pm)")
+                          "rigid test stand and the full system (station + arrays + CMG rotors, phase1-cmg3pm)",
+          expected_s=48)
 def case_cmg_momentum(reduced: bool = False):
     """The same in both sizes: 30 s of the test stand (a compiled program shared with ``acs-rigid-requirements``)
     and 30 s of phase1-cmg3pm (shared with the reduced ``actuators-requirements``); compilation, not the steps,
@@ -425,7 +426,8 @@ def _system_rows():
     return cmg_momentum_system_rows(t_end=30.0)
 
 
-@register("cmg-loop", "linearised CMG attitude loop: 1.414 rad/s, zeta 0.707 (3.1.1) with documented gains")
+@register("cmg-loop", "linearised CMG attitude loop: 1.414 rad/s, zeta 0.707 (3.1.1) with documented gains",
+          expected_s=8.2)
 def case_cmg_loop(reduced: bool = False):
     """Eigen-analysis of the linearised loop: no size to reduce (``reduced`` runs the same)."""
     inertia = np.asarray(I_BASE)
@@ -443,7 +445,7 @@ def case_cmg_loop(reduced: bool = False):
     return rows
 
 
-@register("cmg-hangup", "anti-hang-up null motion escapes the antiparallel singular state")
+@register("cmg-hangup", "anti-hang-up null motion escapes the antiparallel singular state", expected_s=6.7)
 def case_cmg_hangup(reduced: bool = False):
     """12 s in both sizes: the escape from the singular state takes ~10 s (singularity measure 0.29 at 8 s,
     0.63 at 10 s, 0.99 at 12 s), so a shorter run would not check it. Both runs share one compiled program."""
@@ -458,7 +460,8 @@ def case_cmg_hangup(reduced: bool = False):
     ]
 
 
-@register("rcs-limit-cycle", "16-jet RCS minimum-impulse limit cycle (pitch) vs phase-plane closed form")
+@register("rcs-limit-cycle", "16-jet RCS minimum-impulse limit cycle (pitch) vs phase-plane closed form",
+          expected_s=5.4)
 def case_rcs_limit_cycle(reduced: bool = False):
     """2.2 limit-cycle periods in both sizes: the period needs two pulse starts (a few seconds of CPU)."""
     sim, cf = jets_limit_cycle()
@@ -470,7 +473,8 @@ def case_rcs_limit_cycle(reduced: bool = False):
     ]
 
 
-@register("ocs-gain", "continuous OCS: K_theta = 530.4 (Eq 3, 3.2.1) and 1 deg following error at orbital rate")
+@register("ocs-gain", "continuous OCS: K_theta = 530.4 (Eq 3, 3.2.1) and 1 deg following error at orbital rate",
+          expected_s=5.7)
 def case_ocs_gain(reduced: bool = False):
     """Closed forms and one scipy integration (reduced: fewer samples of the same exact integration)."""
     k_theta = R.ocs_k_theta()
@@ -486,7 +490,8 @@ def case_ocs_gain(reduced: bool = False):
     ]
 
 
-@register("ocs-bang-bang", "bang-bang OCS limit cycle vs square-wave closed form; stick/slip at 1250 ft-lb")
+@register("ocs-bang-bang", "bang-bang OCS limit cycle vs square-wave closed form; stick/slip at 1250 ft-lb",
+          expected_s=6)
 def case_ocs_bang_bang(reduced: bool = False):
     """Reduced: the limit cycle runs 300 s instead of 480 s (two switch-ons at ~83 s and ~228 s and their
     switch-offs instead of three; the period is then one interval instead of the mean of two, and the on-time
@@ -511,7 +516,7 @@ def case_ocs_bang_bang(reduced: bool = False):
     ]
 
 
-@register("wobble-damper", "wobble damper removes nutation of a spinning station; momentum conserved")
+@register("wobble-damper", "wobble damper removes nutation of a spinning station; momentum conserved", expected_s=5.5)
 def case_wobble(reduced: bool = False):
     """Reduced: 30 s instead of 60 s. The nutation has fallen to 3e-3 of its initial value by 30 s (7e-6 at
     40-60 s), inside the same 0.02 bound; the undamped run's last 10 s and the momentum bound (round-off over
@@ -534,7 +539,7 @@ def case_wobble(reduced: bool = False):
 
 
 @register("acs-rigid-requirements",
-          "rigid baseline station: CMG and RCS against the 3.1 requirements (+-0.25 deg, 0.05 deg/s)")
+          "rigid baseline station: CMG and RCS against the 3.1 requirements (+-0.25 deg, 0.05 deg/s)", expected_s=9.7)
 def case_acs_rigid_requirements(reduced: bool = False):
     """Rigid Fig 2-4 station (no arrays: the flexible closed loop needs the simulator core). The 3.1.1 loop
     (K_D = K_R = 2 I) saturates the CMG momentum for a 0.2-deg error; a 0.2 rad/s loop meets the requirement.

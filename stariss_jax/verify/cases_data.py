@@ -70,7 +70,8 @@ def string_frequencies(T: float, m: float, a: float, n: int) -> np.ndarray:
     return f_max * np.sin(k * np.pi / (2.0 * (n + 1)))
 
 
-@register("string-clusters", "zero-G rollup array string-mode clusters of Tables A-3/A-4 vs beaded-string closed form")
+@register("string-clusters", "zero-G rollup array string-mode clusters of Tables A-3/A-4 vs beaded-string closed form",
+          expected_s=3.4)
 def string_clusters(reduced: bool = False) -> list[Row]:
     """The same in both sizes (closed forms on the transcribed tables: nothing to reduce)."""
     p = string_parameters()
@@ -87,7 +88,7 @@ def string_clusters(reduced: bool = False) -> list[Row]:
 
 
 @register("string-clusters-artificial-g",
-          "artificial-G array string clusters of Table A-13 vs beaded-string closed form (T = 340 lb)")
+          "artificial-G array string clusters of Table A-13 vs beaded-string closed form (T = 340 lb)", expected_s=3.3)
 def string_clusters_artificial_g(reduced: bool = False) -> list[Row]:
     """Table A-13 clusters (modes 4-8, 12-16, 21-25) against 3 beads of Table A-14 at 252 in under 340 lb.
 
@@ -120,7 +121,8 @@ _ORDINAL = {"First": 1, "Second": 2, "Third": 3, "Fourth": 4, "Fifth": 5, "Sixth
 
 
 @register("rollup-strip-modes",
-          "Phase I rollup array strip torsion/bending clusters of Tables 5-2/5-3 vs beaded-strip closed form")
+          "Phase I rollup array strip torsion/bending clusters of Tables 5-2/5-3 vs beaded-strip closed form",
+          expected_s=3.3)
 def rollup_strip_modes(reduced: bool = False) -> list[Row]:
     """Phase I membrane strips as two beaded edge lines joined by Ross's consistent membrane element.
 
@@ -163,7 +165,8 @@ def string_with_end_spring(T: float, m: float, a: float, n: int, k_end: float) -
 
 
 @register("string-clusters-out-of-plane",
-          "zero-G array out-of-plane string clusters (A-5/A-6) vs beaded string with the 3.33 lb/in end spring")
+          "zero-G array out-of-plane string clusters (A-5/A-6) vs beaded string with the 3.33 lb/in end spring",
+          expected_s=3.1)
 def string_clusters_out_of_plane(reduced: bool = False) -> list[Row]:
     """Out-of-plane strip clusters of Tables A-5 and A-6 (lines 5482-5565).
 

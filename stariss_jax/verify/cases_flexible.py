@@ -554,7 +554,8 @@ def _table_6_1_rows(cid="table-6-1", modes=(1, 2, 3, 4, 5)):
     return rows
 
 
-@register("table-6-1", "Table 6-1: free-free beam = 2 analytic cantilevers (25 points) + rigid centre via mechanics")
+@register("table-6-1", "Table 6-1: free-free beam = 2 analytic cantilevers (25 points) + rigid centre via mechanics",
+          expected_s=32)
 def case_table_6_1(reduced: bool = False) -> list[Row]:
     """Table 6-1 (lines 4951-4963) through our modal integrals and hybrid mechanics (drivers locked).
 
@@ -568,7 +569,8 @@ def case_table_6_1(reduced: bool = False) -> list[Row]:
 REDUCED_MODES = (1, 5)
 
 
-@register("free-free-step", "Step force at the beam centre: quarter-span shear, N = 1..5 modes vs all-mode FE")
+@register("free-free-step", "Step force at the beam centre: quarter-span shear, N = 1..5 modes vs all-mode FE",
+          expected_s=56)
 def case_free_free_step(reduced: bool = False) -> list[Row]:
     """6.1.1 transient (lines 4966-4975): quarter-span shear vs a direct integration of a 102-element FE beam.
 
@@ -616,7 +618,8 @@ def case_free_free_step(reduced: bool = False) -> list[Row]:
     return rows
 
 
-@register("rigid-appendage-step", "6.1.2: rigid arrays on a rigid station, step force: root loads vs closed form")
+@register("rigid-appendage-step", "6.1.2: rigid arrays on a rigid station, step force: root loads vs closed form",
+          expected_s=14)
 def case_rigid_appendage_step(reduced: bool = False) -> list[Row]:
     """Root force/moment of locked rigid arrays under a step force off the CM vs the rigid-body closed form.
 

@@ -66,7 +66,8 @@ def zonal_errors(elements, times, rtol=1e-10, energy_correction=True, zonal_shor
     return err[1:], (r[1:], r_ref[1:])
 
 
-@register("orbit-zonal", "Brouwer-Lyddane J2..J5 vs DOP853 of the zonal field: position error [m] / limit")
+@register("orbit-zonal", "Brouwer-Lyddane J2..J5 vs DOP853 of the zonal field: position error [m] / limit",
+          expected_s=8)
 def case_orbit_zonal(reduced: bool = False) -> list[Row]:
     """Brouwer-Lyddane J2..J5 vs DOP853 of the zonal field: position error [m] / limit.
 
@@ -82,7 +83,8 @@ def case_orbit_zonal(reduced: bool = False) -> list[Row]:
     return rows
 
 
-@register("orbit-zonal-extended", "as orbit-zonal with the J3..J5 short-period terms (zonal_short_period=True)")
+@register("orbit-zonal-extended", "as orbit-zonal with the J3..J5 short-period terms (zonal_short_period=True)",
+          expected_s=12)
 def case_orbit_zonal_extended(reduced: bool = False) -> list[Row]:
     """As orbit-zonal with the J3..J5 short-period terms (zonal_short_period=True).
 
@@ -103,7 +105,8 @@ def case_orbit_zonal_extended(reduced: bool = False) -> list[Row]:
     return rows
 
 
-@register("orbit-critical", "Brouwer-Lyddane at the critical inclination (63.43 deg, e=0.01) vs DOP853, 1 day")
+@register("orbit-critical", "Brouwer-Lyddane at the critical inclination (63.43 deg, e=0.01) vs DOP853, 1 day",
+          expected_s=7)
 def case_orbit_critical(reduced: bool = False) -> list[Row]:
     """Brouwer-Lyddane at the critical inclination (63.43 deg, e=0.01) vs DOP853, 1 day.
 
@@ -137,7 +140,7 @@ def _kepler_numpy(el, t, mu):
     return (R3(raan) @ R1(i) @ R3(argp) @ xp).T
 
 
-@register("orbit-kepler-limit", "J2..J5 = 0: Brouwer-Lyddane equals two-body motion to round-off")
+@register("orbit-kepler-limit", "J2..J5 = 0: Brouwer-Lyddane equals two-body motion to round-off", expected_s=7.5)
 def case_orbit_kepler_limit(reduced: bool = False) -> list[Row]:
     """J2..J5 = 0: Brouwer-Lyddane equals two-body motion to round-off.
 
@@ -160,7 +163,7 @@ def case_orbit_kepler_limit(reduced: bool = False) -> list[Row]:
     return rows
 
 
-@register("orbit-roundtrip", "osculating_to_mean(mean_to_osculating(x)) == x")
+@register("orbit-roundtrip", "osculating_to_mean(mean_to_osculating(x)) == x", expected_s=8.7)
 def case_orbit_roundtrip(reduced: bool = False) -> list[Row]:
     """osculating_to_mean(mean_to_osculating(x)) == x.
 
@@ -181,7 +184,7 @@ def case_orbit_roundtrip(reduced: bool = False) -> list[Row]:
                 float(np.max(np.abs(d))), 0.0, 1.0, scale=1e-10)]
 
 
-@register("orbit-gradient", "d(position)/d(mean elements) of propagate vs central finite differences")
+@register("orbit-gradient", "d(position)/d(mean elements) of propagate vs central finite differences", expected_s=12)
 def case_orbit_gradient(reduced: bool = False) -> list[Row]:
     """d(position)/d(mean elements) of propagate vs central finite differences.
 
@@ -211,7 +214,7 @@ def case_orbit_gradient(reduced: bool = False) -> list[Row]:
                 rel, 0.0, 1.0, scale=1e-5)]
 
 
-@register("orbit-sun", "Almanac low-precision Sun vs Meeus example 25.b (1992 Oct 13.0 TD), deg")
+@register("orbit-sun", "Almanac low-precision Sun vs Meeus example 25.b (1992 Oct 13.0 TD), deg", expected_s=4.5)
 def case_orbit_sun(reduced: bool = False) -> list[Row]:
     """Almanac low-precision Sun vs Meeus example 25.b (1992 Oct 13.0 TD), deg.
 

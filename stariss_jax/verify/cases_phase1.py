@@ -15,7 +15,8 @@ def _case(name, sets=(), **cfg):
     return p, config.replace(**cfg)
 
 
-@register("phase1-reference", "JAX core vs the NumPy reference in the report's A1..A16 form (instantaneous)")
+@register("phase1-reference", "JAX core vs the NumPy reference in the report's A1..A16 form (instantaneous)",
+          expected_s=16)
 def _reference(reduced: bool = False):
     """Two instantaneous evaluations (free and locked drives): nothing to reduce."""
     import jax
@@ -45,7 +46,7 @@ def _reference(reduced: bool = False):
     return rows
 
 
-@register("phase1-conservation", "phase1-free over 200 s: angular momentum and energy conserved")
+@register("phase1-conservation", "phase1-free over 200 s: angular momentum and energy conserved", expected_s=32)
 def _conservation(reduced: bool = False):
     """Reduced: 20 s instead of 200 s (2000 RK4 steps instead of 20000; saved every 2 s). The bounds are those
     of the full run: the momentum drift is round-off accumulation and the energy drift truncation error, both
@@ -65,7 +66,8 @@ def _conservation(reduced: bool = False):
     ]
 
 
-@register("phase1-requirements", "phase1-baseline closed loop vs the +-0.25 deg / 0.05 deg/s requirement (3.1)")
+@register("phase1-requirements", "phase1-baseline closed loop vs the +-0.25 deg / 0.05 deg/s requirement (3.1)",
+          expected_s=49)
 def _requirements(reduced: bool = False):
     """Reduced: 40 s instead of 100 s, i.e. a requirement window of 20 s after the 20 s acquisition instead of
     80 s. The limits are the requirement's (not size-dependent); the shorter run checks the first 20 s of the

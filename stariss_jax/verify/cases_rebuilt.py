@@ -52,7 +52,8 @@ def _clusters_rows(cid, label, f, f_closed, per, tol, window=1e-3):
     return rows
 
 
-@register("rebuild-phase1", "Phase I rollup array structure files (out of plane, in plane) vs Tables 5-2..5-5")
+@register("rebuild-phase1", "Phase I rollup array structure files (out of plane, in plane) vs Tables 5-2..5-5",
+          expected_s=36)
 def case_rebuild_phase1(reduced: bool = False) -> list[Row]:
     """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
@@ -96,7 +97,8 @@ def case_rebuild_phase1(reduced: bool = False) -> list[Row]:
     return rows
 
 
-@register("rebuild-lmsc-zero-g", "zero-G LMSC array structure files vs Tables A-3..A-6, 5-20 (clusters, boom modes)")
+@register("rebuild-lmsc-zero-g", "zero-G LMSC array structure files vs Tables A-3..A-6, 5-20 (clusters, boom modes)",
+          expected_s=30)
 def case_rebuild_lmsc(reduced: bool = False) -> list[Row]:
     """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
@@ -130,7 +132,8 @@ def case_rebuild_lmsc(reduced: bool = False) -> list[Row]:
     return rows
 
 
-@register("rebuild-artificial-g-array", "artificial-G array structure file vs Table A-13 clusters, Table 5-22 spin law")
+@register("rebuild-artificial-g-array", "artificial-G array structure file vs Table A-13 clusters, Table 5-22 spin law",
+          expected_s=25)
 def case_rebuild_artificial_g_array(reduced: bool = False) -> list[Row]:
     """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
@@ -170,7 +173,8 @@ def _free_spin_elastic(folder: str, rpm, n: int, f_min: float = 0.5) -> np.ndarr
     return gyroscopic.free_spin_frequencies(s, rpm, n, f_min)
 
 
-@register("rebuild-nar-zero-g-station", "zero-G NAR station structure file vs Tables 5-15/A-1 (free-free)")
+@register("rebuild-nar-zero-g-station", "zero-G NAR station structure file vs Tables 5-15/A-1 (free-free)",
+          expected_s=10)
 def case_rebuild_nar_station(reduced: bool = False) -> list[Row]:
     """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
@@ -195,7 +199,8 @@ def case_rebuild_nar_station(reduced: bool = False) -> list[Row]:
     return rows
 
 
-@register("rebuild-artificial-g-station", "artificial-G station structure file vs Table A-8, Table 5-17 spin trend")
+@register("rebuild-artificial-g-station", "artificial-G station structure file vs Table A-8, Table 5-17 spin trend",
+          expected_s=12)
 def case_rebuild_artificial_g_station(reduced: bool = False) -> list[Row]:
     """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
@@ -232,7 +237,8 @@ def _foldout_reference(case: str) -> np.ndarray:
     return np.asarray(t["frequency"][t["symmetry"] == case.split("_")[-1]])
 
 
-@register("rebuild-boeing-foldout", "Boeing foldout panel array structure files vs Tables 5-8..5-11 (layout reconstructed)")
+@register("rebuild-boeing-foldout", "Boeing foldout panel array structure files vs Tables 5-8..5-11 (layout reconstructed)",
+          expected_s=32)
 def case_rebuild_boeing_foldout(reduced: bool = False) -> list[Row]:
     """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table

@@ -23,7 +23,8 @@ def _jit(f):
 
 
 # ---------------------------------------------------------------------------------------------- table-6-2
-@register("table-6-2", "Table 6-2 cantilever: inferred 4-point model vs NASTRAN/Gupta; fine mesh vs continuous")
+@register("table-6-2", "Table 6-2 cantilever: inferred 4-point model vs NASTRAN/Gupta; fine mesh vs continuous",
+          expected_s=16)
 def case_table_6_2(reduced: bool = False) -> list[Row]:
     """Table 6-2 (lines 5127-5153) frequencies and 4-point shapes; fine-mesh convergence to the continuous beam.
 
@@ -129,7 +130,7 @@ def table_6_1_fe(n_elements=20):
 _TABLE_6_1 = table_6_1()  # data/verification/table_6_1.csv (lines 4951-4963)
 
 
-@register("table-6-1-fe", "Table 6-1 from FE cantilever modes + rigid centre (hybrid coordinates)")
+@register("table-6-1-fe", "Table 6-1 from FE cantilever modes + rigid centre (hybrid coordinates)", expected_s=12)
 def case_table_6_1_fe(reduced: bool = False) -> list[Row]:
     """Table 6-1 ratios f_n / f_1,free-free from finite-element cantilever modes (20 consistent elements).
 
@@ -192,7 +193,8 @@ def report_spin_bands(which: str, rotational_centrifugal=False):
     return band, diag, Gs, Ks
 
 
-@register("gyro-matrices", "Coriolis/centrifugal matrices from Tables A-9/A-10, A-14/A-15 vs A-11/A-12, A-16/A-17")
+@register("gyro-matrices", "Coriolis/centrifugal matrices from Tables A-9/A-10, A-14/A-15 vs A-11/A-12, A-16/A-17",
+          expected_s=10)
 def case_gyro_matrices(reduced: bool = False) -> list[Row]:
     """G and K_c generated from node masses/inertias against the report's listings (spin about z).
 
@@ -320,7 +322,8 @@ def surrogate_spinning_array():
     return asm.make_structure(X, beams=beams, rods=rods, masses=masses, fixed=fixed, node_ids=tuple(ids))
 
 
-@register("spin-trend", "Spin-rate trends: Table 5-22 law, surrogate array, Southwell rotating beam, oscillator")
+@register("spin-trend", "Spin-rate trends: Table 5-22 law, surrogate array, Southwell rotating beam, oscillator",
+          expected_s=26)
 def case_spin_trend(reduced: bool = False) -> list[Row]:
     """In-plane modes fall with spin and out-of-plane modes stay (Table 5-22); rotating beam; spinning oscillator.
 
@@ -412,7 +415,8 @@ def case_spin_trend(reduced: bool = False) -> list[Row]:
 
 
 # ----------------------------------------------------------------------------------------- free-free-rigid
-@register("free-free-rigid", "Free-free rigid-body modes carry total mass/inertia; orthogonality; SciPy reference")
+@register("free-free-rigid", "Free-free rigid-body modes carry total mass/inertia; orthogonality; SciPy reference",
+          expected_s=14)
 def case_free_free(reduced: bool = False) -> list[Row]:
     """A 3-D frame with beams, strings, a membrane, springs, a rigid link and point masses (free-free and
     cantilevered/pre-stressed), against element-data totals and the SciPy reference.
