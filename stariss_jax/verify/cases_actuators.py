@@ -13,11 +13,11 @@ from stariss_jax.verify.registry import Row, register
 
 REQ_DEG, REQ_RATE = 0.25, 0.05  # 3.1 line 256
 
-# expected_s of the two cases below: estimated, not measured at full size (the full runs did not fit the
-# measurement's time limit on the loaded development machine). actuators-requirements: the reduced size
-# measured 159 s of CPU in a fresh process, of which 8.3 s running its 230 simulated seconds (a second,
-# compiled run); full = compilation + 8.3 s x 360/230 ~ 164 s. actuators-gradients: reduced 52 s, almost all
-# compilation; the steps (10 primal-equivalent runs of 800-1600 steps at ~180 us) add ~1.5 s at full size.
+# expected_s of actuators-requirements is estimated, not measured at full size (the full run did not fit the
+# measurement's time limit on the loaded development machine): its reduced size measured 159 s of CPU in a
+# fresh process, of which 8.3 s running its 230 simulated seconds (a second, compiled run); full = compilation
+# + 8.3 s x 360/230 ~ 164 s. actuators-gradients was measured at full size (55 s; its reduced size 52 s, almost
+# all compilation).
 
 
 def _case(name, sets=(), **cfg):
@@ -104,7 +104,7 @@ def case_actuators_requirements(reduced: bool = False):
 
 @register("actuators-gradients",
           "d RMS pointing / d (acs.k_attitude, acs.k_rate, ocs_bb.tau_gen) through the smooth forms vs central "
-          "differences", expected_s=53)
+          "differences", expected_s=55)
 def case_actuators_gradients(reduced: bool = False):
     """Forward-mode derivatives vs central differences (relative step 1e-4: truncation ~1e-8 relative, round-off
     of the run ~1e-10 / 1e-4 = 1e-6), tolerance 1e-4 relative. Reduced: 4 s (800 steps) instead of 8 s; the
