@@ -13,11 +13,9 @@ from stariss_jax.verify.registry import Row, register
 
 REQ_DEG, REQ_RATE = 0.25, 0.05  # 3.1 line 256
 
-# expected_s of actuators-requirements is estimated, not measured at full size (the full run did not fit the
-# measurement's time limit on the loaded development machine): its reduced size measured 159 s of CPU in a
-# fresh process, of which 8.3 s running its 230 simulated seconds (a second, compiled run); full = compilation
-# + 8.3 s x 360/230 ~ 164 s. actuators-gradients was measured at full size (55 s; its reduced size 52 s, almost
-# all compilation).
+# expected_s of the two cases below: measured at full size like the others (152 s and 55 s of CPU; 586 s and
+# 242 s of wall time on the loaded machine). Their reduced sizes measured 159 s and 52 s: almost all of it is
+# compiling the simulation (4 case structures; the forward-mode Jacobian and the primal), not the steps.
 
 
 def _case(name, sets=(), **cfg):
@@ -81,7 +79,7 @@ def _le(case, name, value, limit, unit):
 
 @register("actuators-requirements",
           "baseline bodies with each full actuator set vs the 3.1 requirement (+-0.25 deg, 0.05 deg/s) "
-          "after acquisition", expected_s=160)
+          "after acquisition", expected_s=150)
 def case_actuators_requirements(reduced: bool = False):
     """Peak pointing and rate errors after each case's ``t_acquire`` (20 s; 60 s for the jets) against the 3.1
     limits. Reduced: 30 / 80 / 80 / 40 s instead of 60 / 120 / 120 / 60 s, i.e. windows of 10-20 s after
