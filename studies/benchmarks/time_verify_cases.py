@@ -9,7 +9,8 @@ mostly single-threaded runs it is about the wall time on an idle core. Usage::
 
 A case that runs past ``--timeout`` is reported as timed out (its time is then a lower bound). Each case runs
 alone in its process, so the time includes importing JAX and compiling everything the case needs; run on an
-otherwise idle machine for wall times worth quoting.
+otherwise idle machine for wall times worth quoting. The measurement behind the registered values is
+``studies/benchmarks/results/verify_case_times_full.jsonl`` (full sizes, CPU and wall time, load average).
 """
 
 from __future__ import annotations
