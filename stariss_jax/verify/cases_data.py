@@ -70,8 +70,10 @@ def string_frequencies(T: float, m: float, a: float, n: int) -> np.ndarray:
     return f_max * np.sin(k * np.pi / (2.0 * (n + 1)))
 
 
-@register("string-clusters", "zero-G rollup array string-mode clusters of Tables A-3/A-4 vs beaded-string closed form")
-def string_clusters() -> list[Row]:
+@register("string-clusters", "zero-G rollup array string-mode clusters of Tables A-3/A-4 vs beaded-string closed form",
+          expected_s=3.4)
+def string_clusters(reduced: bool = False) -> list[Row]:
+    """The same in both sizes (closed forms on the transcribed tables: nothing to reduce)."""
     p = string_parameters()
     f = string_frequencies(p["T"], p["m"], p["a"], p["n"])
     rows = []
@@ -86,12 +88,14 @@ def string_clusters() -> list[Row]:
 
 
 @register("string-clusters-artificial-g",
-          "artificial-G array string clusters of Table A-13 vs beaded-string closed form (T = 340 lb)")
-def string_clusters_artificial_g() -> list[Row]:
+          "artificial-G array string clusters of Table A-13 vs beaded-string closed form (T = 340 lb)", expected_s=3.3)
+def string_clusters_artificial_g(reduced: bool = False) -> list[Row]:
     """Table A-13 clusters (modes 4-8, 12-16, 21-25) against 3 beads of Table A-14 at 252 in under 340 lb.
 
     The table sits uniformly 0.46 % below the closed form (data/structures/artificial-g-array/README.md); the
     tolerance 0.6 % accepts that offset and nothing larger.
+
+    The same in both sizes (closed forms on the transcribed tables: nothing to reduce).
     """
     nodes = load_table("artificial-g-array/table_a_14_nodes")
     ten = load_table("artificial-g-array/tensions")
@@ -117,8 +121,9 @@ _ORDINAL = {"First": 1, "Second": 2, "Third": 3, "Fourth": 4, "Fifth": 5, "Sixth
 
 
 @register("rollup-strip-modes",
-          "Phase I rollup array strip torsion/bending clusters of Tables 5-2/5-3 vs beaded-strip closed form")
-def rollup_strip_modes() -> list[Row]:
+          "Phase I rollup array strip torsion/bending clusters of Tables 5-2/5-3 vs beaded-strip closed form",
+          expected_s=3.3)
+def rollup_strip_modes(reduced: bool = False) -> list[Row]:
     """Phase I membrane strips as two beaded edge lines joined by Ross's consistent membrane element.
 
     Each strip (Table 5-1 layout, data/structures/phase1-rollup/README.md) has two edge lines of 7 interior
@@ -128,6 +133,8 @@ def rollup_strip_modes() -> list[Row]:
     Torsion (edges in antiphase): the consistent bilinear membrane element (Figure 5-4a with the factor l2)
     gives 1/3 of the in-phase stiffness, the lumped edge masses the same inertia, so f_k / sqrt(3).
     Each row compares one closed form with the median of the modes the report describes as that cluster.
+
+    The same in both sizes (closed forms on the transcribed tables: nothing to reduce).
     """
     memb = load_table("phase1-rollup/membrane_properties").printed
     nodes = load_table("phase1-rollup/table_5_1_nodal_weights")
@@ -158,8 +165,9 @@ def string_with_end_spring(T: float, m: float, a: float, n: int, k_end: float) -
 
 
 @register("string-clusters-out-of-plane",
-          "zero-G array out-of-plane string clusters (A-5/A-6) vs beaded string with the 3.33 lb/in end spring")
-def string_clusters_out_of_plane() -> list[Row]:
+          "zero-G array out-of-plane string clusters (A-5/A-6) vs beaded string with the 3.33 lb/in end spring",
+          expected_s=3.1)
+def string_clusters_out_of_plane(reduced: bool = False) -> list[Row]:
     """Out-of-plane strip clusters of Tables A-5 and A-6 (lines 5482-5565).
 
     The same strings as ``string-clusters`` (T = 22.2 lb, 5 beads of 32.3 lb, a = 168 in) plus a grounded
@@ -168,6 +176,8 @@ def string_clusters_out_of_plane() -> list[Row]:
     row compares the closed form with the median of the table modes within 1 % (4 % for the fifth) of it.
     The four lower clusters agree to 0.05 %; the fifth (about 1.02 Hz) is 2.2 % below the model (a spring of
     3.18 lb/in would fit it), hence its wider tolerance.
+
+    The same in both sizes (closed forms on the transcribed tables: nothing to reduce).
     """
     p = string_parameters()
     mem = load_table("lmsc-zero-g-array/table_5_18_members")

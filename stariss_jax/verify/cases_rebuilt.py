@@ -52,8 +52,10 @@ def _clusters_rows(cid, label, f, f_closed, per, tol, window=1e-3):
     return rows
 
 
-@register("rebuild-phase1", "Phase I rollup array structure files (out of plane, in plane) vs Tables 5-2..5-5")
-def case_rebuild_phase1() -> list[Row]:
+@register("rebuild-phase1", "Phase I rollup array structure files (out of plane, in plane) vs Tables 5-2..5-5",
+          expected_s=36)
+def case_rebuild_phase1(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
 
     cid = "rebuild-phase1"
@@ -95,8 +97,10 @@ def case_rebuild_phase1() -> list[Row]:
     return rows
 
 
-@register("rebuild-lmsc-zero-g", "zero-G LMSC array structure files vs Tables A-3..A-6, 5-20 (clusters, boom modes)")
-def case_rebuild_lmsc() -> list[Row]:
+@register("rebuild-lmsc-zero-g", "zero-G LMSC array structure files vs Tables A-3..A-6, 5-20 (clusters, boom modes)",
+          expected_s=30)
+def case_rebuild_lmsc(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
     from stariss_jax.verify.cases_data import string_frequencies
 
@@ -128,8 +132,10 @@ def case_rebuild_lmsc() -> list[Row]:
     return rows
 
 
-@register("rebuild-artificial-g-array", "artificial-G array structure file vs Table A-13 clusters, Table 5-22 spin law")
-def case_rebuild_artificial_g_array() -> list[Row]:
+@register("rebuild-artificial-g-array", "artificial-G array structure file vs Table A-13 clusters, Table 5-22 spin law",
+          expected_s=25)
+def case_rebuild_artificial_g_array(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
     from stariss_jax.structures import gyroscopic, io
     from stariss_jax.verify.cases_data import string_frequencies
@@ -167,8 +173,10 @@ def _free_spin_elastic(folder: str, rpm, n: int, f_min: float = 0.5) -> np.ndarr
     return gyroscopic.free_spin_frequencies(s, rpm, n, f_min)
 
 
-@register("rebuild-nar-zero-g-station", "zero-G NAR station structure file vs Tables 5-15/A-1 (free-free)")
-def case_rebuild_nar_station() -> list[Row]:
+@register("rebuild-nar-zero-g-station", "zero-G NAR station structure file vs Tables 5-15/A-1 (free-free)",
+          expected_s=10)
+def case_rebuild_nar_station(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
 
     cid = "rebuild-nar-zero-g-station"
@@ -191,8 +199,10 @@ def case_rebuild_nar_station() -> list[Row]:
     return rows
 
 
-@register("rebuild-artificial-g-station", "artificial-G station structure file vs Table A-8, Table 5-17 spin trend")
-def case_rebuild_artificial_g_station() -> list[Row]:
+@register("rebuild-artificial-g-station", "artificial-G station structure file vs Table A-8, Table 5-17 spin trend",
+          expected_s=12)
+def case_rebuild_artificial_g_station(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
 
     cid = "rebuild-artificial-g-station"
@@ -227,8 +237,10 @@ def _foldout_reference(case: str) -> np.ndarray:
     return np.asarray(t["frequency"][t["symmetry"] == case.split("_")[-1]])
 
 
-@register("rebuild-boeing-foldout", "Boeing foldout panel array structure files vs Tables 5-8..5-11 (layout reconstructed)")
-def case_rebuild_boeing_foldout() -> list[Row]:
+@register("rebuild-boeing-foldout", "Boeing foldout panel array structure files vs Tables 5-8..5-11 (layout reconstructed)",
+          expected_s=32)
+def case_rebuild_boeing_foldout(reduced: bool = False) -> list[Row]:
+    """The same in both sizes: the structure file fixes the model's size (the report's model)."""
     from stariss_jax.data_tables import load_table
 
     cid = "rebuild-boeing-foldout"
