@@ -173,9 +173,9 @@ def test_python_dash_m_entry_point():
 
 def test_verify_command(tmp_path, capsys):
     out = tmp_path / "verify.json"
-    assert main(["verify", "phase1-reference", "--json", str(out)]) == 0
+    assert main(["verify", "string-clusters", "--json", str(out)]) == 0  # a 3 s case: the command is under test
     text = capsys.readouterr().out
-    assert "phase1-reference" in text and "passed, 0 failed" in text
+    assert "string-clusters" in text and "passed, 0 failed" in text
     rows = json.loads(out.read_text())
     assert rows and set(rows[0]) == {"id", "quantity", "ours", "reference", "rel_err", "tol", "pass"}
     assert all(r["pass"] for r in rows)

@@ -7,18 +7,10 @@ import pytest
 
 from stariss_jax.control import cmg3pm as C
 from stariss_jax.verify import cases_control as K
-from stariss_jax.verify.registry import run_cases
 
 
-def _rows_pass(case):
-    rows = run_cases([case])
-    bad = [r.as_dict() for r in rows if not r.passed]
-    assert not bad, bad
-
-
-@pytest.mark.parametrize("case", ["cmg-momentum", "cmg-loop", "cmg-hangup"])
-def test_cases(case):
-    _rows_pass(case)
+# (the case's run_cases check lives in tests/test_verify_all.py: the case has one size, so the reduced run there
+# is the same run; running it here too would only repeat it)
 
 
 def test_frames_outer_axis_is_roll_and_nominal_momentum_zero():

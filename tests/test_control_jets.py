@@ -7,12 +7,10 @@ import pytest
 
 from stariss_jax.control import jets as J
 from stariss_jax.verify import cases_control as K
-from stariss_jax.verify.registry import run_cases
 
 
-def test_case_rcs_limit_cycle():
-    bad = [r.as_dict() for r in run_cases(["rcs-limit-cycle"]) if not r.passed]
-    assert not bad, bad
+# (the case's run_cases check lives in tests/test_verify_all.py: rcs-limit-cycle has one size, so the reduced run there
+# is the same run; running it here too would only repeat it)
 
 
 def _channel_wrench(p):

@@ -14,20 +14,14 @@ import pytest
 
 from stariss_jax.reference import structures_ref as ref
 from stariss_jax.structures import io
-from stariss_jax.verify import run_cases
 from stariss_jax.verify.cases_rebuilt import fe_frequencies
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "structures"
 
 
-@pytest.mark.parametrize("case", ["rebuild-phase1", "rebuild-lmsc-zero-g", "rebuild-artificial-g-array",
-                                  "rebuild-nar-zero-g-station", "rebuild-artificial-g-station",
-                                  "rebuild-boeing-foldout"])
-def test_rebuild_case_passes(case):
-    rows = run_cases([case])
-    bad = [(r.quantity, r.ours, r.reference, r.rel_err, r.tol) for r in rows if not r.passed]
-    assert rows and not bad, bad
+# (each rebuild case's run_cases check lives in tests/test_verify_all.py: the rebuild-* cases have one size, so the reduced run there
+# is the same run; running it here too would only repeat it)
 
 
 @pytest.mark.parametrize("symmetric", [True, False])

@@ -3,7 +3,7 @@ reference (report table with line numbers, closed form, Rayleigh-Ritz, SciPy ref
 
 import pytest
 
-from stariss_jax.verify import all_cases, run_cases
+from stariss_jax.verify import all_cases
 
 CASES = ["table-6-2", "table-6-1-fe", "gyro-matrices", "spin-trend", "free-free-rigid"]
 
@@ -12,8 +12,5 @@ def test_cases_registered():
     assert set(CASES) <= set(all_cases())
 
 
-@pytest.mark.parametrize("case", CASES)
-def test_case_passes(case):
-    rows = run_cases([case])
-    bad = [(r.quantity, r.ours, r.reference, r.rel_err, r.tol) for r in rows if not r.passed]
-    assert rows and not bad, bad
+# (the case's run_cases check lives in tests/test_verify_all.py: each of these cases has one size, so the reduced run there
+# is the same run; running it here too would only repeat it)
