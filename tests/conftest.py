@@ -1,4 +1,10 @@
-"""Test configuration: float64 everywhere, CPU, strict dtype promotion where it matters."""
+"""Test configuration: float64 everywhere, CPU, strict dtype promotion and no implicit rank promotion.
+
+``jax_numpy_dtype_promotion = "strict"`` makes any implicit mixing of dtypes (an int32 index array added to a
+float64, a float32 constant in a float64 expression) an error instead of a silent promotion, and
+``jax_numpy_rank_promotion = "raise"`` makes an implicit broadcast between arrays of different rank an error, so
+that a shape slip cannot pass as a broadcast. Both hold for every test of the suite (house style, STYLE.md).
+"""
 
 import os
 
@@ -7,6 +13,8 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
+jax.config.update("jax_numpy_dtype_promotion", "strict")
+jax.config.update("jax_numpy_rank_promotion", "raise")
 
 import stariss_jax  # noqa: E402,F401
 

@@ -17,7 +17,7 @@ def test_case_rcs_limit_cycle():
 
 def _channel_wrench(p):
     f = np.asarray(p.directions * p.thrust[:, None])
-    tau = np.cross(np.asarray(p.positions - p.cg_s), f)
+    tau = np.cross(np.asarray(p.positions - p.cg_s[None, :]), f)
     m = np.asarray(p.channel_map)
     return m.T @ tau, m.T @ f
 

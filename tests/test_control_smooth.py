@@ -67,7 +67,7 @@ def _stick_slip_response(smooth, k, dt=1e-3, t_end=6.0):
             vn = jnp.where(stuck > 0.5, 0.0, vn)
         return (vn, stuck), vn
 
-    _, v = jax.lax.scan(body, (0.0, 1.0), jnp.arange(int(t_end / dt)))
+    _, v = jax.lax.scan(body, (0.0, 1.0), jnp.arange(int(t_end / dt), dtype=float))
     return np.asarray(v)
 
 

@@ -41,15 +41,18 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.control import smooth as sm
+from stariss_jax.control.constants import param_defaults, value
 
 FT_LB = 1.3558179483314004  # N m per ft-lb
 SLUG_FT2 = 1.3558179483314004  # kg m^2 per slug ft^2
 #: station -> outer-gimbal-base permutation, line 1619 / 1853
 P_GS = jnp.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
-#: baseline zero-G station principal inertia, Fig 2-4 (lines 200-204), read as lb-in-s^2 -> kg m^2
-_LBINS2 = 0.1129848290276167  # kg m^2 per lb-in-s^2
-BASELINE_INERTIA_T = (6.0e7 * _LBINS2, 10.0e7 * _LBINS2, 10.0e7 * _LBINS2)
+#: baseline zero-G station principal inertia [kg m^2], Fig 2-4 (lines 200-204), read as lb-in-s^2
+#: (data/control/constants.toml, station.inertia_zero_g)
+BASELINE_INERTIA_T = value("station", "inertia_zero_g")
 BASELINE_INERTIA = jnp.array(BASELINE_INERTIA_T)
+#: defaults of the fields below that the constants file declares (report values and documented assumptions)
+_D = param_defaults("cmg3pm")
 
 
 def _f(x):
@@ -74,34 +77,34 @@ class CMG3PMParams(eqx.Module):
     v_stribeck rad/s, sharpness_rate s/rad (rate limiters).
     """
 
-    h: jnp.ndarray = eqx.field(converter=_f, default=2300.0 * FT_LB)
-    j_inner: jnp.ndarray = eqx.field(converter=_f, default=4.0 * SLUG_FT2)
-    j_outer: jnp.ndarray = eqx.field(converter=_f, default=4.0 * SLUG_FT2)
-    j_inner_y: jnp.ndarray = eqx.field(converter=_f, default=2.0 * SLUG_FT2)
-    j_inner_z: jnp.ndarray = eqx.field(converter=_f, default=4.0 * SLUG_FT2)
-    k_m1: jnp.ndarray = eqx.field(converter=_f, default=50.0 * 4.0 * SLUG_FT2)
-    k_m2: jnp.ndarray = eqx.field(converter=_f, default=50.0 * 8.0 * SLUG_FT2)
+    h: jnp.ndarray = eqx.field(converter=_f, default=_D["h"])
+    j_inner: jnp.ndarray = eqx.field(converter=_f, default=_D["j_inner"])
+    j_outer: jnp.ndarray = eqx.field(converter=_f, default=_D["j_outer"])
+    j_inner_y: jnp.ndarray = eqx.field(converter=_f, default=_D["j_inner_y"])
+    j_inner_z: jnp.ndarray = eqx.field(converter=_f, default=_D["j_inner_z"])
+    k_m1: jnp.ndarray = eqx.field(converter=_f, default=_D["k_m1"])
+    k_m2: jnp.ndarray = eqx.field(converter=_f, default=_D["k_m2"])
     k_attitude: jnp.ndarray = eqx.field(converter=_f, default=tuple(2.0 * x for x in BASELINE_INERTIA_T))
     k_rate: jnp.ndarray = eqx.field(converter=_f, default=tuple(2.0 * x for x in BASELINE_INERTIA_T))
-    k_torque_loop: jnp.ndarray = eqx.field(converter=_f, default=20.0)
-    k_antiwindup: jnp.ndarray = eqx.field(converter=_f, default=2.0)
-    k_p: jnp.ndarray = eqx.field(converter=_f, default=0.5)
-    k_ah: jnp.ndarray = eqx.field(converter=_f, default=0.05)
-    eps_sr: jnp.ndarray = eqx.field(converter=_f, default=0.01)
-    mu_sr: jnp.ndarray = eqx.field(converter=_f, default=10.0)
-    sr_dither: jnp.ndarray = eqx.field(converter=_f, default=0.5)
-    sr_dither_freq: jnp.ndarray = eqx.field(converter=_f, default=1.0)
-    rate_max_inner: jnp.ndarray = eqx.field(converter=_f, default=0.2)
-    rate_max_outer: jnp.ndarray = eqx.field(converter=_f, default=0.2)
-    gamma_max: jnp.ndarray = eqx.field(converter=_f, default=80.0 * 3.141592653589793 / 180.0)
-    k_limit: jnp.ndarray = eqx.field(converter=_f, default=2.0)
-    t_stick_inner: jnp.ndarray = eqx.field(converter=_f, default=1.0 * FT_LB)
-    t_run_inner: jnp.ndarray = eqx.field(converter=_f, default=0.7 * FT_LB)
-    t_stick_outer: jnp.ndarray = eqx.field(converter=_f, default=1.0 * FT_LB)
-    t_run_outer: jnp.ndarray = eqx.field(converter=_f, default=0.7 * FT_LB)
-    skew: jnp.ndarray = eqx.field(converter=_f, default=(0.0, 2.0943951023931953, 4.1887902047863905))
-    desat_band: jnp.ndarray = eqx.field(converter=_f, default=1.5)
-    k_desat: jnp.ndarray = eqx.field(converter=_f, default=0.01)
+    k_torque_loop: jnp.ndarray = eqx.field(converter=_f, default=_D["k_torque_loop"])
+    k_antiwindup: jnp.ndarray = eqx.field(converter=_f, default=_D["k_antiwindup"])
+    k_p: jnp.ndarray = eqx.field(converter=_f, default=_D["k_p"])
+    k_ah: jnp.ndarray = eqx.field(converter=_f, default=_D["k_ah"])
+    eps_sr: jnp.ndarray = eqx.field(converter=_f, default=_D["eps_sr"])
+    mu_sr: jnp.ndarray = eqx.field(converter=_f, default=_D["mu_sr"])
+    sr_dither: jnp.ndarray = eqx.field(converter=_f, default=_D["sr_dither"])
+    sr_dither_freq: jnp.ndarray = eqx.field(converter=_f, default=_D["sr_dither_freq"])
+    rate_max_inner: jnp.ndarray = eqx.field(converter=_f, default=_D["rate_max_inner"])
+    rate_max_outer: jnp.ndarray = eqx.field(converter=_f, default=_D["rate_max_outer"])
+    gamma_max: jnp.ndarray = eqx.field(converter=_f, default=_D["gamma_max"])
+    k_limit: jnp.ndarray = eqx.field(converter=_f, default=_D["k_limit"])
+    t_stick_inner: jnp.ndarray = eqx.field(converter=_f, default=_D["t_stick_inner"])
+    t_run_inner: jnp.ndarray = eqx.field(converter=_f, default=_D["t_run_inner"])
+    t_stick_outer: jnp.ndarray = eqx.field(converter=_f, default=_D["t_stick_outer"])
+    t_run_outer: jnp.ndarray = eqx.field(converter=_f, default=_D["t_run_outer"])
+    skew: jnp.ndarray = eqx.field(converter=_f, default=_D["skew"])
+    desat_band: jnp.ndarray = eqx.field(converter=_f, default=_D["desat_band"])
+    k_desat: jnp.ndarray = eqx.field(converter=_f, default=_D["k_desat"])
     sharpness_fric: jnp.ndarray = eqx.field(converter=_f, default=200.0)
     v_stribeck: jnp.ndarray = eqx.field(converter=_f, default=0.01)
     sharpness_rate: jnp.ndarray = eqx.field(converter=_f, default=200.0)
@@ -324,4 +327,4 @@ def cmg3pm_desat_torque(momentum_s, p: CMG3PMParams, smooth: bool = False, sharp
 #: Recommended integration of the full CMG loop (report: dt = 0.005 s needed, line 264): classical RK4 at
 #: dt = 0.005 s; the fastest inner-loop eigenvalues (gimbal servos k_m/j = 50 1/s, residual nutation ~ h/sqrt(Ji Jo))
 #: give |lambda| dt < 2.0, inside RK4's stability boundary 2.78 (tested in tests/test_control_cmg.py).
-RECOMMENDED_DT = 0.005
+RECOMMENDED_DT = value("requirements", "cmg_integration_step")

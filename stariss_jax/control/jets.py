@@ -27,6 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.control import smooth as sm
+from stariss_jax.control.constants import param_defaults, value
 
 G0 = 9.80665  # m/s^2
 LBF = 4.4482216152605  # N
@@ -35,6 +36,13 @@ IN = 0.0254  # m
 
 def _f(x):
     return jnp.asarray(x, dtype=float)
+
+
+#: defaults declared in data/control/constants.toml ([jets]); per-axis gains are one value for all three axes
+_D = param_defaults("jets")
+THRUST = value("jets", "thrust")  # N, 10 lb (line 282)
+MODULE_RADIUS = value("jets", "module_radius")  # m, 400 in (assumption, Fig 3-4 missing)
+MODULE_X = value("jets", "module_x")  # m, 273.2 in (Fig 2-4 centroid)
 
 
 class JetsParams(eqx.Module):
@@ -50,12 +58,12 @@ class JetsParams(eqx.Module):
     thrust: jnp.ndarray = eqx.field(converter=_f)
     channel_map: jnp.ndarray = eqx.field(converter=_f)
     cg_s: jnp.ndarray = eqx.field(converter=_f, default=(0.0, 0.0, 0.0))
-    k1: jnp.ndarray = eqx.field(converter=_f, default=(1.0, 1.0, 1.0))
-    k2: jnp.ndarray = eqx.field(converter=_f, default=(0.1, 0.1, 0.1))
-    e_db: jnp.ndarray = eqx.field(converter=_f, default=(0.1 * 0.5 * np.pi / 180.0,) * 3)
+    k1: jnp.ndarray = eqx.field(converter=_f, default=(_D["k1"],) * 3)
+    k2: jnp.ndarray = eqx.field(converter=_f, default=(_D["k2"],) * 3)
+    e_db: jnp.ndarray = eqx.field(converter=_f, default=(_D["e_db"],) * 3)
     k_cmd: jnp.ndarray = eqx.field(converter=_f, default=(0.0, 0.0, 0.0))
-    min_on_time: jnp.ndarray = eqx.field(converter=_f, default=0.5)
-    isp: jnp.ndarray = eqx.field(converter=_f, default=220.0)
+    min_on_time: jnp.ndarray = eqx.field(converter=_f, default=_D["min_on_time"])
+    isp: jnp.ndarray = eqx.field(converter=_f, default=_D["isp"])
     sharpness: jnp.ndarray = eqx.field(converter=_f, default=2.0e4)
 
 
@@ -107,7 +115,7 @@ def jets_derivative(t, state: JetsState, p: JetsParams, inputs: JetsInputs, smoo
     u = _channel_demand(e, p, True) if smooth else state.on
     a = p.channel_map @ u
     f = (a * p.thrust)[:, None] * p.directions
-    torque = jnp.sum(jnp.cross(p.positions - p.cg_s, f), 0)
+    torque = jnp.sum(jnp.cross(p.positions - p.cg_s[None, :], f), 0)
     force = jnp.sum(f, 0)
     thrust_total = jnp.sum(a * p.thrust)
     mdot = thrust_total / (p.isp * G0)
@@ -162,7 +170,7 @@ def _select_channels(pos, dirs, thrust, cg, pairs: bool):
     return fmap
 
 
-def rcs16_params(radius=400.0 * IN, x_modules=273.2 * IN, thrust=10.0 * LBF, cg_s=(273.2 * IN, 0.0, 0.0),
+def rcs16_params(radius=MODULE_RADIUS, x_modules=MODULE_X, thrust=THRUST, cg_s=(MODULE_X, 0.0, 0.0),
                  **kwargs) -> JetsParams:
     """16-jet RCS of 3.1.2 / Fig 3-4 (figure missing; geometry assumed, see data/control/constants.toml).
 
@@ -184,12 +192,12 @@ def rcs16_params(radius=400.0 * IN, x_modules=273.2 * IN, thrust=10.0 * LBF, cg_
     return JetsParams(pos, dirs, th, fmap, cg_s=cg_s, **kwargs)
 
 
-def rcs6_params(positions=None, directions=None, thrust=10.0 * LBF, cg_s=(273.2 * IN, 0.0, 0.0),
+def rcs6_params(positions=None, directions=None, thrust=THRUST, cg_s=(MODULE_X, 0.0, 0.0),
                 **kwargs) -> JetsParams:
     """Six-thruster model of 3.1.2 (Phase II, line 308): one jet per channel, locations/directions/thrusts inputs.
 
     Default: one jet per channel at the Fig 3-4 module positions (radius 400 in about the CG)."""
-    x, r = cg_s[0], 400.0 * IN
+    x, r = cg_s[0], MODULE_RADIUS
     if positions is None:
         positions = np.array([[x, r, 0], [x, r, 0], [x, 0, r], [x, 0, r], [x, -r, 0], [x, -r, 0]])
         directions = np.array([[0, 0, 1.0], [0, 0, -1.0], [1.0, 0, 0], [-1.0, 0, 0], [1.0, 0, 0], [-1.0, 0, 0]])

@@ -28,6 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.control import smooth as sm
+from stariss_jax.control.constants import param_defaults
 
 FT_LB = 1.3558179483314004
 OZ_IN = 0.00706155181422  # N m per oz-in
@@ -37,19 +38,23 @@ def _f(x):
     return jnp.asarray(x, dtype=float)
 
 
+#: defaults declared in data/control/constants.toml ([ocs_bangbang])
+_D = param_defaults("ocs_bangbang")
+
+
 class OCSBangBangParams(eqx.Module):
     """deadband () rad; tau_gen () s; amp_a () V (A, per unit switch); scale_g () [-] (G); motor_gain () N m/V at
     the motor shaft (K_T N / R); back_emf () V s/rad (K_B); gear_ratio () [-] (K_G); coulomb () N m at the output
     shaft; sharpness_err () 1/rad and sharpness_fric () s/rad of the smooth forms."""
 
-    deadband: jnp.ndarray = eqx.field(converter=_f, default=5.0 * np.pi / 180.0)
-    tau_gen: jnp.ndarray = eqx.field(converter=_f, default=0.05)
-    amp_a: jnp.ndarray = eqx.field(converter=_f, default=28.0)
-    scale_g: jnp.ndarray = eqx.field(converter=_f, default=1.0)
-    motor_gain: jnp.ndarray = eqx.field(converter=_f, default=18.9 * OZ_IN / 3.3)
-    back_emf: jnp.ndarray = eqx.field(converter=_f, default=1.3)
-    gear_ratio: jnp.ndarray = eqx.field(converter=_f, default=6800.0)
-    coulomb: jnp.ndarray = eqx.field(converter=_f, default=1250.0 * FT_LB)
+    deadband: jnp.ndarray = eqx.field(converter=_f, default=_D["deadband"])
+    tau_gen: jnp.ndarray = eqx.field(converter=_f, default=_D["tau_gen"])
+    amp_a: jnp.ndarray = eqx.field(converter=_f, default=_D["amp_a"])
+    scale_g: jnp.ndarray = eqx.field(converter=_f, default=_D["scale_g"])
+    motor_gain: jnp.ndarray = eqx.field(converter=_f, default=_D["motor_gain"])
+    back_emf: jnp.ndarray = eqx.field(converter=_f, default=_D["back_emf"])
+    gear_ratio: jnp.ndarray = eqx.field(converter=_f, default=_D["gear_ratio"])
+    coulomb: jnp.ndarray = eqx.field(converter=_f, default=_D["coulomb"])
     sharpness_err: jnp.ndarray = eqx.field(converter=_f, default=2000.0)
     sharpness_fric: jnp.ndarray = eqx.field(converter=_f, default=1.0e4)
 

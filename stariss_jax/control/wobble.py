@@ -23,6 +23,7 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from stariss_jax.control import smooth as sm
+from stariss_jax.control.constants import param_defaults
 
 FT_LB = 1.3558179483314004
 
@@ -31,15 +32,19 @@ def _f(x):
     return jnp.asarray(x, dtype=float)
 
 
+#: defaults declared in data/control/constants.toml ([wobble])
+_D = param_defaults("wobble")
+
+
 class WobbleParams(eqx.Module):
     """h () N m s; j_gimbal () kg m^2; k_motor () N m s/rad; k_lag () 1/s; rate_max () rad/s; eps_rate () rad/s;
     sharpness_rate () s/rad (smooth rate limiter). Values not in the report: assumptions (data/control)."""
 
-    h: jnp.ndarray = eqx.field(converter=_f, default=2300.0 * FT_LB)
-    j_gimbal: jnp.ndarray = eqx.field(converter=_f, default=8.0 * FT_LB)
-    k_motor: jnp.ndarray = eqx.field(converter=_f, default=50.0 * 8.0 * FT_LB)
-    k_lag: jnp.ndarray = eqx.field(converter=_f, default=5.0)
-    rate_max: jnp.ndarray = eqx.field(converter=_f, default=2.0)
+    h: jnp.ndarray = eqx.field(converter=_f, default=_D["h"])
+    j_gimbal: jnp.ndarray = eqx.field(converter=_f, default=_D["j_gimbal"])
+    k_motor: jnp.ndarray = eqx.field(converter=_f, default=_D["k_motor"])
+    k_lag: jnp.ndarray = eqx.field(converter=_f, default=_D["k_lag"])
+    rate_max: jnp.ndarray = eqx.field(converter=_f, default=_D["rate_max"])
     eps_rate: jnp.ndarray = eqx.field(converter=_f, default=1e-4)
     sharpness_rate: jnp.ndarray = eqx.field(converter=_f, default=100.0)
 

@@ -112,7 +112,7 @@ def quat_from_dcm(C):
     import jax
 
     q = jax.lax.switch(k, [from0, from1, from2, from3])
-    return q * jnp.sign(q[0] + (q[0] == 0))
+    return q * jnp.sign(q[0] + (q[0] == 0).astype(q.dtype))
 
 
 def quat_derivative(q, w_body):

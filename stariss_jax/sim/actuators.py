@@ -35,6 +35,7 @@ from stariss_jax.control import cmg3pm as C
 from stariss_jax.control import jets as J
 from stariss_jax.control import ocs_bangbang as O
 from stariss_jax.control import wobble as W
+from stariss_jax.control.constants import param_defaults
 from stariss_jax.control.ocs_continuous import ocs_continuous
 from stariss_jax.control.rcs_proportional import rcs_proportional
 from stariss_jax.control.simple_cmg import simple_cmg
@@ -76,6 +77,11 @@ def initial_actuator_state() -> ActuatorState:
 
 
 # ------------------------------------------------------------------------------------------------ defaults
+# Report values and documented assumptions come from data/control/constants.toml (stariss_jax.control.constants)
+# through the control modules' Params defaults; the one simulator-only default is the jets' desaturation weight.
+_K_CMD = (param_defaults("sim_actuators")["k_cmd"],) * 3  # (rad/s)/(N m) per axis
+
+
 def default_cmg3pm() -> C.CMG3PMParams:
     return C.CMG3PMParams()
 
@@ -83,12 +89,12 @@ def default_cmg3pm() -> C.CMG3PMParams:
 def default_rcs16() -> J.JetsParams:
     """Fig 3-4 16-jet RCS about the station reference point: four modules at radius 400 in in the station's Y-Z
     plane through the reference point (the sim's torques are about the reference point; see data/cases/README.md)."""
-    return J.rcs16_params(radius=400.0 * IN, x_modules=0.0, cg_s=(0.0, 0.0, 0.0), k_cmd=(1e-3,) * 3)
+    return J.rcs16_params(radius=J.MODULE_RADIUS, x_modules=0.0, cg_s=(0.0, 0.0, 0.0), k_cmd=_K_CMD)
 
 
 def default_rcs6() -> J.JetsParams:
     """Six-thruster model of 3.1.2 (line 308) at the same module positions (one jet per channel)."""
-    return J.rcs6_params(cg_s=(0.0, 0.0, 0.0), k_cmd=(1e-3,) * 3)
+    return J.rcs6_params(cg_s=(0.0, 0.0, 0.0), k_cmd=_K_CMD)
 
 
 def default_wobble() -> W.WobbleParams:

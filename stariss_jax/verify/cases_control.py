@@ -229,7 +229,7 @@ def jets_limit_cycle(dt=0.01, axis=1, min_on=1.0, n_periods=2.2):
     """16-jet RCS pitch limit cycle vs the phase-plane closed form. Returns (sim dict, closed-form dict)."""
     p = J.rcs16_params(min_on_time=min_on)
     inertia = float(I_BASE[axis])
-    tau = np.cross(np.asarray(p.positions - p.cg_s), np.asarray(p.directions * p.thrust[:, None]))
+    tau = np.cross(np.asarray(p.positions - p.cg_s[None, :]), np.asarray(p.directions * p.thrust[:, None]))
     torque = float((np.asarray(p.channel_map).T @ tau)[2 * axis, axis])
     rate_a = 0.5 * torque * min_on / inertia
     cf = J.limit_cycle_closed_form(torque, inertia, float(p.k1[axis]), float(p.k2[axis]), float(p.e_db[axis]),
@@ -272,7 +272,7 @@ def simulate_ocs_bb(p: O.OCSBangBangParams, inertia, command_rate, t_end, dt, sm
     if switch_override is not None:
         s0 = eqx_replace(s0, u=switch_override)
     n = int(round(t_end / dt))
-    _, h = jax.lax.scan(body, (jnp.asarray(y0, float), s0), jnp.arange(n))
+    _, h = jax.lax.scan(body, (jnp.asarray(y0, float), s0), jnp.arange(n, dtype=float))
     return jax.tree.map(np.asarray, h)
 
 
@@ -525,7 +525,7 @@ def jets_limit_cycle_deadband(phi_db, axis=1, min_on=1.0, dt=0.01):
     e_db = float(p0.k1[axis] * p0.k2[axis]) * phi_db
     p = eqx_replace(p0, e_db=np.full(3, e_db))
     inertia = float(I_BASE[axis])
-    tau = np.cross(np.asarray(p.positions - p.cg_s), np.asarray(p.directions * p.thrust[:, None]))
+    tau = np.cross(np.asarray(p.positions - p.cg_s[None, :]), np.asarray(p.directions * p.thrust[:, None]))
     torque = float((np.asarray(p.channel_map).T @ tau)[2 * axis, axis])
     rate_a = 0.5 * torque * min_on / inertia
     cf = J.limit_cycle_closed_form(torque, inertia, float(p.k1[axis]), float(p.k2[axis]), e_db, min_on, rate_a)
