@@ -21,7 +21,12 @@ def test_report_constants():
     assert float(p.coulomb) == pytest.approx(1250.0 * 1.3558179483314004)  # note 1, line 477
     assert R.K_M / R.OZ_IN == pytest.approx(5.727, abs=1e-3)  # line 367
     assert R.TAU_M == pytest.approx(0.000909, abs=1e-6)  # line 369 / errata
-    assert R.ocs_k_theta() == pytest.approx(530.4, abs=0.05)
+    # Eq 3 K_theta = K_B K_G theta'/e_ss: the reference is the report's printed K_theta = 530 (line 377), three
+    # significant digits, so it stands for [529.5, 530.5): tolerance 0.5 (our value is 530.4, which the printed
+    # number rounds). The exact closed form 1.3 x 6800 x (2 pi/6000)/(pi/180) = 1.3 x 6800 x 0.06 = 530.4 follows
+    # from the 3.2.1 inputs by hand (the pi cancels), a check of the arithmetic independent of the report's rounding.
+    assert R.ocs_k_theta() == pytest.approx(530.0, abs=0.5)
+    assert R.ocs_k_theta() == pytest.approx(1.3 * 6800.0 * 0.06, rel=1e-14)
     assert np.all(R.closed_loop_poles(R.ocs_k_theta()).real < 0)
 
 

@@ -30,8 +30,21 @@ def test_inertia_about_x_matches_figure_2_5_but_centroid_does_not():
     xc = (m * n["X"]).sum() / m.sum()
     i_x = (m * (n["Y"] ** 2 + n["Z"] ** 2)).sum() + np.nansum(model["I_x"])
     np.testing.assert_allclose(i_x, st["I_x"][0], rtol=0.01)
-    np.testing.assert_allclose(xc, 271.59, atol=0.01)  # stated 249.5 (ERRATA.md)
-    assert abs(xc - st["x_bar"][0]) > 20
+    # the disagreement with the stated centroid (249.5 in, Figure 2-5; ERRATA.md) is not a transcription slip in
+    # one table: the node masses the report prints a second time, in the centrifugal matrix A-12 (-m per Omega^2
+    # on the X translation DOF), give the same centroid to their 1e-4 agreement with A-9
+    cen = _t("table_a_12_centrifugal").printed
+    m12 = -cen["translational"][cen["node_dof"] == 1]
+    xc12 = (m12 * n["X"]).sum() / m12.sum()
+    np.testing.assert_allclose(xc12, xc, rtol=2e-4)
+    assert abs(xc - st["x_bar"][0]) > 20 and abs(xc12 - st["x_bar"][0]) > 20
+
+
+def test_centroid_regression_pin():
+    """REGRESSION PIN, not a report value: 271.59 in is the centroid of our Table A-9 transcription when it was
+    made (README); it guards the CSV against silent edits. What the report allows us to check is above."""
+    n = _t("table_a_9_nodes").printed
+    np.testing.assert_allclose((n["mass"] * n["X"]).sum() / n["mass"].sum(), 271.59, atol=0.01)
 
 
 def test_coriolis_is_twice_and_centrifugal_once_the_node_mass():

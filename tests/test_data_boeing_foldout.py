@@ -51,7 +51,31 @@ def test_member_properties_units():
     np.testing.assert_allclose(t.printed["E"] / t.printed["G"], 2.125)
 
 
-def test_breathing_model_nodes():
+#: Table 5-12 as printed (lines 4547-4558): (weight [lb], nodes sharing it), written here from the report's grouped
+#: rows, independently of the CSV's one-row-per-node expansion
+TABLE_5_12_PRINTED = [
+    (2.059, (1, 5)), (3.401, (2, 4)), (4.578, (3,)), (1.955, (6, 9, 12, 13, 16, 19, 20, 24, 25, 29)),
+    (2.261, (7, 11, 14, 18)), (2.066, (8, 10, 15, 17)), (3.708, (21, 23, 26, 28)), (3.191, (22, 27, 33, 40)),
+    (1.336, (30, 36, 37, 43)), (2.064, (31, 35, 38, 42)), (2.284, (32, 34, 39, 41)),
+]
+
+
+def test_breathing_model_nodes_against_the_printed_rows():
+    """The expansion is the report's grouped rows: 43 free nodes (53 minus the 10 constrained, 44-53, line 4532),
+    each node's weight that of its printed row (exact: same printed digits)."""
     t = _t("table_5_12_breathing_model_weights").printed
-    np.testing.assert_array_equal(t["node"], np.arange(1, 44))  # 44-53 constrained (line 4532)
+    np.testing.assert_array_equal(t["node"], np.arange(1, 44))
+    expected = {n: w for w, nodes in TABLE_5_12_PRINTED for n in nodes}
+    assert sorted(expected) == list(range(1, 44)) == list(range(1, 53 - 10 + 1))
+    np.testing.assert_array_equal(t["weight"], [expected[int(n)] for n in t["node"]])
+    # total from the printed rows (weight x multiplicity), a sum of 11 positive 4-digit products: 1e-12 relative
+    # covers its rounding. The report prints no total for this table, so this is the check against the report.
+    total = sum(w * len(nodes) for w, nodes in TABLE_5_12_PRINTED)
+    np.testing.assert_allclose(t["weight"].sum(), total, rtol=1e-12)
+
+
+def test_breathing_model_total_regression_pin():
+    """REGRESSION PIN, not a report value: 102.688 lb is the total of our transcription when it was made (README);
+    it guards the CSV against silent edits. The check against the report is the test above."""
+    t = _t("table_5_12_breathing_model_weights").printed
     np.testing.assert_allclose(t["weight"].sum(), 102.688, atol=1e-6)

@@ -70,8 +70,17 @@ def test_stated_inertias_are_about_the_origin_but_centroid_disagrees():
     st = _t("figure_2_4_stated_properties").printed
     np.testing.assert_allclose(inertia_0, [st["I_x"][0], st["I_y"][0], st["I_z"][0]], rtol=0.01)
     assert inertia_cm[1] / st["I_y"][0] < 0.55  # about the centroid: 5.08e7, not 10e7
-    np.testing.assert_allclose(c[0], 280.33, atol=0.01)  # stated 273.2
+    # the centroid is checked against the report through the A-1 rigid-rotation generalised masses (test above:
+    # I / (921 in - x_bar)^2 within 1 % of 124.4991 needs x_bar near the computed one) and disagrees with the
+    # stated 273.2 in (Figure 2-4; ERRATA.md)
     assert abs(c[0] - st["x_bar"][0]) > 7.0
+
+
+def test_centroid_regression_pin():
+    """REGRESSION PIN, not a report value: (280.33, 1.39, 0) in is the centroid of our Table 5-14 transcription
+    when it was made (README); it guards the CSV against silent edits."""
+    _, c, _, _ = _mass_props()
+    np.testing.assert_allclose(c, [280.33, 1.39, 0.0], atol=0.01)
 
 
 def test_power_boom_rigidities_units():

@@ -93,14 +93,38 @@ def test_synthetic_rows_complete_the_rigid_mass(standin):
     assert np.all(np.diag(D1.T @ D1) < np.diag(R6))
 
 
+EPS = np.finfo(float).eps
+
+
+def _sum_cond(*terms):
+    """Condition number of a floating-point sum: sum |terms| / |sum| (rounding error ~ eps times this)."""
+    return sum(abs(t) for t in terms) / abs(sum(terms))
+
+
 @pytest.mark.parametrize("w,zeta", [(200.0, 0.8), (31.4, 0.02), (5.0, 0.71)])
 def test_zoh_coefficients_match_scipy(w, zeta):
+    """JAX's ZOH matrices against scipy's ``cont2discrete`` and against the report's difference equation.
+
+    Tolerance (from the conditioning, not from one machine's result): both sides compute ``expm`` of the
+    augmented matrix ``[[A, B], [0, 0]] dt`` by scaling and squaring without balancing, so each one's error is
+    normwise, about ``eps ||aug dt||_1 ||E||`` (2^s squarings with 2^s ~ ||aug dt|| / 5.4). In the raw
+    coordinates the matrix is badly scaled (``Ad[1, 0] ~ -w^2 dt`` = -85 next to ``Ad[1, 1]`` = 0.033, which is a
+    small difference of O(1) terms for w = 200), so an element-wise ``rtol`` on ``Ad[1, 1]`` fails on some CPUs
+    (AMD EPYC: 3.3e-12 relative). We compare in the balanced coordinates ``(w q, q', u / w)``, where every entry
+    of ``E' = D E D^-1`` is O(1), with the absolute bound ``32 eps max(1, ||aug dt||_1) max|E'|``: 1.0e-12 for
+    w = 200 (the EPYC discrepancy, 1.1e-13, is 3.5 of its 32 units: 9x margin), 7e-15 for the other two (no
+    squaring needed there). A wrong term in the model changes ``E'`` at O(dt) = 5e-3."""
     dt = 0.005
-    Ad, Bd = flexible.zoh_coefficients(jnp.asarray(w), jnp.asarray(zeta), dt)
+    Ad, Bd = (np.asarray(x) for x in flexible.zoh_coefficients(jnp.asarray(w), jnp.asarray(zeta), dt))
     A = np.array([[0, 1], [-(w**2), -2 * zeta * w]])
     Ad_ref, Bd_ref, *_ = cont2discrete((A, np.array([[0.0], [1.0]]), np.eye(2), np.zeros((2, 1))), dt, method="zoh")
-    np.testing.assert_allclose(np.asarray(Ad), Ad_ref, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(np.asarray(Bd), Bd_ref[:, 0], rtol=1e-12, atol=1e-18)
+    aug = np.zeros((3, 3))
+    aug[:2, :2], aug[1, 2] = A * dt, dt
+    D = np.array([w, 1.0, 1.0 / w])
+    bal = lambda Ad_, Bd_: np.hstack([Ad_, Bd_.reshape(2, 1)]) * D[:2, None] / D[None, :]  # noqa: E731
+    E_ours, E_ref = bal(Ad, Bd), bal(Ad_ref, Bd_ref[:, 0])
+    bound = 32 * EPS * max(1.0, np.abs(aug).sum(0).max()) * np.abs(E_ref).max()
+    np.testing.assert_allclose(E_ours, E_ref, rtol=0, atol=bound)
     # the report's difference equation (4.1.4.2) with the corrected a1, a2 (divided by b = w^2): same response
     a = 2 * zeta * w
     al, be = a / 2, np.sqrt(w**2 - (a / 2) ** 2)
@@ -111,14 +135,20 @@ def test_zoh_coefficients_match_scipy(w, zeta):
     x, ys = np.zeros(2), []
     for _ in range(6):  # unit step input: q_n from the state-space form
         ys.append(x[0])
-        x = np.asarray(Ad) @ x + np.asarray(Bd)
+        x = Ad @ x + Bd
     ys.append(x[0])
     rec = [0.0, a1]  # C(0) = 0, C(T) = a1 F(0)
     for n in range(2, 7):
         rec.append(a1 + a2 - a3 * rec[-1] - a4 * rec[-2])
-    np.testing.assert_allclose(ys, rec, rtol=1e-10, atol=1e-18)
-    # the steady-state gain K = (a1 + a2)/(1 + a3 + a4) is 1/b once a1, a2 carry the 1/b factor
-    assert (a1 + a2) / (1 + a3 + a4) == pytest.approx(1 / w**2, rel=1e-10)
+    # normwise over the 7 samples (the first is exactly 0): the closed-form a1, a2 and the recurrence cancel O(1)
+    # terms (condition numbers below), each sample of the state-space side is within the balanced bound above
+    # divided by w^2; 64 eps x (sum of the condition numbers) bounds the first-order rounding of both
+    cond = _sum_cond(1, -E * c, -al / be * E * s) + _sum_cond(E**2, -E * c, al / be * E * s) + 7 * _sum_cond(1, a3, a4)
+    np.testing.assert_allclose(ys, rec, rtol=0, atol=64 * EPS * cond * np.max(np.abs(rec)))
+    # the steady-state gain K = (a1 + a2)/(1 + a3 + a4) is 1/b once a1, a2 carry the 1/b factor; numerator and
+    # denominator are both differences of O(1) terms (condition up to ~5e3 for w = 5, zeta = 0.71)
+    cond = _sum_cond(1, -2 * E * c, E**2) + _sum_cond(1, a3, a4)
+    assert (a1 + a2) / (1 + a3 + a4) == pytest.approx(1 / w**2, rel=16 * EPS * cond)
 
 
 def test_stiffness_scale_scales_frequencies_through_the_coupled_model():

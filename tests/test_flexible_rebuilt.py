@@ -64,8 +64,11 @@ def test_rebuilt_modes_against_table_5_5(rebuilt):
         w, pct = rows[lab]
         motion, sym = lab.split()[:2]
         assert rebuilt["frequency"][i] == pytest.approx(w, rel=1e-2), lab
-        assert _participation(m, r, S, i, motion, sym) == pytest.approx(pct, abs=1.0), lab
-        assert rebuilt["participation_percent"][i] == pct  # the stored column is Table 5-5's
+        p_shapes = _participation(m, r, S, i, motion, sym)
+        assert p_shapes == pytest.approx(pct, abs=1.0), lab
+        # the stored column is metadata copied from Table 5-5 by the builder: not compared with its own source,
+        # but with what the stored shapes give (the file's columns must describe the same modes)
+        assert rebuilt["participation_percent"][i] == pytest.approx(p_shapes, abs=1.0), lab
 
 
 def test_rebuilt_modes_are_mass_orthonormal_and_in_the_driver_frame(rebuilt):

@@ -1,6 +1,6 @@
 """Cross-check of this package's transcriptions (stariss_jax/structures/report_data.py) against the independent
-transcription in data/structures/artificial-g-*/ (another engineer's, branch structdata). Skipped when those
-files are not present in the checkout."""
+transcription in data/structures/artificial-g-*/ (another engineer's, branch structdata). Those files are part
+of the repository: a missing one (a rename, a deletion) is a failure, not a skip."""
 
 import csv
 
@@ -29,8 +29,7 @@ def _read(path):
 @pytest.mark.parametrize("name,ours", FILES)
 def test_transcriptions_agree(name, ours):
     path = data_dir() / "structures" / name
-    if not path.is_file():
-        pytest.skip(f"{name} not in this checkout (branch structdata)")
+    assert path.is_file(), f"{path} is missing: the cross-check needs the independent transcription"
     theirs = _read(path)
     assert theirs.shape == ours.shape
     np.testing.assert_array_equal(theirs, ours)

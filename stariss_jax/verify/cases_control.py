@@ -437,12 +437,13 @@ def case_rcs_limit_cycle():
     ]
 
 
-@register("ocs-gain", "continuous OCS: K_theta = 530.4 (Eq 3, 3.2.1) and 1 deg following error at orbital rate")
+@register("ocs-gain", "continuous OCS: K_theta = 530 (Eq 3, 3.2.1, line 377) and 1 deg following error at orbital rate")
 def case_ocs_gain():
     k_theta = R.ocs_k_theta()
     e_ss = R.ocs_following_error_sim(k_theta)
     return [
-        Row("ocs-gain", "K_theta = K_B K_G theta'/e_ss [V/rad]", k_theta, 530.4, 1e-3),
+        # the report prints 530 (line 377, three digits: +-0.5); ours is the unrounded 530.4
+        Row("ocs-gain", "K_theta = K_B K_G theta'/e_ss [V/rad] (report line 377)", k_theta, 530.0, 0.5 / 530.0),
         Row("ocs-gain", "Eq 4 gain K_G K_B / K_theta (erratum 16.68, printed 166.8) [s]", R.eq4_constant(k_theta),
             16.68, 1e-3),
         Row("ocs-gain", "closed-loop (Eq 1) steady ramp following error [deg]", float(np.rad2deg(e_ss)), 1.0, 1e-3),
