@@ -8,7 +8,8 @@ import jax
 import numpy as np
 
 from stariss_jax.frames.rotations import dcm_from_quat
-from stariss_jax.reference.phase1 import Phase1Reference, data_from_params
+from stariss_jax.reference.case_files import load_reference_case
+from stariss_jax.reference.phase1 import Phase1Reference
 from stariss_jax.sim.case import apply_overrides, load_case
 from stariss_jax.sim.simulate import simulate
 
@@ -39,13 +40,14 @@ def jax_run(name: str, sets: tuple = (), **cfg):
     return p, config, simulate(p, config)
 
 
-def reference_for(p, config):
-    ref = Phase1Reference(data_from_params(p, config))
-    ini = p.initial
-    y0 = ref.initial(
-        np.asarray(ini.attitude), np.asarray(ini.rate_offset), np.asarray(ini.driver_angles),
-        np.asarray(ini.driver_rates), config.drivers_start_on_sun,
-    )
+def reference_for(name: str, sets=(), **cfg):
+    """The NumPy reference of a built-in case and its initial state, with the inputs read by the reference's own
+    loader (:mod:`stariss_jax.reference.case_files`) from the case file, not taken from the JAX ``Params``: a
+    unit slip in either loader then shows as a disagreement. Same ``sets`` / config overrides as :func:`case`."""
+    rc = load_reference_case(name, sets, **cfg)
+    ref = Phase1Reference(rc.data)
+    ini = rc.initial
+    y0 = ref.initial(ini["attitude"], ini["rate_offset"], ini["driver_angles"], ini["driver_rates"], rc.start_on_sun)
     return ref, y0
 
 

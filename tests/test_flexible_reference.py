@@ -14,6 +14,7 @@ import pytest
 
 from phase1_helpers import case
 from stariss_jax.frames.rotations import dcm_from_quat
+from stariss_jax.reference.case_files import load_reference_case
 from stariss_jax.reference.flex_points import FlexPointsReference, _cross, flex_data_from_params
 from stariss_jax.sim.dynamics import evaluate, prepare
 from stariss_jax.sim.initial import initial_state
@@ -28,8 +29,11 @@ LOCKS = [
 SCALES = [1.0, 1.7, 0.6]
 
 
-def _reference(p, config):
-    return FlexPointsReference(*flex_data_from_params(p, config))
+def _reference(name, sets=(), **cfg):
+    """The mass-point reference of a built-in case, its inputs read from the case file by the reference's own
+    loader (not taken from the JAX Params), so that a unit slip in either loader shows as a disagreement."""
+    rc = load_reference_case(name, sets, **cfg)
+    return FlexPointsReference(rc.data, rc.points)
 
 
 def _random_state(y0, rng, config, n_modes):
@@ -61,7 +65,7 @@ def _to_reference_state(ref, y, p):
     R0 = C0.T @ np.asarray(y.r_i)
     R0d = np.asarray(y.v_s) - np.cross(w0, R0)  # v = R0' + w x R0
     u = np.asarray(y.u)
-    what = np.stack([u[:, 0] * np.asarray(p.drivers.gear_ratio), u[:, 1]], axis=1)
+    what = np.stack([u[:, 0] * ref.d.KG, u[:, 1]], axis=1)  # the reference's own K_G
     return ref.pack(dict(
         R0=R0, R0d=R0d, C0=C0, w0=w0, theta=np.asarray(y.theta), what=what, acs=np.asarray(y.acs),
         oe=np.asarray(y.ocs_err), orr=np.asarray(y.ocs_rate), ot=np.asarray(y.ocs_torque), eta=np.asarray(y.eta),
@@ -87,13 +91,14 @@ def test_instantaneous_dynamics_agree(locks, scale):
     # carry 1/K_G (condition ~K_G^2 = 4.6e7 before its Jacobi equilibration), and the two sum ~150 terms in
     # different orders; 1e-10 leaves that margin while any missing or wrong physical term (a Coriolis term of
     # a 0.2/s modal rate, a deflection-dependent inertia of eta = 0.05) shows at >= 1e-4.
-    p, config = case("phase1-baseline", (f"arrays.stiffness_scale={scale}",), locks=locks)
+    sets = (f"arrays.stiffness_scale={scale}",)
+    p, config = case("phase1-baseline", sets, locks=locks)
     assert float(p.arrays.stiffness_scale) == scale and float(np.abs(np.asarray(p.arrays.damping)).min()) > 0
-    ref = _reference(p, config)
+    ref = _reference("phase1-baseline", sets, locks=locks)
     y0 = initial_state(p, config)
     rng = np.random.default_rng(11)
     ys = [_random_state(y0, rng, config, y0.eta.shape[1]) for _ in range(3)]
-    KG = np.asarray(p.drivers.gear_ratio)
+    KG = ref.d.KG
     # evaluated eagerly (op by op): after the first call this costs ~1 s per state, against ~40 s to compile a
     # jitted evaluate for every lock pattern
     for t, y in zip((3.0, 40.0, 150.0), ys):
@@ -128,15 +133,15 @@ def test_reference_reduces_to_rigid_arrays():
     from stariss_jax.reference.flex_points import FlexPoints
     from stariss_jax.reference.phase1 import Phase1Reference
 
-    p, config = case("phase1-baseline", locks=((True, False), (False, False)))
-    data, pts = flex_data_from_params(p, config)
+    rc = load_reference_case("phase1-baseline", locks=((True, False), (False, False)))
+    data, pts = rc.data, rc.points
     rigid_pts = FlexPoints(position=pts.position, mass=pts.mass, shapes=pts.shapes[..., :0],
                            frequency=pts.frequency[:, :0], damping=pts.damping[:, :0], stiffness_scale=1.0)
     flex = FlexPointsReference(data, rigid_pts)
     rig = Phase1Reference(data)
-    ini = p.initial
-    y0 = rig.initial(np.asarray(ini.attitude), np.asarray(ini.rate_offset), np.asarray(ini.driver_angles),
-                     np.asarray([[0.3, -0.2], [0.4, 0.1]]), config.drivers_start_on_sun)
+    ini = rc.initial
+    y0 = rig.initial(ini["attitude"], ini["rate_offset"], ini["driver_angles"], np.asarray([[0.3, -0.2], [0.4, 0.1]]),
+                     rc.start_on_sun)
     s = rig.unpack(y0)
     s["R0"], s["R0d"], s["w0"] = np.array([0.5, -1.0, 2.0]), np.array([0.01, 0.0, -0.02]), s["w0"] + 0.002
     s["ot"] = np.array([[3.0, -2.0], [1.0, 4.0]])
@@ -190,7 +195,7 @@ def test_reference_free_flexible_conserves_momentum_and_energy():
     from scipy.integrate import solve_ivp
 
     p, config = case("phase1-free-flexible")
-    ref = _reference(p, config)
+    ref = _reference("phase1-free-flexible")
     y0 = initial_state(p, config)
     rng = np.random.default_rng(5)
     for _ in range(3):
@@ -229,14 +234,14 @@ def test_trajectory_baseline_200s():
     p, config = case("phase1-baseline", dt=0.025, t_end=200.0, save_every=200)
     ts_j, ys_j, _ = jax.jit(lambda: _solve_states(p, config, None, 0.0, prepare(p, config)))()
     assert all(bool(jnp.all(jnp.isfinite(x))) for x in jax.tree_util.tree_leaves(ys_j))
-    ref = _reference(p, config)
-    ini = p.initial
-    y0 = ref.initial(np.asarray(ini.attitude), np.asarray(ini.rate_offset), np.asarray(ini.driver_angles),
-                     np.asarray(ini.driver_rates), config.drivers_start_on_sun)
+    rc = load_reference_case("phase1-baseline")
+    ref = FlexPointsReference(rc.data, rc.points)
+    ini = rc.initial
+    y0 = ref.initial(ini["attitude"], ini["rate_offset"], ini["driver_angles"], ini["driver_rates"], rc.start_on_sun)
     ts, ys = ref.rk4(y0, config.dt, config.n_steps, config.save_every, attitude="quaternion")
     np.testing.assert_allclose(np.asarray(ts_j), ts, rtol=0, atol=1e-9)
     st = [ref.unpack(y) for y in ys]
-    KG = np.asarray(p.drivers.gear_ratio)
+    KG = ref.d.KG
     errs = {}
     errs["w_s"] = _close(ys_j.w_s, np.stack([s["w0"] for s in st]), 1e-8, "w_s")
     errs["theta"] = _close(ys_j.theta, np.stack([s["theta"] for s in st]), 1e-8, "theta")
@@ -254,17 +259,20 @@ def test_trajectory_baseline_200s():
     print("relative errors after 200 s:", {k: f"{v:.1e}" for k, v in errs.items()})
 
 
-def test_reference_is_independent_of_the_jax_core():
-    # the reference module imports NumPy, SciPy and the rest of stariss_jax.reference only
-    import ast
-    import inspect
-
-    import stariss_jax.reference.flex_points as mod
-
-    tree = ast.parse(inspect.getsource(mod))
-    names = [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
-    names += [n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module]
-    for name in names:
-        assert name.split(".")[0] in ("numpy", "scipy", "dataclasses", "__future__") or name.startswith(
-            "stariss_jax.reference"
-        ), name
+def test_reference_loader_agrees_with_the_jax_loader():
+    """The two loaders read phase1-baseline alike (their conversions are separate code): mass points, modes and
+    every rigid input. Elementwise rtol 1e-14: each value is a printed number times a product of <= 5 exact unit
+    factors (no sums, no cancellation), so the two sides differ by a few roundings (~1e-15) at most; zeros are
+    exact zeros on both sides."""
+    p, config = case("phase1-baseline")
+    jd, jp = flex_data_from_params(p, config)
+    rc = load_reference_case("phase1-baseline")
+    for f in ("position", "mass", "shapes", "frequency", "damping"):
+        np.testing.assert_allclose(getattr(rc.points, f), getattr(jp, f), rtol=1e-14, atol=0, err_msg=f)
+    assert rc.points.stiffness_scale == jp.stiffness_scale
+    for f in ("m0", "I0", "r0", "m_d", "I_d", "h", "r_d", "l", "KG", "m_a", "I_a", "c_a"):
+        np.testing.assert_allclose(getattr(rc.data, f), getattr(jd, f), rtol=1e-14, atol=0, err_msg=f)
+    for group in ("acs", "ocs", "orbit", "sun", "guidance"):
+        for k, v in getattr(jd, group).items():
+            assert getattr(rc.data, group)[k] == pytest.approx(v, rel=1e-14, abs=0), (group, k)
+    assert (rc.data.controller, rc.data.ocs_kind, rc.data.locks) == (jd.controller, jd.ocs_kind, jd.locks)

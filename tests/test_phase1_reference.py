@@ -52,7 +52,7 @@ def _to_reference_state(ref, y, p):
     w0 = np.asarray(y.w_s)
     R0 = C0.T @ np.asarray(y.r_i)
     R0d = np.asarray(y.v_s) - np.cross(w0, R0)  # v = R0' + w x R0
-    what = np.stack([np.asarray(y.u)[:, 0] * np.asarray(p.drivers.gear_ratio), np.asarray(y.u)[:, 1]], axis=1)
+    what = np.stack([np.asarray(y.u)[:, 0] * ref.d.KG, np.asarray(y.u)[:, 1]], axis=1)  # the reference's own K_G
     return ref.pack(dict(R0=R0, R0d=R0d, C0=C0, w0=w0, theta=np.asarray(y.theta), what=what, acs=np.asarray(y.acs),
                          oe=np.asarray(y.ocs_err), orr=np.asarray(y.ocs_rate), ot=np.asarray(y.ocs_torque)))
 
@@ -66,7 +66,7 @@ def test_instantaneous_dynamics_agree(locks, controlled):
     name, sets = ("phase1-rigid", CONTROLLED_SETS) if controlled else ("phase1-free", ())
     p, config = case(name, sets, locks=locks)
     rng = np.random.default_rng(7)
-    ref, _ = reference_for(p, config)
+    ref, _ = reference_for(name, sets, locks=locks)
     y0 = initial_state(p, config)
     ev = jax.jit(lambda t, y: evaluate(t, y, p, config))
     for trial in range(3):
@@ -78,7 +78,7 @@ def test_instantaneous_dynamics_agree(locks, controlled):
         out = ref.outputs(t, yr)
         w_dot = np.asarray(dj.w_s)
         np.testing.assert_allclose(w_dot, dr["w0"], rtol=1e-10, atol=1e-10 * np.abs(dr["w0"]).max())
-        u_dot_ref = np.stack([dr["what"][:, 0] / np.asarray(p.drivers.gear_ratio), dr["what"][:, 1]], axis=1)
+        u_dot_ref = np.stack([dr["what"][:, 0] / ref.d.KG, dr["what"][:, 1]], axis=1)
         np.testing.assert_allclose(np.asarray(dj.u), u_dot_ref, rtol=1e-10, atol=1e-10 * np.abs(u_dot_ref).max())
         # translational: JAX v_s' (inertial accel of the reference point, station axes) vs R0'' + w' x R0 + ...
         R0 = ref.unpack(yr)["R0"]
@@ -105,7 +105,7 @@ def test_trajectory_free_200s():
     # RK4 (dt = 0.05 s) on the free system vs DOP853 (rtol 1e-12): both integration errors are far below the
     # issue's 1e-9 target (the fastest free motion has a period of minutes; (w dt)^4 ~ 1e-16).
     p, config, sol = jax_run("phase1-free", t_end=200.0, dt=0.05, save_every=100)
-    ref, y0 = reference_for(p, config)
+    ref, y0 = reference_for("phase1-free")
     _compare_trajectories(sol, ref, y0, 1e-9)
 
 
@@ -115,5 +115,24 @@ def test_trajectory_controlled_200s():
         "phase1-rigid", CONTROLLED_SETS, t_end=200.0, dt=0.05, save_every=100, solver="dopri8", rtol=1e-12, atol=1e-14
     )
     assert bool(sol.ok)
-    ref, y0 = reference_for(p, config)
+    ref, y0 = reference_for("phase1-rigid", CONTROLLED_SETS)
     _compare_trajectories(sol, ref, y0, 1e-9)
+
+
+def test_reference_loader_agrees_with_the_jax_loader():
+    """The reference's loader (stariss_jax/reference/case_files.py) and the JAX one read the rigid cases alike.
+    Elementwise rtol 1e-14: each input is a printed number times a product of <= 5 exact unit factors (no sums),
+    so the two conversions differ by a few roundings (~1e-15) at most; zeros are exact zeros on both sides."""
+    from stariss_jax.reference.case_files import load_reference_case
+    from stariss_jax.reference.phase1 import data_from_params
+
+    for name, sets in (("phase1-rigid", CONTROLLED_SETS), ("phase1-free", ())):
+        p, config = case(name, sets)
+        jd, rd = data_from_params(p, config), load_reference_case(name, sets).data
+        for f in ("m0", "I0", "r0", "m_d", "I_d", "h", "r_d", "l", "KG", "m_a", "I_a", "c_a"):
+            np.testing.assert_allclose(getattr(rd, f), getattr(jd, f), rtol=1e-14, atol=0, err_msg=f)
+        for group in ("acs", "ocs", "orbit", "sun", "guidance"):
+            for k, v in getattr(jd, group).items():
+                assert getattr(rd, group)[k] == pytest.approx(v, rel=1e-14, abs=0), (name, group, k)
+        assert (rd.controller, rd.ocs_kind, rd.locks) == (jd.controller, jd.ocs_kind, jd.locks)
+

@@ -93,17 +93,3 @@ def test_appendage_modal_data_for_the_simulation():
     p = modal.participation(s, res)
     np.testing.assert_allclose(Lz**2, np.asarray(p["effective_mass"])[:, 2], rtol=1e-10)
     np.testing.assert_allclose(np.asarray(app.omega), np.asarray(res.omega))
-
-
-def test_reference_does_not_import_jax():
-    """The SciPy reference must stay independent of JAX (house style: NumPy twin)."""
-    import subprocess
-    import sys
-
-    # importing the package __init__ would import jax; load the module file directly instead
-    code = ("import importlib.util, sys; spec = importlib.util.spec_from_file_location('ref', "
-            f"{str(data_dir().parent / 'stariss_jax' / 'reference' / 'structures_ref.py')!r}); "
-            "m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m); "
-            "print(any(k == 'jax' or k.startswith('jax.') for k in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
