@@ -71,7 +71,7 @@ def test_long_period_terms_derive_from_one_generating_function(a, e, i, g):
     L = math.sqrt(MU * a)
     G = L * math.sqrt(1 - e * e)
     H = G * math.cos(i)
-    gs = jnp.arange(8) * (2 * math.pi / 8)
+    gs = jnp.arange(8, dtype=float) * (2 * math.pi / 8)
 
     def W(LGH, gg):
         Lx, Gx, Hx = LGH

@@ -242,7 +242,7 @@ def rigid_equivalent(arrays: FlexArrayParams):
     cg = jnp.einsum("jk,jka->ja", m, arrays.point_position) / mass[:, None]
     d = arrays.point_position - cg[:, None, :]
     inertia = jnp.einsum("jk,jka,jkb->jab", m, d, d)
-    inertia = jnp.einsum("jaa->j", inertia)[:, None, None] * jnp.eye(3) - inertia
+    inertia = jnp.einsum("jaa->j", inertia)[:, None, None] * jnp.eye(3)[None] - inertia
     return mass, cg, inertia
 
 

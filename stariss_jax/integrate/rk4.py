@@ -90,5 +90,5 @@ def rk4_solve(f, y0, dt: float, n_save: int, save_every: int, checkpoint: bool =
 
     _, ys = jax.lax.scan(outer, (t0, y0), envs, length=n_save)
     ys = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), y0, ys)
-    ts = t0 + jnp.arange(n_save + 1) * (save_every * dt)
+    ts = t0 + jnp.arange(n_save + 1, dtype=float) * (save_every * dt)
     return ts, ys

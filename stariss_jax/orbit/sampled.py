@@ -27,7 +27,7 @@ def sampled_fn(fn, t0, t_span: float, h: float):
     def g(t):
         x = (t - t0) / h  # sample coordinate; sample k sits at index k + 1
         i = jnp.clip(jnp.floor(x).astype(jnp.int32), 0, K)
-        s = x - i
+        s = x - i.astype(x.dtype)
         # Lagrange weights on nodes -1, 0, 1, 2 (relative to i)
         w = jnp.stack([
             -s * (s - 1.0) * (s - 2.0) / 6.0,

@@ -41,7 +41,7 @@ def _W(LGHlg, js, mu, R):
     s = jnp.sqrt(jnp.maximum(1.0 - (H / G) ** 2, 0.0))
     p = a * eta * eta
     nmean = jnp.sqrt(mu / a**3)
-    fj = jnp.arange(_NF) * (2.0 * jnp.pi / _NF)
+    fj = jnp.arange(_NF, dtype=float) * (2.0 * jnp.pi / _NF)
     integrand = 0.0
     for n, jn in js:
         K = mu * jn * R**n / (a * a * eta * p ** (n - 1))

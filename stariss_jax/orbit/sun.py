@@ -133,6 +133,7 @@ def in_shadow(r_i, s_i, radius):
         r_i: station ECI position [m] ``(..., 3)``. s_i: Earth-to-Sun unit vector ``(..., 3)``.
         radius: Earth radius [m] (e.g. ``DEFAULT_EARTH.radius``).
     """
+    r_i, s_i = jnp.broadcast_arrays(r_i, s_i)  # (..., 3) each: one Sun direction may serve many positions
     along = jnp.sum(r_i * s_i, axis=-1)
     perp = jnp.linalg.norm(r_i - along[..., None] * s_i, axis=-1)
     return (along < 0.0) & (perp < radius)

@@ -427,7 +427,7 @@ def rigid_body_vectors(s: Structure, point=(0.0, 0.0, 0.0)):
     """(6n, 6) full-DOF displacement of the six unit rigid motions about ``point`` [m]:
     columns = translations x, y, z, then rotations about axes through ``point`` (x, y, z)."""
     n = s.n_nodes
-    r = s.nodes - jnp.asarray(point)
+    r = s.nodes - jnp.asarray(point)[None, :]
     cols = []
     for k in range(3):
         e = jnp.zeros(3).at[k].set(1.0)

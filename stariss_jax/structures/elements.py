@@ -298,7 +298,7 @@ def cst_frame(corners):
     e1 = a / jnp.sqrt(jnp.sum(a * a))
     e2 = jnp.cross(n, e1)
     R = jnp.stack([e1, e2])
-    xy = (corners - corners[0]) @ R.T  # (3, 2) local coordinates
+    xy = (corners - corners[0][None, :]) @ R.T  # (3, 2) local coordinates
     x, y = xy[:, 0], xy[:, 1]
     # dN_a/dx = (y_b - y_c) / 2A, dN_a/dy = (x_c - x_b) / 2A, (a, b, c) cyclic
     dx = jnp.stack([y[1] - y[2], y[2] - y[0], y[0] - y[1]]) / two_area

@@ -117,7 +117,7 @@ def centrifugal_prestress(s: "asm.Structure", spin, point=(0.0, 0.0, 0.0)):
     spin = jnp.asarray(spin, dtype=float)
     W = skew(spin)
     m, _ = asm.node_lumped_masses(s)
-    r = s.nodes - jnp.asarray(point)
+    r = s.nodes - jnp.asarray(point)[None, :]
     f_t = -m[:, None] * (r @ (W @ W).T)  # (n, 3)
     f = jnp.concatenate([f_t, jnp.zeros_like(f_t)], 1).reshape(-1)
     K, _ = asm.assemble(s)
@@ -183,9 +183,9 @@ def gyroscopic_modes(M, G, K, n_modes=None, cluster_rtol=1e-8) -> GyroModes:
     if n_modes is not None:
         w, Z = w[:n_modes], Z[:, :n_modes]
     Ci = jax.scipy.linalg.solve_triangular(C, jnp.eye(n), lower=True)
-    p = Ci.T @ Z[:n]
-    q = Li.T @ p
-    return GyroModes(omega=w, shapes=q, velocity_shapes=1j * w * q)
+    p = Ci.T.astype(Z.dtype) @ Z[:n]
+    q = Li.T.astype(Z.dtype) @ p
+    return GyroModes(omega=w, shapes=q, velocity_shapes=1j * w.astype(q.dtype)[None, :] * q)
 
 
 def gyroscopic_modes_general(M, G, K, n_modes=None):
