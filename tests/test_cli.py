@@ -58,7 +58,9 @@ def test_params_cases_and_errors(capsys, tmp_path):
     assert "acs.nope" in capsys.readouterr().err
 
 
-def test_sweep_and_sensitivity_commands(tmp_path, capsys):
+def test_smoke_sweep_and_sensitivity_commands(tmp_path, capsys):
+    """SMOKE TEST: the commands run and write what they promise; the gradient is only checked finite here (its
+    value is tested against central differences in test_cli_gradient_matches_central_difference)."""
     rc = main(["sweep", "phase1-baseline", "--param", "acs.k_rate", "--values", "1.5,3", "--objective",
                "rms_pointing_error_deg", "--t-end", "2", "--set", "config.save_every=40", "--out", str(tmp_path)])
     assert rc == 0
@@ -72,6 +74,29 @@ def test_sweep_and_sensitivity_commands(tmp_path, capsys):
     js = json.loads(capsys.readouterr().out)
     assert js["objective"] == "rms_pointing_error_deg" and set(js["gradient"]) == {"acs.k_rate", "ocs.tau_error"}
     assert all(np.isfinite(v) for v in js["gradient"].values())
+
+
+def test_cli_gradient_matches_central_difference(tmp_path, capsys):
+    """The ``sensitivity`` command's d(RMS pointing error)/d(acs.k_rate) equals the central difference of the
+    ``sweep`` command's objective at k_rate -+ h (both through the command line, smooth torque limiter).
+
+    Tolerance 1e-5 relative: with h = 1e-3 (5e-4 of k_rate = 2 1/s) the central difference's truncation error is
+    ~(h/k)^2 ~ 3e-7 relative for an objective that varies on the scale of k itself, and its round-off ~eps |f| / h
+    ~ 1e-12 relative; a wrong gradient (any factor, a missing term of the coupling) is far outside."""
+    sets = ["--t-end", "2", "--set", "config.save_every=40", "--set", "config.limiter_sharpness=4.0"]
+    k, h = 2.0, 1e-3
+    rc = main(["sensitivity", "phase1-baseline", "--objective", "rms_pointing_error_deg", "--wrt", "acs.k_rate",
+               "--set", f"acs.k_rate={k}", *sets])
+    assert rc == 0
+    grad = json.loads(capsys.readouterr().out)["gradient"]["acs.k_rate"]
+    rc = main(["sweep", "phase1-baseline", "--param", "acs.k_rate", "--values", f"{k - h!r},{k + h!r}", "--objective",
+               "rms_pointing_error_deg", *sets, "--out", str(tmp_path)])
+    assert rc == 0
+    f_minus, f_plus = json.loads((tmp_path / "sweep.json").read_text())["objective_values"]
+    fd = (f_plus - f_minus) / (2 * h)
+    print(f"AD {grad:.12g}  central difference {fd:.12g}")
+    assert abs(fd) > 1e-6  # the objective does depend on the gain (a nonzero, testable derivative)
+    assert grad == pytest.approx(fd, rel=1e-5)
 
 
 def test_python_dash_m_entry_point():

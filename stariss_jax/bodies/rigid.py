@@ -293,7 +293,7 @@ def angular_momentum_s(bodies: BodySet, dyn: RigidDynamics, theta):
     m = bodies.mass
     p_cm = jnp.einsum("b,bi->i", m, dyn.p_s) / jnp.sum(m)
     v_cm = jnp.einsum("b,bi->i", m, dyn.V_s) / jnp.sum(m)
-    H_s = jnp.sum(m[:, None] * jnp.cross(dyn.p_s - p_cm, dyn.V_s - v_cm), axis=0)
+    H_s = jnp.sum(m[:, None] * jnp.cross(dyn.p_s - p_cm[None, :], dyn.V_s - v_cm[None, :]), axis=0)
     # spin parts: station (station frame), drivers and arrays (driver frames)
     C_sb = [jnp.eye(3), driver_dcm(theta[0], 0).T, driver_dcm(theta[1], 1).T, driver_dcm(theta[0], 0).T, driver_dcm(theta[1], 1).T]
     for b in range(5):

@@ -51,7 +51,8 @@ def _W(LGHlg, js, mu, R):
     E = solve_kepler(l, e)
     f = true_from_eccentric(E, e)
     kk = jnp.where(k == 0, 1.0, k)
-    periodic = jnp.real(jnp.sum(jnp.where(k == 0, 0.0, c * jnp.exp(1j * k * f) / (1j * kk))))
+    kf, kk = (k * f).astype(c.dtype), kk.astype(c.dtype)  # complex, explicitly (strict dtype promotion)
+    periodic = jnp.real(jnp.sum(jnp.where(k == 0, 0.0, c * jnp.exp(1j * kf) / (1j * kk))))
     # Brouwer's convention: the periodic part has zero mean over f (not over l); with it this generating
     # function reproduces his closed-form J2 short-period terms to round-off (tested)
     return -(jnp.real(c[0]) * (f - l) + periodic) / nmean

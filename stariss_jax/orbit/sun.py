@@ -145,6 +145,7 @@ def shadow_smooth(r_i, s_i, radius, width=1.0e4):
     ``width`` [m] sets the sharpness (default 10 km: the station crosses it in ~1.3 s); it tends to
     :func:`in_shadow` as ``width -> 0``.
     """
+    r_i, s_i = jnp.broadcast_arrays(r_i, s_i)  # (..., 3) each: one Sun direction may serve many positions
     along = jnp.sum(r_i * s_i, axis=-1)
     perp = jnp.linalg.norm(r_i - along[..., None] * s_i, axis=-1)
     return jax.nn.sigmoid((radius - perp) / width) * jax.nn.sigmoid(-along / width)

@@ -446,7 +446,7 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
     pos, vel = jnp.stack(pos), jnp.stack(vel)
     p_cm = jnp.einsum("b,bi->i", masses, pos) / jnp.sum(masses)
     v_cm = jnp.einsum("b,bi->i", masses, vel) / jnp.sum(masses)
-    H_s = H_s + jnp.sum(masses[:, None] * jnp.cross(pos - p_cm, vel - v_cm), axis=0) + spins[0] + spins[1]
+    H_s = H_s + jnp.sum(masses[:, None] * jnp.cross(pos - p_cm[None, :], vel - v_cm[None, :]), axis=0) + spins[0] + spins[1]
     return dict(
         nu_dot=nu_dot, eta_ddot=eta_ddot, syn_rate=syn_rate, syn_ddot=syn_ddot, root_force=loads[:, :3],
         root_moment=loads[:, 3:], constraint_torque=lam, momentum_s=H_s, energy=energy,

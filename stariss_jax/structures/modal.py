@@ -80,7 +80,7 @@ def _eigh_safe_jvp(cluster_rtol, primals, tangents):
     scale = jnp.maximum(jnp.max(jnp.abs(w)), 1e-300)
     same = jnp.abs(gap) <= cluster_rtol * scale
     F = jnp.where(same, 0.0, 1.0 / jnp.where(same, 1.0, gap))
-    dV = V @ (F * B)
+    dV = V @ (F.astype(B.dtype) * B)
     return (w, V), (dw, dV.astype(V.dtype))
 
 
@@ -182,7 +182,7 @@ def participation(s: "asm.Structure", res: ModalResult, point=(0.0, 0.0, 0.0)):
     eff = L**2 / res.generalized_mass[:, None]
     total = jnp.einsum("ik,ij,jk->k", R, M, R)
     safe = jnp.where(total > 0, total, 1.0)
-    pct = jnp.where(total > 0, 100.0 * eff / safe, 0.0)
+    pct = jnp.where(total[None, :] > 0, 100.0 * eff / safe[None, :], 0.0)
     return {"L": L, "effective_mass": eff, "total": total, "percent": pct}
 
 
