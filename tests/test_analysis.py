@@ -19,8 +19,10 @@ def test_sweep_equals_separate_runs():
     for i, v in enumerate(values):
         single = simulate(set_path(p, "acs.k_rate", v), config).summary
         for key in ("max_pointing_error_deg", "rms_root_moment_Nm", "max_rate_error_deg_s"):
-            # same arithmetic, batched: agreement to round-off (1e-12 relative)
-            np.testing.assert_allclose(float(res[key][i]), float(single[key]), rtol=1e-12)
+            # same arithmetic, batched: XLA compiles the batched program differently (fusion, vector width,
+            # summation order), so each step differs by round-off, which 2000 RK4 steps of a stable closed loop
+            # accumulate to ~n eps ~ 5e-13 relative; 1e-10 leaves 200x margin for other CPUs' vectorisation
+            np.testing.assert_allclose(float(res[key][i]), float(single[key]), rtol=1e-10)
     assert bool(np.all(res["ok"]))
 
 

@@ -40,7 +40,7 @@ def test_notebook_rms_pointing_error_against_the_numpy_reference(notebook_text):
     it runs the Brouwer orbit and the reference a circular one, which changes this 30-s acquisition transient by
     5.6e-6 relative (JAX, both orbits, measured); JAX and the reference differ by ~1e-8 on the same orbit
     (test_flexible_reference). An error of the coupling between the CMG loop, the station and the flexible
-    arrays (a wrong gain or inertia, 10x or even 1 %) moves the RMS by far more."""
+    arrays (a wrong gain or inertia, 10x or even 10 %) moves the RMS by far more."""
     from stariss_jax.reference.case_files import load_reference_case
     from stariss_jax.reference.flex_points import FlexPointsReference
 

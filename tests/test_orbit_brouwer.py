@@ -219,7 +219,9 @@ def test_zonal_field_reference_against_jax_potential():
         r = np.array(r)
         acc = zonal_acceleration(r, float(E.mu), float(E.radius), j)
         grad = np.asarray(zonal_acceleration_jax(jnp.asarray(r), E))  # -grad of the JAX potential
-        assert np.allclose(acc, grad, rtol=1e-13, atol=1e-15)
+        # normwise (a component can be a small remainder, e.g. a J3 term along z): the two sides sum the same
+        # O(|a|) terms in different forms, so they differ by ~10 eps |a|; 1e-13 |a| is a 50x margin
+        np.testing.assert_allclose(acc, grad, rtol=0, atol=1e-13 * np.abs(acc).max())
         # jerk (da/dr) v against a central difference of the NumPy acceleration along v (h = 1e-2 s)
         v = np.array([1.0e3, 7.0e3, -2.0e3])
         jerk = np.asarray(zonal_jerk(jnp.asarray(r), jnp.asarray(v), E))
@@ -236,7 +238,10 @@ def test_zonal_field_reference_against_jax_potential():
     z2 = 5 * r[2] ** 2 / rn**2
     a_j2 = k * np.array([r[0] * (1 - z2), r[1] * (1 - z2), r[2] * (3 - z2)])
     a_num = zonal_acceleration(r, float(E.mu), float(E.radius), [float(E.j2), 0, 0, 0]) + float(E.mu) * r / rn**3
-    assert np.allclose(a_num, a_j2, rtol=1e-12)
+    # a_num is the total acceleration minus the central term: a ~1e-2 m/s^2 remainder of ~8 m/s^2 terms (cancelling
+    # by ~1e3), so its round-off is ~eps mu/r^2 per component, not eps |a_J2|: bound 64 eps mu/r^2 (1.1e-13 m/s^2,
+    # 1e-11 of the J2 acceleration), element-wise relative tolerances on the remainder are machine-dependent
+    np.testing.assert_allclose(a_num, a_j2, rtol=0, atol=64 * np.finfo(float).eps * float(E.mu) / rn**2)
 
 
 def test_gradient_with_respect_to_earth_constants_and_state_to_mean():

@@ -22,4 +22,7 @@ def test_interpolated_frame_matches_exact_frame():
     assert np.abs(np.asarray(w_g - w_e)).max() < 1e-11 * np.abs(np.asarray(w_e)).max()
     # exact at the samples
     C_s, _ = g(jnp.asarray(13.0))
-    np.testing.assert_allclose(np.asarray(C_s), np.asarray(exact(13.0)[0]), atol=1e-15)
+    # the sample is computed by the batched (vmapped) program and the reference by the unbatched one, which XLA may
+    # vectorise differently: they agree to the round-off of the ~100-operation Brouwer propagation (~100 eps on
+    # entries of size 1), not bit for bit; 1e-13 is still 100x below the interpolation error bound above
+    np.testing.assert_allclose(np.asarray(C_s), np.asarray(exact(13.0)[0]), rtol=0, atol=1e-13)

@@ -59,7 +59,7 @@ def summarize(ts, ch: dict, t_acquire: float = 0.0) -> dict:
         "rms_root_moment_Nm": jnp.sqrt(jnp.mean(rm**2)),
         "max_root_force_N": jnp.max(rf),
         "max_array_error_deg": jnp.max(jnp.abs(ch["array_error"])) * DEG,
-        "angular_momentum_drift_rel": jnp.max(jnp.linalg.norm(H - H[0], axis=-1)) / jnp.maximum(H0, 1e-300),
+        "angular_momentum_drift_rel": jnp.max(jnp.linalg.norm(H - H[0][None, :], axis=-1)) / jnp.maximum(H0, 1e-300),
         "energy_drift_rel": jnp.max(jnp.abs(E - E[0])) / jnp.maximum(jnp.abs(E[0]), 1e-300),
     }
     # full actuators (present only when the case uses them)
