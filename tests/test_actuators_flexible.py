@@ -71,8 +71,9 @@ def test_root_moment_against_the_rigid_equivalent_array(tmp_path_factory, name, 
     each mode answers a base motion like a lightly damped oscillator: a slow input leaves the rigid moment
     (ratio 1), a step adds or removes at most the mode's participation (ratio within [1 - P, 1 + P], P <= 1
     the summed participation), resonant build-up is limited by the damping and by the loop's short transients.
-    So the flexible peak lies within [1/3, 3] of the rigid one (cmg3pm: 0.84 measured), while a coupling that is
-    10x too strong or too weak (Delta', the modal participation of the station motion) moves it by ~10x."""
+    So the flexible peak lies within [1/3, 3] of the rigid one (measured: cmg3pm 0.84, jets16 1.17, bang-bang OCS
+    0.73), while a coupling that is 10x too strong or too weak (Delta', the modal participation of the station
+    motion) moves it by ~10x."""
     c, sol = _flexible_run(tmp_path_factory, name, t_end)
     mass, cg, inertia = (np.asarray(x) for x in flexible.rigid_equivalent(c.params.arrays))
     r = load_case(name)
