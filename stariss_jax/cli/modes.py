@@ -125,4 +125,4 @@ def _as_gyro(res):
     from stariss_jax.structures.gyroscopic import GyroModes
 
     q = res.shapes.astype(complex)
-    return GyroModes(omega=res.omega, shapes=q, velocity_shapes=1j * res.omega * q)
+    return GyroModes(omega=res.omega, shapes=q, velocity_shapes=1j * res.omega.astype(q.dtype)[None, :] * q)

@@ -171,7 +171,7 @@ class PointMasses(eqx.Module):
         self.mass = _arr(mass, n)
         I = jnp.asarray(inertia, dtype=float)
         if I.ndim == 0 or (I.ndim == 1 and I.shape[0] == n):  # isotropic, shared or per node
-            I = jnp.broadcast_to(I, (n,))[:, None, None] * jnp.eye(3)
+            I = jnp.broadcast_to(I, (n,))[:, None, None] * jnp.eye(3)[None]
         elif I.ndim == 2 and I.shape == (n, 3):  # principal (diagonal) values per node
             I = jax.vmap(jnp.diag)(I)
         elif I.shape[-2:] != (3, 3):

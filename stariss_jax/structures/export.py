@@ -168,7 +168,8 @@ def write_modes(out_dir, s, res, *, title="", damping=0.0, participation_point=N
         arrays["spin_rpm"] = np.array([r for r, _, _ in spin_results], dtype=float)
         arrays["spin_frequencies_hz"] = np.array([np.asarray(g.frequencies_hz)[:nmin] for _, g, _ in spin_results])
         arrays["spin_shapes"] = np.array(
-            [np.asarray(T @ g.shapes[:, :nmin]).reshape(s.n_nodes, 6, nmin) for _, g, T in spin_results])
+            [np.asarray(T.astype(g.shapes.dtype) @ g.shapes[:, :nmin]).reshape(s.n_nodes, 6, nmin)
+             for _, g, T in spin_results])
         for r, g, _ in spin_results:
             info["spin"].append({"spin_rpm": float(r), "frequencies_hz": np.asarray(g.frequencies_hz)[:nmin]})
     write_json_atomic(out / "modes.json", info)
