@@ -25,7 +25,6 @@ from typing import NamedTuple
 
 import equinox as eqx
 import jax.numpy as jnp
-import numpy as np
 
 from stariss_jax.control import smooth as sm
 from stariss_jax.control.constants import param_defaults
