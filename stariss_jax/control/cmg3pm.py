@@ -42,15 +42,18 @@ import jax.numpy as jnp
 
 from stariss_jax.control import smooth as sm
 from stariss_jax.params_spec import param
+from stariss_jax.control.constants import param_defaults, value
 
 FT_LB = 1.3558179483314004  # N m per ft-lb
 SLUG_FT2 = 1.3558179483314004  # kg m^2 per slug ft^2
 #: station -> outer-gimbal-base permutation, line 1619 / 1853
 P_GS = jnp.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
-#: baseline zero-G station principal inertia, Fig 2-4 (lines 200-204), read as lb-in-s^2 -> kg m^2
-_LBINS2 = 0.1129848290276167  # kg m^2 per lb-in-s^2
-BASELINE_INERTIA_T = (6.0e7 * _LBINS2, 10.0e7 * _LBINS2, 10.0e7 * _LBINS2)
+#: baseline zero-G station principal inertia [kg m^2], Fig 2-4 (lines 200-204), read as lb-in-s^2
+#: (data/control/constants.toml, station.inertia_zero_g)
+BASELINE_INERTIA_T = value("station", "inertia_zero_g")
 BASELINE_INERTIA = jnp.array(BASELINE_INERTIA_T)
+#: defaults of the fields below that the constants file declares (report values and documented assumptions)
+_D = param_defaults("cmg3pm")
 
 
 def _f(x):
@@ -77,33 +80,33 @@ class CMG3PMParams(eqx.Module):
 
     h: jnp.ndarray = param(
         "N*m*s", (), "wheel momentum of each CMG", positive=True,
-        converter=_f, default=2300.0 * FT_LB,
+        converter=_f, default=_D["h"],
     )
     j_inner: jnp.ndarray = param(
         "kg*m^2", (), "inner gimbal (+ wheel) inertia about its axis, J_Gi", positive=True,
-        converter=_f, default=4.0 * SLUG_FT2,
+        converter=_f, default=_D["j_inner"],
     )
     j_outer: jnp.ndarray = param(
         "kg*m^2", (), "outer gimbal inertia about its axis, J_Go", positive=True,
-        converter=_f, default=4.0 * SLUG_FT2,
+        converter=_f, default=_D["j_outer"],
     )
     j_inner_y: jnp.ndarray = param(
         "kg*m^2", (), "inner gimbal (+ wheel) inertia about its transverse y axis (I_Go(gamma), line 1759)",
         positive=True,
-        converter=_f, default=2.0 * SLUG_FT2,
+        converter=_f, default=_D["j_inner_y"],
     )
     j_inner_z: jnp.ndarray = param(
         "kg*m^2", (), "inner gimbal (+ wheel) inertia about its transverse z axis (I_Go(gamma), line 1759)",
         positive=True,
-        converter=_f, default=4.0 * SLUG_FT2,
+        converter=_f, default=_D["j_inner_z"],
     )
     k_m1: jnp.ndarray = param(
         "N*m*s/rad", (), "inner gimbal motor rate gain K_M1 (line 1787)", positive=True,
-        converter=_f, default=50.0 * 4.0 * SLUG_FT2,
+        converter=_f, default=_D["k_m1"],
     )
     k_m2: jnp.ndarray = param(
         "N*m*s/rad", (), "outer gimbal motor rate gain K_M2 (line 1787)", positive=True,
-        converter=_f, default=50.0 * 8.0 * SLUG_FT2,
+        converter=_f, default=_D["k_m2"],
     )
     k_attitude: jnp.ndarray = param(
         "N*m/rad", (3,), "attitude gain K_D per station axis (line 1853); set from acs.k_attitude * I_kk at run time",
@@ -117,62 +120,62 @@ class CMG3PMParams(eqx.Module):
     )
     k_torque_loop: jnp.ndarray = param(
         "1/s", (), "torque-command integrator loop gain (line 1840)", positive=True,
-        converter=_f, default=20.0,
+        converter=_f, default=_D["k_torque_loop"],
     )
     k_antiwindup: jnp.ndarray = param(
         "1/s", (), "back-calculation gain of the torque integrator",
-        converter=_f, default=2.0,
+        converter=_f, default=_D["k_antiwindup"],
     )
-    k_p: jnp.ndarray = param("1/s", (), "inner gimbal distribution gain (line 1850)", converter=_f, default=0.5)
-    k_ah: jnp.ndarray = param("1/s", (), "null-motion anti-hang-up gain", converter=_f, default=0.05)
+    k_p: jnp.ndarray = param("1/s", (), "inner gimbal distribution gain (line 1850)", converter=_f, default=_D["k_p"])
+    k_ah: jnp.ndarray = param("1/s", (), "null-motion anti-hang-up gain", converter=_f, default=_D["k_ah"])
     eps_sr: jnp.ndarray = param(
         "1", (), "singularity-robust inverse damping, in units of h^2",
-        converter=_f, default=0.01,
+        converter=_f, default=_D["eps_sr"],
     )
     mu_sr: jnp.ndarray = param(
         "1", (), "decay of the SR damping with the singularity measure",
-        converter=_f, default=10.0,
+        converter=_f, default=_D["mu_sr"],
     )
     sr_dither: jnp.ndarray = param(
         "1", (), "off-diagonal dither amplitude of the SR inverse",
-        converter=_f, default=0.5,
+        converter=_f, default=_D["sr_dither"],
     )
-    sr_dither_freq: jnp.ndarray = param("rad/s", (), "off-diagonal dither frequency", converter=_f, default=1.0)
+    sr_dither_freq: jnp.ndarray = param("rad/s", (), "off-diagonal dither frequency", converter=_f, default=_D["sr_dither_freq"])
     rate_max_inner: jnp.ndarray = param(
         "rad/s", (), "inner gimbal-rate command limit", positive=True,
-        converter=_f, default=0.2,
+        converter=_f, default=_D["rate_max_inner"],
     )
     rate_max_outer: jnp.ndarray = param(
         "rad/s", (), "outer gimbal-rate command limit", positive=True,
-        converter=_f, default=0.2,
+        converter=_f, default=_D["rate_max_outer"],
     )
     gamma_max: jnp.ndarray = param(
         "rad", (), "inner gimbal angle limit", positive=True,
-        converter=_f, default=80.0 * 3.141592653589793 / 180.0,
+        converter=_f, default=_D["gamma_max"],
     )
     k_limit: jnp.ndarray = param(
         "1/s", (), "approach rate to the inner gimbal limit", positive=True,
-        converter=_f, default=2.0,
+        converter=_f, default=_D["k_limit"],
     )
-    t_stick_inner: jnp.ndarray = param("N*m", (), "inner gimbal stiction torque", converter=_f, default=1.0 * FT_LB)
+    t_stick_inner: jnp.ndarray = param("N*m", (), "inner gimbal stiction torque", converter=_f, default=_D["t_stick_inner"])
     t_run_inner: jnp.ndarray = param(
         "N*m", (), "inner gimbal running friction torque",
-        converter=_f, default=0.7 * FT_LB,
+        converter=_f, default=_D["t_run_inner"],
     )
-    t_stick_outer: jnp.ndarray = param("N*m", (), "outer gimbal stiction torque", converter=_f, default=1.0 * FT_LB)
+    t_stick_outer: jnp.ndarray = param("N*m", (), "outer gimbal stiction torque", converter=_f, default=_D["t_stick_outer"])
     t_run_outer: jnp.ndarray = param(
         "N*m", (), "outer gimbal running friction torque",
-        converter=_f, default=0.7 * FT_LB,
+        converter=_f, default=_D["t_run_outer"],
     )
     skew: jnp.ndarray = param(
         "rad", (3,), "outer gimbal skew angles delta_i",
-        converter=_f, default=(0.0, 2.0943951023931953, 4.1887902047863905),
+        converter=_f, default=_D["skew"],
     )
     desat_band: jnp.ndarray = param(
         "1", (), "momentum (in units of h) above which the jets unload the CMGs",
-        converter=_f, default=1.5,
+        converter=_f, default=_D["desat_band"],
     )
-    k_desat: jnp.ndarray = param("1/s", (), "momentum unloading gain", converter=_f, default=0.01)
+    k_desat: jnp.ndarray = param("1/s", (), "momentum unloading gain", converter=_f, default=_D["k_desat"])
     sharpness_fric: jnp.ndarray = param(
         "s/rad", (), "friction sign sharpness of the smooth form", positive=True,
         converter=_f, default=200.0,
@@ -404,4 +407,4 @@ def cmg3pm_desat_torque(momentum_s, p: CMG3PMParams, smooth: bool = False, sharp
 #: Recommended integration of the full CMG loop (report: dt = 0.005 s needed, line 264): classical RK4 at
 #: dt = 0.005 s; the fastest inner-loop eigenvalues (gimbal servos k_m/j = 50 1/s, residual nutation ~ h/sqrt(Ji Jo))
 #: give |lambda| dt < 2.0, inside RK4's stability boundary 2.78 (tested in tests/test_control_cmg.py).
-RECOMMENDED_DT = 0.005
+RECOMMENDED_DT = value("requirements", "cmg_integration_step")

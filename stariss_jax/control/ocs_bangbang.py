@@ -25,10 +25,10 @@ from typing import NamedTuple
 
 import equinox as eqx
 import jax.numpy as jnp
-import numpy as np
 
 from stariss_jax.control import smooth as sm
 from stariss_jax.params_spec import param
+from stariss_jax.control.constants import param_defaults
 
 FT_LB = 1.3558179483314004
 OZ_IN = 0.00706155181422  # N m per oz-in
@@ -38,6 +38,10 @@ def _f(x):
     return jnp.asarray(x, dtype=float)
 
 
+#: defaults declared in data/control/constants.toml ([ocs_bangbang])
+_D = param_defaults("ocs_bangbang")
+
+
 class OCSBangBangParams(eqx.Module):
     """deadband () rad; tau_gen () s; amp_a () V (A, per unit switch); scale_g () [-] (G); motor_gain () N m/V at
     the motor shaft (K_T N / R); back_emf () V s/rad (K_B); gear_ratio () [-] (K_G); coulomb () N m at the output
@@ -45,23 +49,23 @@ class OCSBangBangParams(eqx.Module):
 
     deadband: jnp.ndarray = param(
         "rad", (), "error threshold that switches the drive on (3.2.2)",
-        converter=_f, default=5.0 * np.pi / 180.0,
+        converter=_f, default=_D["deadband"],
     )
     tau_gen: jnp.ndarray = param(
         "s", (), "bus-voltage generator time constant", positive=True,
-        converter=_f, default=0.05,
+        converter=_f, default=_D["tau_gen"],
     )
-    amp_a: jnp.ndarray = param("V", (), "generator amplification A per unit switch", converter=_f, default=28.0)
-    scale_g: jnp.ndarray = param("1", (), "generator scaling G", converter=_f, default=1.0)
+    amp_a: jnp.ndarray = param("V", (), "generator amplification A per unit switch", converter=_f, default=_D["amp_a"])
+    scale_g: jnp.ndarray = param("1", (), "generator scaling G", converter=_f, default=_D["scale_g"])
     motor_gain: jnp.ndarray = param(
         "N*m/V", (), "motor gain K_T N / R at the motor shaft", positive=True,
-        converter=_f, default=18.9 * OZ_IN / 3.3,
+        converter=_f, default=_D["motor_gain"],
     )
-    back_emf: jnp.ndarray = param("V*s/rad", (), "back-EMF constant K_B", converter=_f, default=1.3)
-    gear_ratio: jnp.ndarray = param("1", (), "drive gear ratio K_G", positive=True, converter=_f, default=6800.0)
+    back_emf: jnp.ndarray = param("V*s/rad", (), "back-EMF constant K_B", converter=_f, default=_D["back_emf"])
+    gear_ratio: jnp.ndarray = param("1", (), "drive gear ratio K_G", positive=True, converter=_f, default=_D["gear_ratio"])
     coulomb: jnp.ndarray = param(
         "N*m", (), "Coulomb friction at the output shaft (note 1, line 477)",
-        converter=_f, default=1250.0 * FT_LB,
+        converter=_f, default=_D["coulomb"],
     )
     sharpness_err: jnp.ndarray = param(
         "1/rad", (), "relay sharpness of the smooth form", positive=True,

@@ -171,7 +171,7 @@ class PointMasses(eqx.Module):
         self.mass = _arr(mass, n)
         I = jnp.asarray(inertia, dtype=float)
         if I.ndim == 0 or (I.ndim == 1 and I.shape[0] == n):  # isotropic, shared or per node
-            I = jnp.broadcast_to(I, (n,))[:, None, None] * jnp.eye(3)
+            I = jnp.broadcast_to(I, (n,))[:, None, None] * jnp.eye(3)[None]
         elif I.ndim == 2 and I.shape == (n, 3):  # principal (diagonal) values per node
             I = jax.vmap(jnp.diag)(I)
         elif I.shape[-2:] != (3, 3):
@@ -427,7 +427,7 @@ def rigid_body_vectors(s: Structure, point=(0.0, 0.0, 0.0)):
     """(6n, 6) full-DOF displacement of the six unit rigid motions about ``point`` [m]:
     columns = translations x, y, z, then rotations about axes through ``point`` (x, y, z)."""
     n = s.n_nodes
-    r = s.nodes - jnp.asarray(point)
+    r = s.nodes - jnp.asarray(point)[None, :]
     cols = []
     for k in range(3):
         e = jnp.zeros(3).at[k].set(1.0)

@@ -244,7 +244,7 @@ def jets_limit_cycle(dt=0.01, axis=1, min_on=1.0, n_periods=2.2):
     """16-jet RCS pitch limit cycle vs the phase-plane closed form. Returns (sim dict, closed-form dict)."""
     p = J.rcs16_params(min_on_time=min_on)
     inertia = float(I_BASE[axis])
-    tau = np.cross(np.asarray(p.positions - p.cg_s), np.asarray(p.directions * p.thrust[:, None]))
+    tau = np.cross(np.asarray(p.positions - p.cg_s[None, :]), np.asarray(p.directions * p.thrust[:, None]))
     torque = float((np.asarray(p.channel_map).T @ tau)[2 * axis, axis])
     rate_a = 0.5 * torque * min_on / inertia
     cf = J.limit_cycle_closed_form(torque, inertia, float(p.k1[axis]), float(p.k2[axis]), float(p.e_db[axis]),
@@ -287,7 +287,7 @@ def simulate_ocs_bb(p: O.OCSBangBangParams, inertia, command_rate, t_end, dt, sm
     if switch_override is not None:
         s0 = eqx_replace(s0, u=switch_override)
     n = int(round(t_end / dt))
-    _, h = jax.lax.scan(body, (jnp.asarray(y0, float), s0), jnp.arange(n))
+    _, h = jax.lax.scan(body, (jnp.asarray(y0, float), s0), jnp.arange(n, dtype=float))
     return jax.tree.map(np.asarray, h)
 
 
@@ -473,7 +473,7 @@ def case_rcs_limit_cycle(reduced: bool = False):
     ]
 
 
-@register("ocs-gain", "continuous OCS: K_theta = 530.4 (Eq 3, 3.2.1) and 1 deg following error at orbital rate",
+@register("ocs-gain", "continuous OCS: K_theta = 530 (Eq 3, 3.2.1, line 377) and 1 deg following error at orbital rate",
           expected_s=5.7)
 def case_ocs_gain(reduced: bool = False):
     """Closed forms and one scipy integration (reduced: fewer samples of the same exact integration)."""
@@ -483,7 +483,8 @@ def case_ocs_gain(reduced: bool = False):
     # the reduced size takes 4001 samples instead of 100001 with the same tolerance
     e_ss = R.ocs_following_error_sim(k_theta, n=4001 if reduced else 100001)
     return [
-        Row("ocs-gain", "K_theta = K_B K_G theta'/e_ss [V/rad]", k_theta, 530.4, 1e-3),
+        # the report prints 530 (line 377, three digits: +-0.5); ours is the unrounded 530.4
+        Row("ocs-gain", "K_theta = K_B K_G theta'/e_ss [V/rad] (report line 377)", k_theta, 530.0, 0.5 / 530.0),
         Row("ocs-gain", "Eq 4 gain K_G K_B / K_theta (erratum 16.68, printed 166.8) [s]", R.eq4_constant(k_theta),
             16.68, 1e-3),
         Row("ocs-gain", "closed-loop (Eq 1) steady ramp following error [deg]", float(np.rad2deg(e_ss)), 1.0, 1e-3),
@@ -579,7 +580,7 @@ def jets_limit_cycle_deadband(phi_db, axis=1, min_on=1.0, dt=0.01):
     e_db = float(p0.k1[axis] * p0.k2[axis]) * phi_db
     p = eqx_replace(p0, e_db=np.full(3, e_db))
     inertia = float(I_BASE[axis])
-    tau = np.cross(np.asarray(p.positions - p.cg_s), np.asarray(p.directions * p.thrust[:, None]))
+    tau = np.cross(np.asarray(p.positions - p.cg_s[None, :]), np.asarray(p.directions * p.thrust[:, None]))
     torque = float((np.asarray(p.channel_map).T @ tau)[2 * axis, axis])
     rate_a = 0.5 * torque * min_on / inertia
     cf = J.limit_cycle_closed_form(torque, inertia, float(p.k1[axis]), float(p.k2[axis]), e_db, min_on, rate_a)
