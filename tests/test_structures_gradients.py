@@ -172,7 +172,7 @@ def test_spin_rate_gradient_matches_closed_form():
     s = asm.make_structure(np.zeros((1, 3)), masses=asm.PointMasses([0], m, 1.0),
                            springs=asm.Springs([(0, -1)], k))
     active_w = jax.jit(lambda om: gy.spinning_modal_analysis(
-        _set(s, lambda q: q.masses.inertia, jnp.zeros((1, 3, 3)) + 1.0 * jnp.eye(3)), om).omega)
+        _set(s, lambda q: q.masses.inertia, jnp.zeros((1, 3, 3)) + 1.0 * jnp.eye(3)[None]), om).omega)
 
     def exact(om):
         a, b = k[0] / m - om**2, k[1] / m - om**2
