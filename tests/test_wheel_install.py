@@ -142,9 +142,9 @@ def test_wheel_installs_and_runs_outside_the_repository(tmp_path):
     (work / "mine.toml").write_text((shipped / "cases" / "phase1-standin.toml").read_text())
     lines = _run([cli, "params", "mine.toml"], work, env).splitlines()
     (mass_line,) = [line for line in lines if line.startswith("arrays.point_mass ")]
-    point_mass = json.loads(mass_line[len("arrays.point_mass"):].rsplit(" [", 1)[0])
+    # `params` summarises large leaves as "<shape (2, n), ...>": the point count tells which modal file was found
     n_points = np.load(shipped / "arrays" / "phase1-standin" / "modes.npz")["point_mass"].size
-    assert [len(m) for m in point_mass] == [n_points, n_points]
+    assert f"<shape (2, {n_points})," in mass_line, mass_line
 
     structure = shipped / "structures" / "examples" / "table-6-2-cantilever.toml"
     _run([cli, "modes", structure, "--out", work / "modes"], work, env)

@@ -134,7 +134,7 @@ def _jacobian(params, static, traced):
     n = x0.shape[0]
     h = 1e-6 * (1.0 + jnp.abs(x0))
     dx = jnp.eye(n) * h[:, None]
-    xs = jnp.concatenate([x0 + dx, x0 - dx])
+    xs = jnp.concatenate([x0[None, :] + dx, x0[None, :] - dx])
     fs = jax.vmap(lambda x: ravel_pytree(derivative(0.0, unravel(x), params, config, None, prep))[0])(xs)
     return ((fs[:n] - fs[n:]) / (2.0 * h[:, None])).T
 
