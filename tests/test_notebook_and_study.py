@@ -31,7 +31,7 @@ def test_smoke_quickstart_notebook_executes(notebook_text):
     assert "RMS pointing error" in notebook_text
 
 
-@pytest.mark.slow  # the NumPy reference takes ~5 min for the 6000 RK4 steps
+@pytest.mark.slow  # the NumPy reference takes 5-15 min for the 6000 RK4 steps (2-core machine)
 def test_notebook_rms_pointing_error_against_the_numpy_reference(notebook_text):
     """The notebook's RMS pointing error at the case's gain (acs.k_rate = 2.0 1/s, 30 s of phase1-baseline) against
     the NumPy mass-point reference (stariss_jax/reference/flex_points.py, its inputs from its own case loader),
