@@ -40,21 +40,22 @@ def count(case_name: str) -> dict:
     y0 = initial_state(p, cfg)
     frame = dynamics.orbit_frame(0.0, p, cfg)
 
-    def field(t, y, frame, p, traced):
-        c = (static.merge(traced) if traced else static)
-        return dynamics.derivative(t, y, p, c, frame, dynamics.prepare(p, c))
+    def merged(traced):
+        # the code before issue 10 (run with PYTHONPATH for the "before" column) has no Config.split: its whole
+        # config is static and ``traced`` is empty
+        return static.merge(traced) if traced else static
 
-    # prep is computed inside here once; XLA hoists nothing across calls, so count the field with prep given:
+    # the modal integrals are computed once per simulation, not per evaluation: count the field with them given
     prep = dynamics.prepare(p, cfg)
 
     def field_prepped(t, y, frame, p, prep, traced):
-        return dynamics.derivative(t, y, p, (static.merge(traced) if traced else static), frame, prep)
+        return dynamics.derivative(t, y, p, merged(traced), frame, prep)
 
     hlo = jax.jit(field_prepped).lower(0.0, y0, frame, p, prep, traced).compile().as_text()
     env = jax.tree_util.tree_map(lambda a: jax.numpy.stack([a, a, a]), frame)
 
     def step(y, p, prep, traced, env):
-        c = (static.merge(traced) if traced else static)
+        c = merged(traced)
         return rk4_step(lambda t, yy, e: dynamics.derivative(t, yy, p, c, e, prep), 0.0, y, c.dt, env)
 
     hlo_step = jax.jit(step).lower(y0, p, prep, traced, env).compile().as_text()
