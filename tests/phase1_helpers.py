@@ -81,3 +81,30 @@ def gradient_case():
     """``(params, config)`` of phase1-baseline with :data:`GRADIENT_SETS` (the command line's loader path)."""
     c = load_case("phase1-baseline")
     return apply_overrides(c.params, c.config, list(GRADIENT_SETS))
+
+
+def simple_actuator_view(y) -> dict:
+    """The simple actuators' states of a JAX ``State`` (or of its rate) in the NumPy reference's names: ``acs``
+    (3,) lagged attitude error of the simplified CMG, ``oe``/``orr``/``ot`` (2, 2) continuous-OCS filters. An
+    actuator the case does not select has no state in JAX; its entries are zeros here, which is what the reference
+    integrates for it (zero rates)."""
+    import jax.numpy as jnp
+
+    acs = y.act.get("simple_cmg", jnp.zeros(3))
+    ocs = y.act.get("ocs_continuous")
+    z = jnp.zeros((2, 2))
+    oe, orr, ot = (z, z, z) if ocs is None else (ocs.err, ocs.rate, ocs.torque)
+    return {k: np.asarray(v) for k, v in dict(acs=acs, oe=oe, orr=orr, ot=ot).items()}
+
+
+def with_simple_actuators(act: dict, acs, oe, orr, ot) -> dict:
+    """``State.act`` with the simple actuators' states set where the case selects them (see
+    :func:`simple_actuator_view`)."""
+    from stariss_jax.sim.actuators.ocs_continuous import OCSFilterState
+
+    act = dict(act)
+    if "simple_cmg" in act:
+        act["simple_cmg"] = acs
+    if "ocs_continuous" in act:
+        act["ocs_continuous"] = OCSFilterState(oe, orr, ot)
+    return act

@@ -12,7 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from phase1_helpers import case
+from phase1_helpers import case, simple_actuator_view, with_simple_actuators
 from stariss_jax.frames.rotations import dcm_from_quat
 from stariss_jax.reference.case_files import load_reference_case
 from stariss_jax.reference.flex_points import FlexPointsReference, _cross, flex_data_from_params
@@ -40,22 +40,26 @@ def _random_state(y0, rng, config, n_modes):
     """Perturb every leaf (rates, filters, translation, modal coordinates and rates) so that all terms act."""
     locked = np.array(config.locks, dtype=bool)
     q = np.asarray(y0.q_is) + rng.normal(0, 0.05, 4)
+    r_i = jnp.asarray(rng.normal(0, 1.0, 3))
+    v_s = jnp.asarray(rng.normal(0, 0.01, 3))
+    w_s = y0.w_s + jnp.asarray(rng.normal(0, 0.003, 3))
+    theta = y0.theta + jnp.asarray(rng.normal(0, 0.3, (2, 2)))
+    u = jnp.asarray(np.where(locked, 0.0, rng.normal(0, 0.02, (2, 2))))
+    sim_draws = (jnp.asarray(rng.normal(0, 1e-4, 3)), jnp.asarray(rng.normal(0, 1e-3, (2, 2))),
+                 jnp.asarray(rng.normal(0, 1e-3, (2, 2))), jnp.asarray(rng.normal(0, 5.0, (2, 2))))
     return y0.__class__(
-        r_i=jnp.asarray(rng.normal(0, 1.0, 3)),
+        r_i=r_i,
         q_is=jnp.asarray(q / np.linalg.norm(q)),
-        v_s=jnp.asarray(rng.normal(0, 0.01, 3)),
-        w_s=y0.w_s + jnp.asarray(rng.normal(0, 0.003, 3)),
-        theta=y0.theta + jnp.asarray(rng.normal(0, 0.3, (2, 2))),
-        u=jnp.asarray(np.where(locked, 0.0, rng.normal(0, 0.02, (2, 2)))),
-        acs=jnp.asarray(rng.normal(0, 1e-4, 3)),
-        ocs_err=jnp.asarray(rng.normal(0, 1e-3, (2, 2))),
-        ocs_rate=jnp.asarray(rng.normal(0, 1e-3, (2, 2))),
-        ocs_torque=jnp.asarray(rng.normal(0, 5.0, (2, 2))),
+        v_s=v_s,
+        w_s=w_s,
+        theta=theta,
+        u=u,
         eta=jnp.asarray(rng.normal(0, 0.05, (2, n_modes))),
         eta_dot=jnp.asarray(rng.normal(0, 0.2, (2, n_modes))),
         syn=y0.syn,
         syn_dot=y0.syn_dot,
-        act=y0.act,  # full-actuator states (issue 5): unused by these controllers
+        # the simple actuators' states where the case selects them (the full actuators' states: unused here)
+        act=with_simple_actuators(y0.act, *sim_draws),
     )
 
 
@@ -67,8 +71,8 @@ def _to_reference_state(ref, y, p):
     u = np.asarray(y.u)
     what = np.stack([u[:, 0] * ref.d.KG, u[:, 1]], axis=1)  # the reference's own K_G
     return ref.pack(dict(
-        R0=R0, R0d=R0d, C0=C0, w0=w0, theta=np.asarray(y.theta), what=what, acs=np.asarray(y.acs),
-        oe=np.asarray(y.ocs_err), orr=np.asarray(y.ocs_rate), ot=np.asarray(y.ocs_torque), eta=np.asarray(y.eta),
+        R0=R0, R0d=R0d, C0=C0, w0=w0, theta=np.asarray(y.theta), what=what, **simple_actuator_view(y),
+        eta=np.asarray(y.eta),
         etad=np.asarray(y.eta_dot),
     ))
 
@@ -116,8 +120,8 @@ def test_instantaneous_dynamics_agree(locks, scale):
         a_ref = dr["R0d"] + np.cross(dr["w0"], R0) + 2 * np.cross(w0, R0d) + np.cross(w0, np.cross(w0, R0))
         a_jax = np.asarray(dj.v_s) + np.cross(w0, np.asarray(y.v_s))  # transport theorem
         _close(a_jax, a_ref, 1e-10, "reference-point acceleration")
-        for k in ("acs", "ocs_err", "ocs_rate", "ocs_torque"):
-            _close(getattr(dj, k), dr[{"acs": "acs", "ocs_err": "oe", "ocs_rate": "orr", "ocs_torque": "ot"}[k]], 1e-10, k)
+        for k, v in simple_actuator_view(dj).items():  # lag rates (zero for an actuator the case does not select)
+            _close(v, dr[k], 1e-10, k)
         keys = ["root_force", "root_moment", "energy", "angular_momentum", "control_torque", "drive_torque"]
         if any(x for pair in locks for x in pair):
             keys.append("constraint_torque")

@@ -10,7 +10,16 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from phase1_helpers import CONTROLLED_SETS, case, jax_run, jax_trajectory, ref_trajectory, reference_for
+from phase1_helpers import (
+    CONTROLLED_SETS,
+    case,
+    jax_run,
+    jax_trajectory,
+    ref_trajectory,
+    reference_for,
+    simple_actuator_view,
+    with_simple_actuators,
+)
 from stariss_jax.sim.dynamics import evaluate
 from stariss_jax.sim.initial import initial_state
 
@@ -26,22 +35,25 @@ def _random_state(y0, rng, config):
     """Perturb every state leaf so that all terms (rates, filters, translation) are exercised."""
     locked = np.array(config.locks, dtype=bool)
     u = np.where(locked, 0.0, rng.normal(0, 0.01, (2, 2)))
+    r_i = jnp.asarray(rng.normal(0, 1.0, 3))
+    v_s = jnp.asarray(rng.normal(0, 0.01, 3))
+    w_s = y0.w_s + jnp.asarray(rng.normal(0, 0.003, 3))
+    theta = y0.theta + jnp.asarray(rng.normal(0, 0.3, (2, 2)))
+    sim_draws = (jnp.asarray(rng.normal(0, 1e-3, 3)), jnp.asarray(rng.normal(0, 1e-3, (2, 2))),
+                 jnp.asarray(rng.normal(0, 1e-3, (2, 2))), jnp.asarray(rng.normal(0, 5.0, (2, 2))))
     return y0.__class__(
-        r_i=jnp.asarray(rng.normal(0, 1.0, 3)),
+        r_i=r_i,
         q_is=y0.q_is,
-        v_s=jnp.asarray(rng.normal(0, 0.01, 3)),
-        w_s=y0.w_s + jnp.asarray(rng.normal(0, 0.003, 3)),
-        theta=y0.theta + jnp.asarray(rng.normal(0, 0.3, (2, 2))),
+        v_s=v_s,
+        w_s=w_s,
+        theta=theta,
         u=jnp.asarray(u),
-        acs=jnp.asarray(rng.normal(0, 1e-3, 3)),
-        ocs_err=jnp.asarray(rng.normal(0, 1e-3, (2, 2))),
-        ocs_rate=jnp.asarray(rng.normal(0, 1e-3, (2, 2))),
-        ocs_torque=jnp.asarray(rng.normal(0, 5.0, (2, 2))),
         eta=y0.eta,
         eta_dot=y0.eta_dot,
         syn=y0.syn,
         syn_dot=y0.syn_dot,
-        act=y0.act,  # full-actuator states (issue 5): unused by these controllers
+        # the simple actuators' states where the case selects them (the full actuators' states: unused here)
+        act=with_simple_actuators(y0.act, *sim_draws),
     )
 
 
@@ -53,8 +65,8 @@ def _to_reference_state(ref, y, p):
     R0 = C0.T @ np.asarray(y.r_i)
     R0d = np.asarray(y.v_s) - np.cross(w0, R0)  # v = R0' + w x R0
     what = np.stack([np.asarray(y.u)[:, 0] * ref.d.KG, np.asarray(y.u)[:, 1]], axis=1)  # the reference's own K_G
-    return ref.pack(dict(R0=R0, R0d=R0d, C0=C0, w0=w0, theta=np.asarray(y.theta), what=what, acs=np.asarray(y.acs),
-                         oe=np.asarray(y.ocs_err), orr=np.asarray(y.ocs_rate), ot=np.asarray(y.ocs_torque)))
+    return ref.pack(dict(R0=R0, R0d=R0d, C0=C0, w0=w0, theta=np.asarray(y.theta), what=what,
+                         **simple_actuator_view(y)))
 
 
 @pytest.mark.parametrize("locks", LOCKS)

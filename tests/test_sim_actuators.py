@@ -192,7 +192,7 @@ def test_cmg_desaturation_by_jets16():
     # stop (measured: 0.99 h at 30 s). The jets fire only while |H| > 1.5 h: after the last firing |H| < 1.5 h.
     p, config = _case("phase1-cmg3pm", ["config.cmg_desat=rcs16"], t_end=30.0, orbit_model="circular")
     y0 = initial_state(p, config)
-    y0 = eqx.tree_at(lambda s: s.act.cmg.gamma, y0, jnp.full(3, np.deg2rad(50.0)))
+    y0 = eqx.tree_at(lambda s: s.act["cmg3pm"].cmg.gamma, y0, jnp.full(3, np.deg2rad(50.0)))
     sol = simulate(p, config, y0)
     assert bool(sol.ok)
     h = float(p.cmg3pm.h)

@@ -103,9 +103,10 @@ def spec_of(params: Params, path: str, use: str) -> ParamSpec:
 _CONFIG_TIME = {"dt", "t_end", "t_acquire"}
 _CONFIG_KEYS = {f.name for f in dataclasses.fields(Config)}
 _CONFIG_CHOICES = {
-    "controller": ("simple_cmg", "rcs_proportional", "cmg3pm", "jets16", "jets6", "none"),
-    "ocs": ("continuous", "bangbang", "none"),
-    "cmg_desat": ("none", "rcs16", "rcs6"),
+    # the actuator choices come from the actuator registry (stariss_jax/sim/actuators/__init__.py)
+    "controller": actuators.choices("controller") + ("none",),
+    "ocs": actuators.choices("ocs") + ("none",),
+    "cmg_desat": ("none",) + actuators.choices("cmg_desat"),
     "solver": ("rk4", "tsit5", "dopri8", "kvaerno5"),
     "array_model": ("rigid", "hybrid", "synthetic"),
     "synthetic_integration": ("continuous", "zoh", "steady_state"),

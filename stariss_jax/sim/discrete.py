@@ -3,7 +3,9 @@
 
 :func:`discrete_update` composes the per-subsystem updates of :data:`UPDATES` in order; each is
 ``update(t, state, params, config, frame, prep) -> state`` and returns ``state`` unchanged when its subsystem is not
-selected (the synthetic-mode advance of the flexible arrays, :mod:`stariss_jax.sim.synthetic`, is the last). Only exact forms
+selected: first the ``discrete`` update of every selected actuator with latches (the actuator protocol,
+:mod:`stariss_jax.sim.actuators.protocol`; each gets an :class:`Env`), then the synthetic-mode advance of the
+flexible arrays (:mod:`stariss_jax.sim.synthetic`). Only exact forms
 have latches: with ``config.actuator_sharpness`` set, :func:`has_updates` is False and no hook is installed.
 
 Event handling (bounded, not located; see docs/control.md): a latch changes only at a step start, so every
@@ -15,14 +17,13 @@ momentum stays a first integral.
 
 from __future__ import annotations
 
+from typing import Callable, NamedTuple
+
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.bodies import rigid
-from stariss_jax.control import cmg3pm as C
-from stariss_jax.control import jets as J
-from stariss_jax.control import ocs_bangbang as O
 from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
 from stariss_jax.frames.rotations import dcm_from_quat
 from stariss_jax.linalg import cholesky_solve
@@ -65,71 +66,57 @@ def lock_drive_rates(state, params, config, lock_mask, impulse_s=None, prep=None
     return state
 
 
-def cmg3pm_update(t, state, params, config, frame, prep=None):
-    """Gimbal stiction latches (:func:`stariss_jax.control.cmg3pm.cmg3pm_discrete_update`); the momentum a
-    latching gimbal loses goes into the station (``impulse_s``)."""
-    if config.controller != "cmg3pm":
-        return state
-    phi, rate_err, _ = _station_errors(t, state, params, config, frame)
-    p = A.cmg_params(params, config)
-    cs, prev = state.act.cmg, state.act.cmg_rate_prev
-    old = eqx.tree_at(lambda s: (s.gamma_dot, s.alpha_dot), cs, (prev[0], prev[1]))
-    new, imp = C.cmg3pm_discrete_update(old, cs, p, A.cmg_inputs(state, phi, rate_err), config.dt)
-    act = eqx.tree_at(lambda a: (a.cmg, a.cmg_rate_prev), state.act,
-                      (new, jnp.stack([new.gamma_dot, new.alpha_dot])))
-    state = eqx.tree_at(lambda s: s.act, state, act)
-    return lock_drive_rates(state, params, config, _ocs_stuck(state, config), imp, prep)
+class Env(NamedTuple):
+    """What an actuator's discrete update may ask of the station model (see
+    :mod:`stariss_jax.sim.actuators.protocol`).
+
+    Attributes:
+        station_errors: ``state -> (phi_eps (3,) [rad], rate_err (3,) [rad/s])`` as in ``evaluate``.
+        array_inputs: ``state -> (sun-tracking errors, array-side axis rates, axis inertias)``, each (2, 2).
+        lock_drive_rates: ``(state, impulse_s (3,) | None) -> state``: the momentum-conserving impulsive update
+            that zeroes the rates of every drive axis held stuck (statically locked or by an actuator) and adds
+            ``impulse_s`` [N m s] on the station rotation speeds.
+    """
+
+    station_errors: Callable
+    array_inputs: Callable
+    lock_drive_rates: Callable
 
 
-def jets_update(t, state, params, config, frame, prep=None):
-    """Jet channel latches and minimum on-time (:func:`stariss_jax.control.jets.jets_discrete_update`): the
-    attitude-control jets, or the jets that desaturate the 3PM CMG."""
-    if config.controller in ("jets16", "jets6"):
+def make_env(t, params, config, frame, prep) -> Env:
+    """The :class:`Env` of the Phase I station model at time ``t``."""
+
+    def station_errors(state):
         phi, rate_err, _ = _station_errors(t, state, params, config, frame)
-        inputs = J.JetsInputs(phi, -rate_err)
-        which = config.controller
-    elif config.controller == "cmg3pm" and config.cmg_desat != "none":
-        p = A.cmg_params(params, config)
-        t_req = C.cmg3pm_desat_torque(C.cmg3pm_momentum_s(state.act.cmg, p), p)
-        inputs = J.JetsInputs(jnp.zeros(3), jnp.zeros(3), t_req)
-        which = config.cmg_desat
-    else:
+        return phi, rate_err
+
+    def array_inputs(state):
+        C_si = dcm_from_quat(state.q_is).T
+        sun_s = C_si @ sun_vector_report(params.sun.gamma, params.sun.delta)
+        p = prep or prepare(params, config)
+        normals, axes = array_geometry(state.theta, p.system)
+        inertia = axis_inertia(params, state.theta, p.arrays_rigid, p.system)
+        return array_errors(sun_s, normals, axes), rigid.theta_rates(state.u), inertia
+
+    def lock(state, impulse_s):
+        return lock_drive_rates(state, params, config, A.drive_locks(state.act, config), impulse_s, prep)
+
+    return Env(station_errors, array_inputs, lock)
+
+
+def actuator_updates(t, state, params, config, frame, prep=None):
+    """The discrete updates of the selected actuators with latches (exact forms), in registry order."""
+    updates = A.discrete_updates(config)
+    if not updates:
         return state
-    js = J.jets_discrete_update(state.act.jets, A.jets_params(params, config, which), inputs, config.dt)
-    return eqx.tree_at(lambda s: s.act.jets, state, js)
-
-
-def _ocs_stuck(state, config):
-    if config.ocs == "bangbang":
-        return state.act.ocs.stuck
-    return jnp.zeros((2, 2))
-
-
-def ocs_bangbang_update(t, state, params, config, frame, prep=None):
-    """Bang-bang switch and stick/slip latches per drive axis (:func:`ocs_bb_discrete_update`); the rate of a
-    stuck drive is set to zero by the momentum-conserving :func:`lock_drive_rates`."""
-    if config.ocs != "bangbang":
-        return state
-    C_si = dcm_from_quat(state.q_is).T
-    theta = state.theta
-    sun_s = C_si @ sun_vector_report(params.sun.gamma, params.sun.delta)
-    prep = prep or prepare(params, config)
-    normals, axes = array_geometry(theta, prep.system)
-    err = array_errors(sun_s, normals, axes)
-    rate = rigid.theta_rates(state.u)
-    inertia = axis_inertia(params, theta, prep.arrays_rigid, prep.system)
-    p = params.ocs_bb
-
-    def one(s, e, w, i):
-        return O.ocs_bb_discrete_update(s, p, O.OCSInputs(e, w, i), config.dt)
-
-    ocs = A.vmap_axes(one, state.act.ocs, err, rate, inertia)
-    state = eqx.tree_at(lambda s: s.act.ocs, state, ocs)
-    return lock_drive_rates(state, params, config, ocs.stuck, None, prep)
+    env = make_env(t, params, config, frame, prep)
+    for a in updates:
+        state = a.discrete(t, state, params, config, env)
+    return state
 
 
 #: The per-subsystem updates, applied in this order (each a no-op when its subsystem is not selected).
-UPDATES = [cmg3pm_update, jets_update, ocs_bangbang_update, synthetic_update]
+UPDATES = [actuator_updates, synthetic_update]
 
 
 def has_updates(config) -> bool:

@@ -170,25 +170,21 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: 
     w_ref_s = C_si @ (C_oi.T @ w_oi_o)
     rate_err = state.w_s - w_ref_s
 
-    # station actuators (config.controller, cmg_desat, wobble_damper): stariss_jax/sim/actuators.py
-    st_act = actuators.station_actuation(t, state, params, config, phi_eps, rate_err)
-    torque_s, acs_dot = st_act.torque_s, st_act.acs_dot
-
     theta = state.theta
     gear = params.drivers.gear_ratio
     th_dot = rigid.theta_rates(state.u)
     sun_s = C_si @ sun_vector_report(params.sun.gamma, params.sun.delta)
     normals, axes = array_geometry(theta, prep.system)
     arr_err = array_errors(sun_s, normals, axes)
-    # array drives (config.ocs): stariss_jax/sim/actuators.py
-    ad = actuators.array_drive(
-        t, state, params, config, arr_err, th_dot, lambda: axis_inertia(params, theta, prep.arrays_rigid, prep.system)
-    )
-    e_dot, r_dot, t_dot, drive = ad.ocs_err_dot, ad.ocs_rate_dot, ad.ocs_torque_dot, ad.drive
+    # every selected actuator (config.controller, cmg_desat, wobble_damper, ocs): stariss_jax/sim/actuators/
+    inputs = actuators.Inputs(t, state.w_s, phi_eps, rate_err, params.station.inertia, arr_err, th_dot,
+                              lambda: axis_inertia(params, theta, prep.arrays_rigid, prep.system))
+    act = actuators.actuation(state.act, inputs, params, config)
+    torque_s, drive = act.torque_s, act.joint_torque
 
     drive = jnp.where(jnp.asarray(np.array(config.locks, dtype=bool)), 0.0, drive)  # a locked axis carries its lock
     nu = jnp.concatenate([state.v_s, state.w_s, state.u.reshape(-1)])
-    q_app = jnp.concatenate([st_act.force_s, torque_s, drive.reshape(-1)])  # actuators: jet force on v_s
+    q_app = jnp.concatenate([act.force_s, torque_s, drive.reshape(-1)])  # actuators: jet force on v_s
     mech = mechanics(state, params, config, prep, nu, q_app)
 
     state_dot = State(
@@ -198,15 +194,11 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: 
         w_s=mech["nu_dot"][3:6],
         theta=th_dot,
         u=mech["nu_dot"][6:10].reshape(2, 2),
-        acs=acs_dot,
-        ocs_err=e_dot,
-        ocs_rate=r_dot,
-        ocs_torque=t_dot,
         eta=state.eta_dot,
         eta_dot=mech["eta_ddot"],
         syn=mech["syn_rate"],
         syn_dot=mech["syn_ddot"],
-        act=actuators.merge_rates(st_act, ad),
+        act=act.act_dot,
     )
     # The translational kinematics: r_i' is the ECI velocity of the reference point relative to the orbiting
     # origin; v_s holds its station components, so r_i' = C_is v_s (the origin moves uniformly in zero G).
@@ -225,10 +217,9 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: 
         "root_moment": mech["root_moment"],
         "constraint_torque": mech["constraint_torque"],
         # actuators: + device momentum (CMG rotors and gimbals, wobble wheel), so that the total is conserved
-        "angular_momentum": C_is @ (mech["momentum_s"] + st_act.momentum_s),
+        "angular_momentum": C_is @ (mech["momentum_s"] + act.momentum_s),
         "energy": mech["energy"],
-        **st_act.channels,
-        **ad.channels,
+        **act.channels,
     }
     if config.array_model != "rigid":
         channels["modal_coordinate"] = state.eta

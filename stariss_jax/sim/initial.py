@@ -39,7 +39,6 @@ def initial_state(params: Params, config: Config) -> State:
     locked = np.array(config.locks, dtype=bool)
     rates = jnp.where(jnp.asarray(locked), 0.0, ini.driver_rates)
     u = rates
-    z = jnp.zeros((2, 2))
     n_modes = 0 if config.array_model == "rigid" else params.arrays.frequency.shape[1]
     n_syn = 6 if config.array_model == "synthetic" else 0
     return State(
@@ -49,13 +48,9 @@ def initial_state(params: Params, config: Config) -> State:
         w_s=w_s,
         theta=theta,
         u=u,
-        acs=jnp.zeros(3),
-        ocs_err=z,
-        ocs_rate=z,
-        ocs_torque=z,
         eta=jnp.zeros((2, n_modes)),
         eta_dot=jnp.zeros((2, n_modes)),
         syn=jnp.zeros((2, n_syn)),
         syn_dot=jnp.zeros((2, n_syn)),
-        act=initial_actuator_state(),
+        act=initial_actuator_state(params, config),
     )

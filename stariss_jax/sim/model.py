@@ -25,7 +25,6 @@ from stariss_jax.control.simple_cmg import AcsParams
 from stariss_jax.control.wobble import WobbleParams
 from stariss_jax.multibody.fixed import FixedAppendageParams, no_fixed_appendages
 from stariss_jax.params_spec import param
-from stariss_jax.sim.actuators import ActuatorState
 
 
 class OrbitParams(eqx.Module):
@@ -116,11 +115,12 @@ class State(eqx.Module):
         w_s: station angular velocity, station axes [rad/s] (3,).
         theta: driver angles (phi_J, psi_J) [rad] (2, 2); phi_J is the array-side roll-parallel angle.
         u: driver axis rates (phi_J', psi_J'), array side [rad/s] (2, 2).
-        acs: attitude-controller state (3,) (lagged attitude error of the simplified CMG) [rad].
-        ocs_err, ocs_rate, ocs_torque: continuous-OCS filter states (2, 2) [rad, rad/s, N m].
         eta, eta_dot: cantilever modal coordinates of the arrays and their rates (2, N) (N = 0 for rigid arrays).
         syn, syn_dot: synthetic-mode coordinates and rates (2, 6) for ``array_model = "synthetic"``, else (2, 0).
-        act: full-actuator states (3PM CMG, jets, wobble damper, bang-bang OCS), :class:`ActuatorState`.
+        act: the states of the selected actuators, by actuator name (dict; see :mod:`stariss_jax.sim.actuators`):
+            e.g. ``"simple_cmg"`` the lagged attitude error (3,) [rad], ``"ocs_continuous"`` the OCS filter states
+            (:class:`~stariss_jax.sim.actuators.ocs_continuous.OCSFilterState`), ``"cmg3pm"`` the CMG gimbals.
+            Actuators that are not selected have no entry.
     """
 
     r_i: jax.Array
@@ -129,15 +129,11 @@ class State(eqx.Module):
     w_s: jax.Array
     theta: jax.Array
     u: jax.Array
-    acs: jax.Array
-    ocs_err: jax.Array
-    ocs_rate: jax.Array
-    ocs_torque: jax.Array
     eta: jax.Array
     eta_dot: jax.Array
     syn: jax.Array
     syn_dot: jax.Array
-    act: ActuatorState
+    act: dict
 
 
 Controller = Literal["simple_cmg", "rcs_proportional", "cmg3pm", "jets16", "jets6", "none"]

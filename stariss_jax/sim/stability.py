@@ -141,13 +141,7 @@ def _jacobian(params, static, traced):
 #: Parameter groups whose rates act in the vector field, by the configuration that switches them on.
 def _active_groups(config) -> set[str]:
     groups = {"arrays"}
-    groups |= {"simple_cmg": {"acs"}, "rcs_proportional": {"acs"}, "cmg3pm": {"cmg3pm"}, "jets16": {"rcs16"},
-               "jets6": {"rcs6"}, "none": set()}[config.controller]
-    groups |= {"continuous": {"ocs"}, "bangbang": {"ocs_bb"}, "none": set()}[config.ocs]
-    if config.wobble_damper:
-        groups.add("wobble")
-    if config.controller == "cmg3pm" and config.cmg_desat != "none":
-        groups.add(config.cmg_desat)
+    groups |= actuators.param_groups(config)  # each actuator declares the Params groups it reads
     return groups
 
 

@@ -73,9 +73,8 @@ def _state(params, config, eta, eta_dot):
 
     z2 = jnp.zeros((2, 2))
     return State(r_i=jnp.zeros(3), q_is=jnp.array([1.0, 0, 0, 0]), v_s=jnp.zeros(3), w_s=jnp.zeros(3),
-                 theta=params.initial.driver_angles, u=z2, acs=jnp.zeros(3), ocs_err=z2, ocs_rate=z2,
-                 ocs_torque=z2, eta=eta, eta_dot=eta_dot, syn=jnp.zeros((2, 0)), syn_dot=jnp.zeros((2, 0)),
-                 act=initial_actuator_state())
+                 theta=params.initial.driver_angles, u=z2, eta=eta, eta_dot=eta_dot, syn=jnp.zeros((2, 0)),
+                 syn_dot=jnp.zeros((2, 0)), act=initial_actuator_state(params, config))
 
 
 # ------------------------------------------------------------------------------------------------- table-6-1
@@ -480,9 +479,8 @@ def rigid_step_sims(params_list, config, forces, torques, dt, n_steps):
 
         prep = prepare(params, config)
         st = State(r_i=jnp.zeros(3), q_is=jnp.array([1.0, 0, 0, 0]), v_s=jnp.zeros(3), w_s=jnp.zeros(3),
-                   theta=params.initial.driver_angles, u=z2, acs=jnp.zeros(3), ocs_err=z2, ocs_rate=z2,
-                   ocs_torque=z2, eta=jnp.zeros((2, 0)), eta_dot=jnp.zeros((2, 0)), syn=jnp.zeros((2, 0)),
-                   syn_dot=jnp.zeros((2, 0)), act=initial_actuator_state())
+                   theta=params.initial.driver_angles, u=z2, eta=jnp.zeros((2, 0)), eta_dot=jnp.zeros((2, 0)),
+                   syn=jnp.zeros((2, 0)), syn_dot=jnp.zeros((2, 0)), act=initial_actuator_state(params, config))
         f = lambda nu: mechanics(st, params, config, prep, nu, q)  # noqa: E731
         ys, _ = _rk4_scan(lambda nu: f(nu)["nu_dot"], jnp.zeros(10), dt, n_steps)
         loads = jax.vmap(f)(ys)
