@@ -160,7 +160,7 @@ def cms_table(reduced=False, n_compare=8):
 
 
 @register("phase2-cms", "Phase II block twin, locked, vs free-free FE of station + appendages as one structure "
-          "(component-mode synthesis; exact with all modes)", expected_s=12.0)
+          "(component-mode synthesis; exact with all modes)", expected_s=10.0)
 def case_phase2_cms(reduced: bool = False) -> list[Row]:
     """Component-mode synthesis with the corrected 4.2.4 twin against a one-piece FE.
 
@@ -236,7 +236,7 @@ def tbeam_results(reduced=False):
 
 
 @register("tbeam-6-1-3", "T-beam of 6.1.3: Phase II block twin interaction loads vs direct FE transient (2 sizes + "
-          "all modes) and the NASTRAN 3-point scheme at dt = 0.05 s", expected_s=30.0)
+          "all modes) and the NASTRAN 3-point scheme at dt = 0.05 s", expected_s=17.0)
 def case_tbeam_6_1_3(reduced: bool = False) -> list[Row]:
     """Interaction loads of the T-beam (report 6.1.3) from the corrected 4.2.4 twin.
 
@@ -246,8 +246,9 @@ def case_tbeam_6_1_3(reduced: bool = False) -> list[Row]:
 
     - all modes (38 elastic centre + 20 per appendage): root shear and moment against the direct transient of the
       whole T (DOP853, rtol 1e-10): 1e-6 of the peak moment (the transient's tolerance, as
-      tests/test_tbeam_6_1_3.py; observed 3e-8) and 5e-6 of the peak shear (observed 7e-7: the element-force shear
-      of the direct solution is a small difference of large end forces, so its integration error is larger);
+      tests/test_tbeam_6_1_3.py; observed 1.1e-7 over 10 s) and 1e-5 of the peak shear (observed 2.6e-6 over 10 s,
+      7e-7 over 5 s: the element-force shear of the direct solution is a small difference of large end forces, so
+      its integration error is larger and grows with time);
     - the report's two sizes, small = rigid centre + 1 mode per appendage, large = 10 axial + 2 cantilever modes:
       against the independent scalar component-mode code ``reference.tbeam.component_mode_transient`` (same Ritz
       basis), 1e-8 of the peak; their distance from the direct transient is the truncation error (96 % and 38 % of
@@ -268,7 +269,7 @@ def case_tbeam_6_1_3(reduced: bool = False) -> list[Row]:
     rows.append(Row(cid, "all modes: max |root moment - direct FE| / peak [-]",
                     float(np.max(np.abs(r["moment"] - moment_d)) / pm), 0.0, 1e-6, scale=1.0))
     rows.append(Row(cid, "all modes: max |root shear - direct FE| / peak [-]",
-                    float(np.max(np.abs(r["shear"] - shear_d)) / ps), 0.0, 5e-6, scale=1.0))
+                    float(np.max(np.abs(r["shear"] - shear_d)) / ps), 0.0, 1e-5, scale=1.0))
     for name in ("small", "large"):
         e = res["sizes"][name]
         r = e["twin"]
