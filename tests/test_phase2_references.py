@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 from stariss_jax.reference.flex_points import FlexPoints, FlexPointsReference
 from stariss_jax.reference.flex_station import FixedAppendage, FlexStationReference, StationModes, so3_exp, \
-    station_from_rigid
+    station_from_modes, station_from_rigid
 from stariss_jax.reference.phase1 import MIRROR, Phase1Data, tilde
 from stariss_jax.reference.phase2_blocks import Phase2Blocks
 
@@ -239,3 +239,25 @@ def test_tbeam_twin_small_size_equals_the_scalar_component_mode_code():
     peak = np.max(np.abs(c["moment_acc"]))
     assert np.max(np.abs(r["moment"] - c["moment_acc"])) < 1e-9 * peak
     assert np.max(np.abs(r["shear"] - c["shear_acc"])) < 1e-9 * np.max(np.abs(c["shear_acc"]))
+
+
+def test_station_from_modes_drops_rigid_modes_and_checks_orthogonality():
+    # modal data in the modes.npz form (the CMS station's free-free modes from the SciPy reference assembly): six
+    # rigid modes dropped; the elastic ones are orthogonal to the rigid motions about any origin (1e-8); a mode
+    # polluted by a rigid translation, a missing field and a wrong rigid count are rejected by name
+    from stariss_jax.verify.cases_phase2_ref import cms_components, cms_example
+
+    ex = cms_example(4, 2)
+    w, shapes, m, J = cms_components(ex)["station"]
+    data = {"node_xyz": ex["Xs"], "node_mass": m, "node_inertia": J, "shapes": shapes, "omega": w}
+    st = station_from_modes(data, n_modes=5, damping=0.01, origin=[1.0, 2.0, 0.0])
+    np.testing.assert_allclose(st.frequency, w[6:11])
+    assert st.n_modes == 5 and np.all(st.damping == 0.01)
+    bad = dict(data, shapes=shapes.copy())
+    bad["shapes"][:, 0, 7] += 1e-3  # rigid x-translation added to elastic mode 7
+    with pytest.raises(ValueError, match="shapes.*mode 7"):
+        station_from_modes(bad)
+    with pytest.raises(ValueError, match="node_mass"):
+        station_from_modes({k: v for k, v in data.items() if k != "node_mass"})
+    with pytest.raises(ValueError, match="omega"):
+        station_from_modes(dict(data, omega=np.r_[w[:5], 1.0, w[6:]]))

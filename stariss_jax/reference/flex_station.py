@@ -59,7 +59,7 @@ import numpy as np
 from stariss_jax.reference.flex_points import N_RIGID_STATE, FlexPoints, FlexPointsReference, _cross, _tilde_n
 from stariss_jax.reference.phase1 import MIRROR, Phase1Data, Phase1Reference, driver_C, tilde
 
-__all__ = ["StationModes", "FixedAppendage", "FlexStationReference", "so3_exp", "station_from_rigid"]
+__all__ = ["StationModes", "FixedAppendage", "FlexStationReference", "so3_exp", "station_from_rigid", "station_from_modes"]
 
 _I3 = np.eye(3)
 
@@ -138,6 +138,60 @@ def station_from_rigid(m0, I0, r0, n_modes=0):
     """A one-node station equal to Phase I's rigid body (mass ``m0``, inertia ``I0`` about its CG ``r0``)."""
     return StationModes(position=np.asarray(r0, float)[None], mass=[float(m0)], inertia=np.asarray(I0, float)[None],
                         shapes=np.zeros((1, 6, n_modes)), frequency=np.ones(n_modes), damping=np.zeros(n_modes))
+
+
+def station_from_modes(modes, n_modes=None, damping=0.0, origin=np.zeros(3), frame=np.eye(3), rigid_rtol=1e-6,
+                       ortho_tol=1e-8):
+    """:class:`StationModes` from free-free modal data in the form of ``stariss-jax modes``' ``modes.npz``
+    (:func:`stariss_jax.structures.export.write_modes`; a path or a mapping with ``node_xyz`` (n, 3) [m],
+    ``node_mass`` (n,) [kg], ``node_inertia`` (n, 3, 3) [kg m^2], ``shapes`` (n, 6, N), ``omega`` (N,) [rad/s]).
+
+    The rigid modes (``omega < rigid_rtol * max(omega)``; there must be six) are removed and the lowest ``n_modes``
+    elastic ones kept. Positions are taken from ``origin`` (structure axes) and every vector is turned into station
+    axes by ``frame`` (3, 3) = C_sx (structure -> station). The kept modes are checked mass-orthogonal to the six
+    rigid motions about O (report 4.2.5.1): ``|Gamma_k^T M r_j| <= ortho_tol * sqrt(r_j^T M r_j)`` for each unit
+    rigid motion ``r_j`` (mass-normalised shapes have ``Gamma_k^T M Gamma_k = 1``).
+
+    Raises:
+        ValueError: a missing key, not exactly six rigid modes, more modes asked than there are, or a mode that is
+        not orthogonal to the rigid motions (naming the offending field).
+    """
+    if isinstance(modes, (str, bytes)) or hasattr(modes, "__fspath__"):
+        with np.load(modes) as z:
+            modes = {k: z[k] for k in z.files}
+    for k in ("node_xyz", "node_mass", "node_inertia", "shapes", "omega"):
+        if k not in modes:
+            raise ValueError(f"modal data: missing field {k!r}")
+    C = np.asarray(frame, float)
+    X = (np.asarray(modes["node_xyz"], float) - np.asarray(origin, float)) @ C.T
+    m = np.asarray(modes["node_mass"], float)
+    J = C @ np.asarray(modes["node_inertia"], float) @ C.T
+    sh = np.asarray(modes["shapes"], float)
+    sh = np.concatenate([np.einsum("ab,ibn->ian", C, sh[:, :3]), np.einsum("ab,ibn->ian", C, sh[:, 3:])], axis=1)
+    w = np.asarray(modes["omega"], float)
+    rigid = w < rigid_rtol * w.max()
+    if rigid.sum() != 6:
+        raise ValueError(f"modal data 'omega': expected six rigid (zero-frequency) modes of a free-free station, "
+                         f"found {int(rigid.sum())}")
+    el = np.flatnonzero(~rigid)
+    if n_modes is not None:
+        if n_modes > el.size:
+            raise ValueError(f"n_modes = {n_modes}: the modal data have only {el.size} elastic modes")
+        el = el[:n_modes]
+    st = StationModes(X, m, J, sh[:, :, el], w[el], np.broadcast_to(np.asarray(damping, float), el.shape))
+    G1, G2 = st.shapes[:, :3, :], st.shapes[:, 3:, :]
+    for j in range(6):
+        e = np.zeros(3)
+        e[j % 3] = 1.0
+        r_t = np.broadcast_to(e, X.shape) if j < 3 else np.cross(e, X)
+        r_r = np.zeros(3) if j < 3 else e
+        g = np.einsum("i,ia,ian->n", m, r_t, G1) + np.einsum("a,iab,ibn->n", r_r, J, G2)
+        norm = np.sqrt(np.sum(m * np.sum(r_t * r_t, axis=1)) + np.einsum("a,iab,b->", r_r, J, r_r))
+        bad = np.flatnonzero(np.abs(g) > ortho_tol * norm)
+        if bad.size:
+            raise ValueError(f"modal data 'shapes': elastic mode {int(el[bad[0]])} is not mass-orthogonal to the rigid "
+                             f"motion {j} (|Gamma^T M r| = {abs(g[bad[0]]):.3g}, tolerance {ortho_tol * norm:.3g})")
+    return st
 
 
 def so3_exp(theta):
