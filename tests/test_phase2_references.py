@@ -158,6 +158,21 @@ def test_block_twin_equals_the_reference_at_rest():
         zr, _, _ = ref.kane(s, T, tau)
         zt = tw.accelerations(s, T, tau)
         assert np.max(np.abs(zr - zt)) < 1e-12 * np.max(np.abs(zr))
+        # loads of a jet fixed at an offset from node 2 (P1 and P2 = (G' - d~ G'')^T F + G''^T T) and the fixed
+        # appendages' root loads (linear in the accelerations at rest: exact)
+        ext = [(2, np.array([0.3, -0.5, 0.2]), rng.normal(size=3) * 50, rng.normal(size=3) * 20)]
+        _, rhs_e, _, _ = ref.mass_and_forces(s, T, tau, external=ext)
+        np.testing.assert_allclose(rhs_e, tw.applied(T, tau, ext, R0=s["R0"]), atol=1e-12 * np.max(np.abs(rhs_e)))
+        base_controls = ref.controls
+        ref.controls = lambda t, s_: dict(base_controls(t, s_), T=T, tau=tau)  # the same loads in outputs()
+        out = ref.outputs(0.0, ref.pack(s))
+        ref.controls = base_controls
+        zr0, _, _ = ref.kane(s, T, tau)
+        assert np.abs(out["fixed_root_force"]).max() > 1e-2  # non-trivial loads (0.12 N here)
+        for f in range(2):
+            Ft, Mt_ = tw.fixed_root_loads(f, zr0, s["R0"])
+            np.testing.assert_allclose(out["fixed_root_force"][f], Ft, atol=1e-12 * (1 + np.abs(Ft).max()))
+            np.testing.assert_allclose(out["fixed_root_moment"][f], Mt_, atol=1e-12 * (1 + np.abs(Mt_).max()))
         b = tw.blocks(s["theta"], s["R0"])
         tol = 1e-14 * np.max(np.abs(Mt))  # T^T A T is symmetric up to the summation order
         np.testing.assert_allclose(b["M21"], b["M12"].T, atol=tol)

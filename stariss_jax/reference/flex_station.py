@@ -392,8 +392,12 @@ class FlexStationReference(FlexPointsReference):
             Q[cols] = -(self.mu_F[f] * F.frequency**2 * eta + 2 * F.damping * F.frequency * self.mu_F[f] * etad)
         return Q
 
-    def mass_and_forces(self, s, T_cmg, tau):
-        """Kane's ``(M (nz, nz), rhs = Q - f (nz,), bodies, nodes)`` at state ``s`` (unlocked form)."""
+    def mass_and_forces(self, s, T_cmg, tau, external=()):
+        """Kane's ``(M (nz, nz), rhs = Q - f (nz,), bodies, nodes)`` at state ``s`` (unlocked form).
+
+        ``external`` = ((node, offset (3,), force (3,), torque (3,)), ...): loads fixed in a node frame (e.g. an RCS
+        jet) at the node-frame offset from the node, components in the node frame (station axes when undeformed).
+        """
         nz = self.nz
         bodies, nodes = self._bodies(s)
         M = np.zeros((nz, nz))
@@ -417,6 +421,13 @@ class FlexStationReference(FlexPointsReference):
         for J in range(2):
             Q[6 + 2 * J] += tau[J, 0] / self.d.KG[J]
             Q[7 + 2 * J] += tau[J, 1]
+        for node, off, F, T in external:
+            nd = nodes[node]
+            pt = self._offset(nd, np.asarray(off, float))
+            V, _ = self._absolute(s, pt["p"], pt["Vr"], pt["v"], pt["ar"])
+            W = np.array(nd["Wr"], copy=True)
+            W[:, 3:6] += _I3
+            Q += V.T @ (nd["R"] @ np.asarray(F, float)) + W.T @ (nd["R"] @ np.asarray(T, float))
         return M, Q - f, bodies, nodes
 
     def kane(self, s, T_cmg, tau):
