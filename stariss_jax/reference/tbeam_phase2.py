@@ -36,14 +36,15 @@ def _no_arrays():
     return d, pts
 
 
-def tbeam_twin(spec, n_centre_elastic, n_appendage, junction=38, n_centre_nodes=39, n_centre_elements=38):
+def tbeam_twin(spec, n_centre_elastic, n_appendage, junction=38, n_centre_nodes=39, n_centre_elements=38, cm=None):
     """``(Phase2Blocks, info)`` of the T with ``n_centre_elastic`` free-free elastic centre modes and
     ``n_appendage`` cantilever modes per appendage (the report's sizes: (0, 1) and (10, 2)).
 
     ``info``: ``beyond`` (list of boolean masks of each appendage's points beyond the junction), ``y`` (the
-    points' Y offsets from the junction), ``cm`` (the component modes of :func:`.tbeam.component_modes`).
+    points' Y offsets from the junction), ``cm`` (the component modes of :func:`.tbeam.component_modes`; pass
+    them back as ``cm`` to build other sizes without recomputing them).
     """
-    cm = tbeam.component_modes(spec, junction, n_centre_elements)
+    cm = tbeam.component_modes(spec, junction, n_centre_elements) if cm is None else cm
     X = np.asarray(spec["nodes"], float)
     wc, Pc = cm["centre"]
     rigid = wc < 1e-6 * wc.max()

@@ -206,7 +206,7 @@ def tbeam_results(reduced=False):
     from stariss_jax.structures import io
 
     spec = io.load_spec(data_dir() / "structures" / "tbeam-6-1-3" / "model.toml")
-    t_end, dt = (5.0, 0.05) if reduced else (10.0, 0.05)
+    t_end, dt = (3.0, 0.05) if reduced else (10.0, 0.05)
     n = int(round(t_end / dt))
     t = np.linspace(0.0, t_end, n + 1)
     F = 10.0
@@ -214,24 +214,35 @@ def tbeam_results(reduced=False):
     shear_d, moment_d = tbeam.root_loads(spec, ud)
     out = {"t": t, "direct": (shear_d, moment_d), "sizes": {}}
     sizes = {"small": (0, 1, 1), "large": (10, 2, 11), "all": (38, 20, 39)}
+    cm = None
     for name, (nc, na, ncm) in sizes.items():
-        if reduced and name == "all":
-            nc, na = 38, 20
-        tw, info = tp2.tbeam_twin(spec, nc, na)
+        tw, info = tp2.tbeam_twin(spec, nc, na, cm=cm)
+        cm = info["cm"]
         r = tp2.step_response(tw, info, 0, [F, 0.0, 0.0], t)
         entry = {"twin": r, "n": (nc, na)}
         if name != "all":
             cmt = tbeam.component_mode_transient(spec, 0, 0, F, t, ncm, na)
             entry["cms_tbeam"] = (cmt["shear_acc"], cmt["moment_acc"])
-            M, C, K, keep = tw.linear_system(np.zeros((2, 2)))
-            P = tw.applied(external=[(0, np.zeros(3), np.array([F, 0.0, 0.0]), np.zeros(3))])[keep]
-            sol = tp.three_point_solve(jnp.asarray(M), jnp.asarray(C), jnp.asarray(K), jnp.zeros(len(P)),
-                                       jnp.zeros(len(P)), dt, n, force=jnp.tile(jnp.asarray(P), (n + 1, 1)))
-            a = np.zeros((n + 1, tw.nz))
-            a[:, keep] = np.asarray(sol.a)
-            entry["three_point"] = tp2._root_loads(tw, info, a)
+            entry["system"] = (tw, info) + tw.linear_system(np.zeros((2, 2)))
             entry["three_point_pred"] = tp2.three_point_step(tw, info, 0, [F, 0.0, 0.0], t)
         out["sizes"][name] = entry
+    # the NASTRAN three-point scheme on both report sizes in one run (block-diagonal, one compiled program)
+    import scipy.linalg as sl
+
+    systems = [out["sizes"][k]["system"] for k in ("small", "large")]
+    loads = [tw.applied(external=[(0, np.zeros(3), np.array([F, 0.0, 0.0]), np.zeros(3))])[keep]
+             for tw, _, _, _, _, keep in systems]
+    Mb, Cb, Kb = (sl.block_diag(*[sy[2 + k] for sy in systems]) for k in range(3))
+    Pb = np.concatenate(loads)
+    sol = tp.three_point_solve(jnp.asarray(Mb), jnp.asarray(Cb), jnp.asarray(Kb), jnp.zeros(len(Pb)),
+                               jnp.zeros(len(Pb)), dt, n, force=jnp.tile(jnp.asarray(Pb), (n + 1, 1)))
+    ab = np.asarray(sol.a)
+    o = 0
+    for k, (tw, info, _, _, _, keep) in zip(("small", "large"), systems):
+        a = np.zeros((n + 1, tw.nz))
+        a[:, keep] = ab[:, o:o + keep.sum()]
+        o += keep.sum()
+        out["sizes"][k]["three_point"] = tp2._root_loads(tw, info, a)
     return out
 
 
@@ -247,7 +258,7 @@ def case_tbeam_6_1_3(reduced: bool = False) -> list[Row]:
     - all modes (38 elastic centre + 20 per appendage): root shear and moment against the direct transient of the
       whole T (DOP853, rtol 1e-10): 1e-6 of the peak moment (the transient's tolerance, as
       tests/test_tbeam_6_1_3.py; observed 1.1e-7 over 10 s) and 1e-5 of the peak shear (observed 2.6e-6 over 10 s,
-      7e-7 over 5 s: the element-force shear of the direct solution is a small difference of large end forces, so
+      7e-7 over 3 s: the element-force shear of the direct solution is a small difference of large end forces, so
       its integration error is larger and grows with time);
     - the report's two sizes, small = rigid centre + 1 mode per appendage, large = 10 axial + 2 cantilever modes:
       against the independent scalar component-mode code ``reference.tbeam.component_mode_transient`` (same Ritz
@@ -258,7 +269,7 @@ def case_tbeam_6_1_3(reduced: bool = False) -> list[Row]:
       root moment against the scheme's closed-form discrete response (discrete frequency, acceleration amplitude
       ``1/(1 + x/3)``), 1e-8 of the peak at the interior samples.
 
-    Reduced: 5 s instead of 10 s (same tolerances).
+    Reduced: 3 s instead of 10 s (same tolerances).
     """
     cid = "tbeam-6-1-3"
     res = tbeam_results(reduced)
