@@ -276,3 +276,24 @@ def test_station_from_modes_drops_rigid_modes_and_checks_orthogonality():
         station_from_modes({k: v for k, v in data.items() if k != "node_mass"})
     with pytest.raises(ValueError, match="omega"):
         station_from_modes(dict(data, omega=np.r_[w[:5], 1.0, w[6:]]))
+
+
+def test_stiff_station_tends_to_the_rigid_station():
+    # issue 11's limit: the locked linear system of the CMS structure with the station's modal stiffness scaled by s
+    # tends to the rigid-station system (N_s = 0, same appendages, Phase I's form) as s grows; the frequency change is
+    # a static-correction effect O(1/s) (the elastic station adds a flexibility ~ 1/(s omega_s^2) in series with the
+    # appendages), so it must fall by ~10x per decade of s (checked 7x..13x), below 1e-4 at s = 1e4
+    from stariss_jax.verify.cases_phase2_ref import cms_components, cms_example, cms_frequencies, cms_twin
+
+    ex = cms_example(4, 2)
+    comps = cms_components(ex)
+    rigid = cms_frequencies(cms_twin(ex, comps, 0, 2))
+    errs = []
+    for s in (1e2, 1e3, 1e4):
+        tw = cms_twin(ex, comps, 18, 2)
+        tw.st.frequency = tw.st.frequency * np.sqrt(s)
+        w = cms_frequencies(tw)[:len(rigid)]
+        errs.append(np.max(np.abs(w - rigid) / rigid))
+    assert errs[-1] < 1e-4
+    for a, b in zip(errs, errs[1:]):
+        assert 7.0 < a / b < 13.0
