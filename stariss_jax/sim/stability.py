@@ -24,6 +24,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax.flatten_util import ravel_pytree
 
+from stariss_jax.sim import actuators
+
 #: RK4 stability limits for an undamped oscillator (omega dt) and a first-order lag (dt / tau).
 RK4_IMAGINARY_LIMIT = 2.0 * np.sqrt(2.0)
 RK4_REAL_LIMIT = 2.785293563405282
