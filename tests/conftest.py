@@ -112,3 +112,45 @@ def pytest_collection_modifyitems(session, config, items):
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(item.path.name))
+
+
+#: ``STARISS_TEST_CPU_LOG=<file>`` appends one tab-separated line per test phase to that file: node id, phase
+#: (setup / call / teardown), CPU seconds of this process (user + system, every thread: XLA compiles on its own
+#: threads) and CPU seconds of its waited-for child processes (the command line, the notebook kernel). CPU
+#: time, not wall time, because the machines the suite runs on are shared (docs/testing.md, "CI time").
+CPU_LOG_ENV = "STARISS_TEST_CPU_LOG"
+
+
+def _cpu_seconds() -> tuple[float, float]:
+    import resource
+
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime, kids.ru_utime + kids.ru_stime
+
+
+def _log_cpu(item, phase):
+    path = os.environ.get(CPU_LOG_ENV)
+    if not path:
+        yield
+        return
+    self0, kids0 = _cpu_seconds()
+    yield
+    self1, kids1 = _cpu_seconds()
+    with open(path, "a") as f:
+        f.write(f"{item.nodeid}\t{phase}\t{self1 - self0:.2f}\t{kids1 - kids0:.2f}\n")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item):
+    yield from _log_cpu(item, "setup")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_call(item):
+    yield from _log_cpu(item, "call")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_teardown(item):
+    yield from _log_cpu(item, "teardown")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -110,6 +112,13 @@ def test_root_moment_gradients_match_central_differences():
             assert abs(g - fd) <= tol * abs(fd), (key, path, g, fd)
 
 
+@functools.lru_cache(maxsize=None)
+def _hybrid_root_moment_at_the_report_step():
+    """The hybrid baseline of the test below (20 s at dt = 0.005 s), run once for both of its parameters (the
+    same static configuration and values, so the same result; issue 10, CI time)."""
+    return _root_moment("phase1-baseline", (), t_end=20.0, dt=0.005, save_every=20)
+
+
 @pytest.mark.parametrize("integration", ["zoh", "steady_state"])
 def test_synthetic_difference_equations_with_allocation_match_hybrid(integration):
     """The report's discrete synthetic-mode options on the free-driver baseline at the report's dt = 0.005 s,
@@ -117,7 +126,7 @@ def test_synthetic_difference_equations_with_allocation_match_hybrid(integration
     drivers make the explicit coupling unstable): root moments within 0.5 % of the hybrid model after the start
     transient (observed 0.09 % / 0.10 %: the one-step lag of the synthetic loads), pointing error within 1 %."""
     common = dict(t_end=20.0, dt=0.005, save_every=20)
-    ts, M_h = _root_moment("phase1-baseline", (), **common)
+    ts, M_h = _hybrid_root_moment_at_the_report_step()
     p, config = case("phase1-baseline", ("config.array_model=synthetic", f"config.synthetic_integration={integration}",
                                          "arrays.synthetic_allocation=0.9"), **common)
     sol = simulate(p, config)

@@ -61,8 +61,14 @@ def test_notebook_rms_pointing_error_against_the_numpy_reference(notebook_text):
 
 
 def test_smoke_gain_sweep_study(tmp_path):
-    """SMOKE TEST: the study script runs and writes its figure."""
-    res = subprocess.run([sys.executable, str(ROOT / "studies" / "gain_sweep.py"), "--t-end", "4", "--n", "3",
+    """SMOKE TEST: the study script runs and writes its figure.
+
+    30 s and 3 gains: the quickstart notebook's sweep (phase1-baseline, 30 s = 6000 steps, acs.k_rate, 3
+    values), so the script loads that compiled program from the suite's persistent cache (conftest exports its
+    folder; the notebook runs first in this file, in the same worker) instead of compiling its own (issue 10, CI
+    time: the step count and the batch size are static, the gain values are not). Nothing here depends on the
+    horizon: the test checks that the script runs and writes its figure."""
+    res = subprocess.run([sys.executable, str(ROOT / "studies" / "gain_sweep.py"), "--t-end", "30", "--n", "3",
                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stderr
     assert (tmp_path / "gain_sweep.png").stat().st_size > 1000

@@ -99,10 +99,18 @@ def test_rk4_fourth_order():
     # Global error of the fixed-step integrator on the free system scales as dt^4 (fit of log error vs log dt).
     # Fast initial rates (tens of deg/s) so that truncation error dominates round-off at these steps.
     fast = ("initial.driver_rates=[[0.35, -0.26], [0.17, 0.44]]", "initial.rate_offset=[0.03, -0.05, 0.02]")
+    # The three coarse steps share one compiled program (issue 10, CI time): the step count and the save stride
+    # are static, dt is traced, so each runs N = 200 steps with outputs every 50 and is read at the save where
+    # n dt = 20 s (step 50, 100 and 200). That save is the same sequence of RK4 steps from the same start as a
+    # run that stops at 20 s, and the orbit frame's sample grid (orbit_sample_steps = 200: one interval of 200 dt
+    # from t = 0) is the same as that run's; what the coarse runs do after 20 s is not used.
     errs = []
     ref = jax_run("phase1-free", fast, t_end=20.0, dt=0.0125, save_every=1600)[2]
+    n_steps, every = 200, 50
     for dt in (0.4, 0.2, 0.1):
-        sol = jax_run("phase1-free", fast, t_end=20.0, dt=dt, save_every=int(round(20.0 / dt)))[2]
-        errs.append(np.abs(np.asarray(sol.states.w_s[-1]) - np.asarray(ref.states.w_s[-1])).max())
+        sol = jax_run("phase1-free", fast, t_end=n_steps * dt, dt=dt, save_every=every)[2]
+        k = int(round(20.0 / dt)) // every  # the save at t = 20 s
+        assert abs(float(sol.ts[k]) - 20.0) <= 1e-12 and float(ref.ts[-1]) == pytest.approx(20.0, abs=1e-12)
+        errs.append(np.abs(np.asarray(sol.states.w_s[k]) - np.asarray(ref.states.w_s[-1])).max())
     slope = np.polyfit(np.log([0.4, 0.2, 0.1]), np.log(errs), 1)[0]
     assert 3.5 < slope < 4.5, (slope, errs)
