@@ -79,26 +79,29 @@ def _release_compiled_code_under_memory_pressure():
 
 #: Test files in decreasing order of their cost in a cold run (CPU seconds, measured: docs/testing.md). xdist
 #: (``--dist loadgroup --no-loadscope-reorder``, pyproject addopts) hands whole groups to the two workers in
-#: collection order, so the longest start first and the short ones fill in at the end (longest processing time
-#: first): the two workers finish together instead of one waiting for a long file started last.
+#: collection order (two groups each to start, the next one to a worker as it runs out), so the longest start
+#: first and the short ones fill in at the end (longest processing time first): the two workers finish together
+#: instead of one waiting for a long file started last. Order from the per-file CPU table of docs/testing.md
+#: (test_sim_actuators.py, 295 CPU s, and test_phase1_physics.py, 151, used to be collected last).
 HEAVY_FIRST = (
-    "test_flexible_sim.py",
+    "test_flexible_sim.py",  # with the gradient group (test_cli's sensitivity test joins it)
     "test_notebook_and_study.py",
-    "test_cli.py",
-    "test_studies.py",
-    "test_verify_all.py",
-    "test_flexible_reference.py",
-    "test_solvers.py",
-    "test_actuators_flexible.py",
-    "test_analysis.py",
-    "test_analysis_batch.py",
-    "test_multibody_extension.py",
-    "test_wheel_install.py",
-    "test_flexible_rebuilt.py",
-    "test_traced_config.py",
-    "test_phase1_physics.py",
     "test_sim_actuators.py",
+    "test_solvers.py",
+    "test_verify_all.py",  # two groups of ~250 CPU s
+    "test_studies.py",
+    "test_analysis.py",
+    "test_actuators_flexible.py",
+    "test_phase1_physics.py",
+    "test_cli.py",
+    "test_flexible_reference.py",
+    "test_analysis_batch.py",
     "test_phase1_reference.py",
+    "test_flexible_verify.py",
+    "test_wheel_install.py",
+    "test_traced_config.py",
+    "test_multibody_extension.py",
+    "test_flexible_rebuilt.py",
 )
 
 

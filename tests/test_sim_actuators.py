@@ -20,6 +20,11 @@ from stariss_jax.sim.simulate import simulate
 
 REQ_DEG, REQ_RATE = 0.25, 0.05  # 3.1 line 256
 
+#: One xdist group with test_verify_all's closed-loop cases (issue 10, CI time): ``actuators-requirements``,
+#: ``cmg-momentum`` and ``actuators-gradients`` run the closed loops and the gradient of this file (same cases,
+#: horizons, start states and static configurations), so one worker compiles each program once for both files.
+pytestmark = pytest.mark.xdist_group("verify-closed-loop")
+
 
 def _case(name, sets=(), **cfg):
     c = load_case(name)

@@ -8,7 +8,9 @@ size (tests/conftest.py): the closed-loop simulations (``cases_actuators``, ``ca
 ``cases_phase1``) and the rest (structures, rebuilt data, orbit, flexible-array cases), so that the two workers
 share the file. Cases whose reduced runs share compiled programs (e.g. ``table-6-1`` and ``free-free-step``,
 ``cmg-momentum`` and ``actuators-requirements``) are in one group, so that they run in one worker process and
-compile once.
+compile once. tests/test_sim_actuators.py joins the closed-loop group: its closed loops and its gradient are the
+runs of ``actuators-requirements``, ``cmg-momentum`` and ``actuators-gradients`` (whose reduced size is their full
+size since issue 10).
 """
 
 import pytest

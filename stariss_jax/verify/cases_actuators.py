@@ -14,8 +14,11 @@ from stariss_jax.verify.registry import Row, register
 REQ_DEG, REQ_RATE = 0.25, 0.05  # 3.1 line 256
 
 # expected_s of the two cases below: measured at full size like the others (152 s and 55 s of CPU; 586 s and
-# 242 s of wall time on the loaded machine). Their reduced sizes measured 159 s and 52 s: almost all of it is
-# compiling the simulation (4 case structures; the forward-mode Jacobian and the primal), not the steps.
+# 242 s of wall time on the loaded machine). Their former reduced sizes measured 159 s and 52 s: almost all of it
+# is compiling the simulation (4 case structures; the forward-mode Jacobian and the primal), not the steps. So
+# their reduced size is now the full size: the runs are then those of tests/test_sim_actuators.py (same cases,
+# horizons and start states), which runs in the same xdist group as the closed-loop verify cases, so the suite
+# compiles each program once (issue 10, CI time) and the reduced check is the full one.
 
 
 def _case(name, sets=(), **cfg):
@@ -37,7 +40,7 @@ def off_sun_state(p, config, deg=6.0):
     return eqx.tree_at(lambda s: s.theta, y0, y0.theta.at[:, 0].add(-np.deg2rad(deg)))
 
 
-def cmg_momentum_system_rows(t_end=30.0):
+def cmg_momentum_system_rows(t_end=60.0):
     """Rows of ``cmg-momentum`` at system level: phase1-cmg3pm with a 0.01 deg/s rate disturbance (no external
     torque: CMG and OCS torques are internal); station + arrays + CMG rotors conserve total angular momentum."""
     from stariss_jax.sim.simulate import simulate
@@ -83,16 +86,15 @@ def _le(case, name, value, limit, unit):
 def case_actuators_requirements(reduced: bool = False):
     """Peak pointing and rate errors after each case's ``t_acquire`` (20 s; 60 s for the jets) against the 3.1
     limits. Reduced: 30 / 80 / 80 / 40 s instead of 60 / 120 / 120 / 60 s, i.e. windows of 10-20 s after
-    acquisition instead of 40-60 s; the limits are the requirement's (not size-dependent). The 30 s run of
-    phase1-cmg3pm shares its compiled program with ``cmg-momentum``'s system rows."""
+    acquisition instead of 40-60 s) until issue 10; now the reduced size is the full size (60 / 120 / 120 / 60 s):
+    the runs of tests/test_sim_actuators.py's closed-loop tests (same cases, horizons and start states, one
+    xdist group), so the suite compiles them once instead of twice (the compilation, not the steps, was almost
+    all of the reduced time). The 60 s run of phase1-cmg3pm shares its compiled program with ``cmg-momentum``'s
+    system rows (the rate offset is a parameter, not part of the static configuration)."""
     rows = []
     c = "actuators-requirements"
-    if reduced:
-        runs = [("phase1-cmg3pm", 30.0, None), ("phase1-jets16", 80.0, None), ("phase1-jets6", 80.0, None),
-                ("phase1-bangbang-ocs", 40.0, off_sun_state)]
-    else:
-        runs = [("phase1-cmg3pm", 60.0, None), ("phase1-jets16", 120.0, None), ("phase1-jets6", 120.0, None),
-                ("phase1-bangbang-ocs", 60.0, off_sun_state)]
+    runs = [("phase1-cmg3pm", 60.0, None), ("phase1-jets16", 120.0, None), ("phase1-jets6", 120.0, None),
+            ("phase1-bangbang-ocs", 60.0, off_sun_state)]
     for name, t_end, y0_fn in runs:
         phi, rate = _closed_loop(name, t_end, y0_fn)
         rows.append(_le(c, f"{name} ({t_end:.0f} s): peak pointing error", phi, REQ_DEG, "deg"))
@@ -105,16 +107,17 @@ def case_actuators_requirements(reduced: bool = False):
           "differences", expected_s=55)
 def case_actuators_gradients(reduced: bool = False):
     """Forward-mode derivatives vs central differences (relative step 1e-4: truncation ~1e-8 relative, round-off
-    of the run ~1e-10 / 1e-4 = 1e-6), tolerance 1e-4 relative. Reduced: 4 s (800 steps) instead of 8 s; the
-    off-sun bang-bang drive breaks away and runs within the first seconds, so all three derivatives are
-    nonzero there too, and the difference-quotient errors do not grow with a shorter run."""
+    of the run ~1e-10 / 1e-4 = 1e-6), tolerance 1e-4 relative. Reduced: the full 8 s (1600 steps) since issue 10
+    (was 4 s): the run and the two compiled programs (primal and forward-mode Jacobian) of
+    tests/test_sim_actuators.py's gradient test, which runs in the same xdist group, so the suite compiles them
+    once."""
     import jax
     import jax.numpy as jnp
 
     from stariss_jax.sim.model import set_path
     from stariss_jax.sim.simulate import simulate
 
-    p0, config = _case("phase1-cmg3pm", ["config.ocs=bangbang"], t_end=4.0 if reduced else 8.0,
+    p0, config = _case("phase1-cmg3pm", ["config.ocs=bangbang"], t_end=8.0,
                        actuator_sharpness=1.0,
                        orbit_model="circular")
     y0 = off_sun_state(p0, config)

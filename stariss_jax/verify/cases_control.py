@@ -402,8 +402,9 @@ def _ge(case, name, value, limit, unit):
           expected_s=48)
 def case_cmg_momentum(reduced: bool = False):
     """The same in both sizes: 30 s of the test stand (a compiled program shared with ``acs-rigid-requirements``)
-    and 30 s of phase1-cmg3pm (shared with the reduced ``actuators-requirements``); compilation, not the steps,
-    is most of its time."""
+    and 60 s of phase1-cmg3pm (the program of ``actuators-requirements``' phase1-cmg3pm run and of
+    tests/test_sim_actuators.py's momentum test, one xdist group: 30 s until issue 10); compilation, not the
+    steps, is most of its time."""
     w0 = np.array([1e-4, 2e-4, -1.5e-4])
     t_end = 30.0
     h = simulate_station_cmg(C.CMG3PMParams(), w0, t_end=t_end)
@@ -423,7 +424,7 @@ def case_cmg_momentum(reduced: bool = False):
 def _system_rows():
     from stariss_jax.verify.cases_actuators import cmg_momentum_system_rows
 
-    return cmg_momentum_system_rows(t_end=30.0)
+    return cmg_momentum_system_rows(t_end=60.0)
 
 
 @register("cmg-loop", "linearised CMG attitude loop: 1.414 rad/s, zeta 0.707 (3.1.1) with documented gains",
