@@ -107,10 +107,13 @@ def test_rebuilt_case_loads_the_rebuilt_data(rebuilt):
 
 
 def test_rebuilt_case_closed_loop_meets_the_pointing_requirement():
-    """30 s of the controlled baseline (simplified CMG, continuous OCS) on a circular orbit with the rebuilt arrays:
-    the run finishes and the pointing error after acquisition (t >= 20 s, [A11]) stays below the 0.25 deg
-    requirement (3.1, line 252)."""
-    p, config = case("phase1-baseline", t_end=30.0)
+    """30 s of the controlled baseline (simplified CMG, continuous OCS) with the rebuilt arrays: the run finishes
+    and the pointing error after acquisition (t >= 20 s, [A11]) stays below the 0.25 deg requirement (3.1, line
+    252). The case's own Brouwer orbit (was the circular one; over these 30 s the orbit model changes the RMS
+    pointing error by 5.6e-6 relative, measured in test_notebook_and_study), so that the run is the quickstart
+    notebook's first one and its compiled program comes from the suite's persistent cache (issue 10, CI time;
+    the notebook runs early)."""
+    p, config = case("phase1-baseline", t_end=30.0, orbit_model="brouwer")
     sol = simulate(p, config)
     assert bool(sol.ok)
     pe = float(sol.summary["max_pointing_error_after_acquisition_deg"])
