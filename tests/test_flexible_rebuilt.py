@@ -109,10 +109,10 @@ def test_rebuilt_case_loads_the_rebuilt_data(rebuilt):
 def test_rebuilt_case_closed_loop_meets_the_pointing_requirement():
     """30 s of the controlled baseline (simplified CMG, continuous OCS) with the rebuilt arrays: the run finishes
     and the pointing error after acquisition (t >= 20 s, [A11]) stays below the 0.25 deg requirement (3.1, line
-    252). The case's own Brouwer orbit (was the circular one; over these 30 s the orbit model changes the RMS
-    pointing error by 5.6e-6 relative, measured in test_notebook_and_study), so that the run is the quickstart
-    notebook's first one and its compiled program comes from the suite's persistent cache (issue 10, CI time;
-    the notebook runs early)."""
+    252). The case's own Brouwer orbit (was the circular one; the orbit model moves the measured peak from
+    9.148e-4 to 9.144e-4 deg, against the 0.25 deg limit), so that the run is the quickstart notebook's first one
+    and its compiled program comes from the suite's persistent cache (issue 10, CI time; the notebook runs
+    early in the suite)."""
     p, config = case("phase1-baseline", t_end=30.0, orbit_model="brouwer")
     sol = simulate(p, config)
     assert bool(sol.ok)
