@@ -79,26 +79,29 @@ def _release_compiled_code_under_memory_pressure():
 
 #: Test files in decreasing order of their cost in a cold run (CPU seconds, measured: docs/testing.md). xdist
 #: (``--dist loadgroup --no-loadscope-reorder``, pyproject addopts) hands whole groups to the two workers in
-#: collection order, so the longest start first and the short ones fill in at the end (longest processing time
-#: first): the two workers finish together instead of one waiting for a long file started last.
+#: collection order (two groups each to start, the next one to a worker as it runs out), so the longest start
+#: first and the short ones fill in at the end (longest processing time first): the two workers finish together
+#: instead of one waiting for a long file started last. Order from the per-file CPU table of docs/testing.md
+#: (test_sim_actuators.py, 295 CPU s, and test_phase1_physics.py, 151, used to be collected last).
 HEAVY_FIRST = (
-    "test_flexible_sim.py",
+    "test_flexible_sim.py",  # with the gradient group (test_cli's sensitivity test joins it)
     "test_notebook_and_study.py",
-    "test_cli.py",
-    "test_studies.py",
-    "test_verify_all.py",
-    "test_flexible_reference.py",
-    "test_solvers.py",
-    "test_actuators_flexible.py",
-    "test_analysis.py",
-    "test_analysis_batch.py",
-    "test_multibody_extension.py",
-    "test_wheel_install.py",
-    "test_flexible_rebuilt.py",
-    "test_traced_config.py",
-    "test_phase1_physics.py",
     "test_sim_actuators.py",
+    "test_solvers.py",
+    "test_verify_all.py",  # two groups of ~250 CPU s
+    "test_studies.py",
+    "test_analysis.py",
+    "test_actuators_flexible.py",
+    "test_phase1_physics.py",
+    "test_cli.py",
+    "test_flexible_reference.py",
+    "test_analysis_batch.py",
     "test_phase1_reference.py",
+    "test_flexible_verify.py",
+    "test_wheel_install.py",
+    "test_traced_config.py",
+    "test_multibody_extension.py",
+    "test_flexible_rebuilt.py",
 )
 
 
@@ -112,3 +115,45 @@ def pytest_collection_modifyitems(session, config, items):
     for item in items:
         if item.get_closest_marker("xdist_group") is None:
             item.add_marker(pytest.mark.xdist_group(item.path.name))
+
+
+#: ``STARISS_TEST_CPU_LOG=<file>`` appends one tab-separated line per test phase to that file: node id, phase
+#: (setup / call / teardown), CPU seconds of this process (user + system, every thread: XLA compiles on its own
+#: threads) and CPU seconds of its waited-for child processes (the command line, the notebook kernel). CPU
+#: time, not wall time, because the machines the suite runs on are shared (docs/testing.md, "CI time").
+CPU_LOG_ENV = "STARISS_TEST_CPU_LOG"
+
+
+def _cpu_seconds() -> tuple[float, float]:
+    import resource
+
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime, kids.ru_utime + kids.ru_stime
+
+
+def _log_cpu(item, phase):
+    path = os.environ.get(CPU_LOG_ENV)
+    if not path:
+        yield
+        return
+    self0, kids0 = _cpu_seconds()
+    yield
+    self1, kids1 = _cpu_seconds()
+    with open(path, "a") as f:
+        f.write(f"{item.nodeid}\t{phase}\t{self1 - self0:.2f}\t{kids1 - kids0:.2f}\n")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item):
+    yield from _log_cpu(item, "setup")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_call(item):
+    yield from _log_cpu(item, "call")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_teardown(item):
+    yield from _log_cpu(item, "teardown")
