@@ -3,7 +3,7 @@ notebook. A study writes PNG figures, a CSV/JSON table and a markdown report (se
 result, checks) to its output folder, every file atomically.
 
 Studies: ``array-stiffness`` (:mod:`.array_stiffness`), ``sensitivity-map`` (:mod:`.sensitivity_map`),
-``ocs-cmg-tuning`` (:mod:`.ocs_cmg_tuning`). Their ``--quick`` sizes share one compiled evaluator
+``ocs-cmg-tuning`` (:mod:`.ocs_cmg_tuning`), ``modal-monte-carlo`` (:mod:`.modal_monte_carlo`). Their ``--quick`` sizes share one compiled evaluator
 (:mod:`stariss_jax.analysis.design`: same static configuration, load cases, design paths and batch of 2).
 """
 
@@ -27,10 +27,10 @@ class Study:
 
 def registry() -> dict[str, Study]:
     """Every study by name."""
-    from stariss_jax.analysis.studies import array_stiffness, ocs_cmg_tuning, sensitivity_map
+    from stariss_jax.analysis.studies import array_stiffness, modal_monte_carlo, ocs_cmg_tuning, sensitivity_map
 
     out = {}
-    for mod in (array_stiffness, sensitivity_map, ocs_cmg_tuning):
+    for mod in (array_stiffness, sensitivity_map, ocs_cmg_tuning, modal_monte_carlo):
         s = Study(mod.NAME, mod.DESCRIPTION, mod.Settings, mod.run)
         out[s.name] = s
     return out

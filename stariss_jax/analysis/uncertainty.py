@@ -1,0 +1,213 @@
+"""Uncertain modal data of the flexible arrays: a bounded perturbation model, the peaks it produces, and their
+first-order (linearised) statistics from forward-mode derivatives.
+
+Perturbation model (the same perturbation on both arrays: they are one design built twice). A sample is a vector
+``u`` (d,) with every component in ``[-1, 1]`` (drawn uniform), ``d = 2 N + N (N - 1) / 2`` for ``N`` modes:
+
+* frequencies: ``sigma_i -> sigma_i exp(ln(1 + freq_rel) u_i)`` (a factor within ``[1/(1+f), 1+f]``; default
+  ``f = 0.1``, the scatter of Table 5-5's rebuilt frequencies against the report's is below 1 %, so 10 % is a
+  design-stage band, not a measured one);
+* damping ratios: ``zeta_i -> zeta_i exp(ln(damping_factor) u_{N+i})`` (default factor 2: the report gives no
+  damping; the stand-in's 0.5 % [A12] is a guess, taken here as uncertain by a factor of two either way);
+* mode shapes: ``Phi -> Phi R``, ``R = (I - S)^-1 (I + S)`` (the Cayley transform, exactly orthogonal) of the
+  skew-symmetric ``S`` whose upper-triangle entries are ``shape_angle u_{2N+k} / 2`` (default ``shape_angle`` 0.05
+  rad): each pair of modes is mixed by a rotation of at most about ``shape_angle`` rad (Cayley: ``2 atan(s/2)``
+  per pair), which keeps the generalised masses and the modal basis' span and changes how the modes share the
+  participations (the part of a mode shape a test would measure least well). Scaling one shape alone changes
+  nothing physical (the modal coordinate absorbs it), so only the mixing is a shape uncertainty.
+
+The outputs per sample are the sampled (exact) peaks of :mod:`stariss_jax.analysis.design` over time, both arrays
+and the load cases: peak root moment ``|M_root|`` [N m] and peak pointing error [deg] over ``t >= pointing_from``,
+together with their forward-mode directional derivative along a tangent ``t`` (d,).  One compiled function
+``(u, t) -> (peaks (2,), dpeaks (2,))`` serves both the Monte-Carlo samples (``t = 0``) and the gradient at the
+nominal data (``u = 0``, ``t`` = the unit vectors), so a study compiles one program.
+
+First-order estimate: with ``g = d peak / d u`` at ``u = 0`` and ``u`` uniform on ``[-1, 1]^d`` (mean 0, variance
+1/3 per component, independent), ``mean ~ peak(0)``, ``std ~ sqrt(sum g_i^2 / 3)``; the first-order distribution
+is that of ``peak(0) + g . u`` (its percentiles are taken on the same samples ``u``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from stariss_jax.analysis.design import DEG, Aggregation, LoadCaseSettings, load_cases, LOAD_CASES
+from stariss_jax.sim.model import Config, Params
+from stariss_jax.sim.simulate import simulate
+
+OUTPUTS = ("peak_root_moment_Nm", "peak_pointing_deg")
+
+
+@dataclasses.dataclass(frozen=True)
+class UncertaintyBounds:
+    """Bounds of the modal-data perturbation (module docstring).
+
+    Attributes:
+        freq_rel: frequency factor within ``[1/(1+freq_rel), 1+freq_rel]`` [-].
+        damping_factor: damping-ratio factor within ``[1/damping_factor, damping_factor]`` [-] (> 1).
+        shape_angle: largest mixing generator entry of a pair of mode shapes [rad].
+    """
+
+    freq_rel: float = 0.10
+    damping_factor: float = 2.0
+    shape_angle: float = 0.05
+
+    def __post_init__(self):
+        if not self.freq_rel >= 0:
+            raise ValueError(f"field 'freq_rel': must be >= 0, got {self.freq_rel}")
+        if not self.damping_factor >= 1:
+            raise ValueError(f"field 'damping_factor': must be >= 1, got {self.damping_factor}")
+        if not self.shape_angle >= 0:
+            raise ValueError(f"field 'shape_angle': must be >= 0, got {self.shape_angle}")
+
+    def scaled(self, factor: float) -> "UncertaintyBounds":
+        """The bounds shrunk by ``factor`` in their log/angle measures (``factor`` < 1: smaller uncertainty)."""
+        return UncertaintyBounds(freq_rel=float(np.expm1(factor * np.log1p(self.freq_rel))),
+                                 damping_factor=float(np.exp(factor * np.log(self.damping_factor))),
+                                 shape_angle=factor * self.shape_angle)
+
+
+def n_uncertain(n_modes: int) -> int:
+    """Number of uncertain components ``d`` for ``n_modes`` modes."""
+    return 2 * n_modes + n_modes * (n_modes - 1) // 2
+
+
+def cayley(S):
+    """``(I - S)^-1 (I + S)`` of a skew-symmetric ``S`` (N, N): an orthogonal matrix (differentiable)."""
+    eye = jnp.eye(S.shape[0], dtype=S.dtype)
+    return jnp.linalg.solve(eye - S, eye + S)
+
+
+def bound_scales(bounds: UncertaintyBounds) -> np.ndarray:
+    """``(ln(1 + freq_rel), ln(damping_factor), shape_angle / 2)``: the factors that map ``u`` to the perturbation
+    (traced, so that other bounds reuse a compiled program)."""
+    return np.array([np.log1p(bounds.freq_rel), np.log(bounds.damping_factor), 0.5 * bounds.shape_angle])
+
+
+def perturb_arrays(arrays, u, scales):
+    """``arrays`` (:class:`~stariss_jax.bodies.flexible.FlexArrayParams`) with the perturbation ``u`` (d,);
+    ``scales`` (3,) from :func:`bound_scales`."""
+    N = arrays.frequency.shape[-1]
+    if u.shape != (n_uncertain(N),):
+        raise ValueError(f"uncertainty vector: expected shape ({n_uncertain(N)},) for {N} modes, got {u.shape}")
+    freq = arrays.frequency * jnp.exp(scales[0] * u[:N])[None, :]
+    damp = jnp.broadcast_to(arrays.damping, arrays.frequency.shape) * jnp.exp(scales[1] * u[N:2 * N])[None, :]
+    iu = np.triu_indices(N, 1)
+    S = jnp.zeros((N, N), dtype=u.dtype).at[iu].set(scales[2] * u[2 * N:])
+    R = cayley(S - S.T)
+    shapes = jnp.einsum("jkan,nm->jkam", arrays.shapes, R)
+    return eqx.tree_at(lambda a: (a.frequency, a.damping, a.shapes), arrays, (freq, damp, shapes))
+
+
+class ModalUncertainty(eqx.Module):
+    """Peaks of the load cases as a function of the modal perturbation ``u``, with directional derivatives.
+
+    ``batched(U, T)`` for ``U``, ``T`` (K, d) returns ``{"peaks": (K, 2), "dpeaks": (K, 2), "ok": (K,)}``:
+    peak root moment [N m] and peak pointing error [deg] (over ``t >= pointing_from``, sampled peaks over time,
+    both arrays and all load cases) at ``U[k]``, and their derivative along ``T[k]`` (forward mode).
+    """
+
+    params: Params  # load-case batched (L, ...)
+    scales: jax.Array  # (3,) bound_scales(bounds)
+    config: Config = eqx.field(static=True)
+    names: tuple = eqx.field(static=True)
+    pointing_from: float = eqx.field(static=True)
+
+    def with_bounds(self, bounds: UncertaintyBounds) -> "ModalUncertainty":
+        """The same model (same compiled programs) under other bounds."""
+        return eqx.tree_at(lambda m: m.scales, self, jnp.asarray(bound_scales(bounds)))
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.params.arrays.frequency.shape[-1])
+
+    @property
+    def d(self) -> int:
+        return n_uncertain(self.n_modes)
+
+    def _one(self, u, p):
+        p = eqx.tree_at(lambda q: q.arrays, p, perturb_arrays(p.arrays, u, self.scales))
+        sol = simulate(p, self.config)
+        m = jnp.sqrt(jnp.sum(sol.channels["root_moment"] ** 2, axis=-1) + 1e-300)  # (n_save, 2) [N m]
+        pe = jnp.sqrt(jnp.sum(sol.channels["attitude_error"] ** 2, axis=-1) + 1e-300) / DEG  # [deg]
+        after = sol.ts >= self.pointing_from - 1e-9
+        return jnp.stack([jnp.max(m), jnp.max(jnp.where(after, pe, -1.0))]), sol.ok
+
+    def peaks(self, u):
+        """``(peaks (2,), ok)`` at perturbation ``u`` (d,): maxima over the load cases."""
+        per, ok = jax.vmap(lambda p: self._one(u, p))(self.params)
+        return jnp.max(per, axis=0), jnp.all(ok)
+
+    @eqx.filter_jit
+    def samples(self, U):
+        """``{"peaks": (K, 2), "ok": (K,)}`` at the perturbations ``U`` (K, d) (primal only)."""
+        v, ok = jax.vmap(self.peaks)(U)
+        return {"peaks": v, "ok": ok}
+
+    @eqx.filter_jit
+    def batched(self, U, T):
+        def one(u, t):
+            (v, ok), (dv, _) = jax.jvp(self.peaks, (u,), (t,))
+            return v, dv, ok
+
+        v, dv, ok = jax.vmap(one)(U, T)
+        return {"peaks": v, "dpeaks": dv, "ok": ok}
+
+    def chunk_fn(self):
+        """Chunk function for :func:`stariss_jax.analysis.batch.run_batch` (``batched=``): input ``u`` (K, d);
+        outputs ``peaks`` (K, 2) and ``ok`` (K,)."""
+        return lambda chunk: self.samples(chunk["u"])
+
+    def gradient(self, k: int) -> tuple[np.ndarray, np.ndarray, bool]:
+        """``(peaks (2,), grad (2, d), ok)`` at the nominal data ``u = 0``: forward mode along the ``d`` unit
+        vectors, ``k`` directions per compiled call."""
+        d = self.d
+        E = np.eye(d)
+        rows, v0, ok = [], None, True
+        for lo in range(0, d, k):
+            part = E[lo:lo + k]
+            h = part.shape[0]
+            if h < k:
+                part = np.concatenate([part, np.zeros((k - h, d))])
+            r = jax.device_get(self.batched(jnp.zeros((k, d)), jnp.asarray(part)))
+            rows.append(np.asarray(r["dpeaks"])[:h])
+            v0 = np.asarray(r["peaks"][0])
+            ok = ok and bool(np.all(r["ok"]))
+        return v0, np.concatenate(rows).T, ok
+
+
+def make_modal_uncertainty(params: Params, config: Config, *, bounds=UncertaintyBounds(),
+                           settings=LoadCaseSettings(), names=LOAD_CASES, agg=Aggregation()) -> ModalUncertainty:
+    """The :class:`ModalUncertainty` of the case ``params``/``config`` under the load cases ``names``."""
+    if not hasattr(params.arrays, "shapes"):
+        raise ValueError("modal uncertainty needs flexible arrays (config.array_model hybrid or synthetic)")
+    pb, cfg, names = load_cases(params, config, settings, names)
+    return ModalUncertainty(params=pb, scales=jnp.asarray(bound_scales(bounds)), config=cfg, names=names,
+                            pointing_from=agg.pointing_from)
+
+
+def sample_uniform(n: int, d: int, seed: int) -> np.ndarray:
+    """``(n, d)`` samples uniform on ``[-1, 1]^d`` (NumPy's PCG64, reproducible from ``seed``)."""
+    return np.random.default_rng(seed).uniform(-1.0, 1.0, size=(n, d))
+
+
+def first_order(value0, grad, U=None) -> dict:
+    """First-order statistics of ``value0 + grad . u`` for ``u`` uniform on ``[-1, 1]^d``.
+
+    Args:
+        value0: (m,) outputs at ``u = 0``; grad: (m, d) their derivatives; U: optional (n, d) samples at which the
+            linear model is also evaluated (for its percentiles on the same draws).
+
+    Returns:
+        ``{"mean": (m,), "std": (m,), "linear": (n, m) or None}``.
+    """
+    value0, grad = np.asarray(value0), np.asarray(grad)
+    out = {"mean": value0, "std": np.sqrt(np.sum(grad**2, axis=1) / 3.0), "linear": None}
+    if U is not None:
+        out["linear"] = value0[None, :] + np.asarray(U) @ grad.T
+    return out
