@@ -17,14 +17,18 @@ Perturbation model (the same perturbation on both arrays: they are one design bu
   nothing physical (the modal coordinate absorbs it), so only the mixing is a shape uncertainty.
 
 The outputs per sample are the sampled (exact) peaks of :mod:`stariss_jax.analysis.design` over time, both arrays
-and the load cases: peak root moment ``|M_root|`` [N m] and peak pointing error [deg] over ``t >= pointing_from``,
-together with their forward-mode directional derivative along a tangent ``t`` (d,).  One compiled function
-``(u, t) -> (peaks (2,), dpeaks (2,))`` serves both the Monte-Carlo samples (``t = 0``) and the gradient at the
-nominal data (``u = 0``, ``t`` = the unit vectors), so a study compiles one program.
+and the load cases: peak root moment ``|M_root|`` [N m] and peak pointing error [deg] over ``t >= pointing_from``.
+They are the maxima of *candidates*: the peak of each load case and array (moment) and of each load case
+(pointing). Two candidates tie at the nominal data whenever the station is symmetric (both arrays carry the same
+moment), and there the maximum has a kink (measured: one-sided slopes 1.83 and 0.03 N m along a draw, where
+``jnp.max``'s derivative returns their mean), so the first-order model linearises every candidate and takes the
+maximum of the linearisations. The Monte-Carlo samples run a primal-only program (:meth:`ModalUncertainty.samples`);
+the gradient at the nominal data runs forward mode along the unit vectors (:meth:`ModalUncertainty.gradient`).
 
-First-order estimate: with ``g = d peak / d u`` at ``u = 0`` and ``u`` uniform on ``[-1, 1]^d`` (mean 0, variance
-1/3 per component, independent), ``mean ~ peak(0)``, ``std ~ sqrt(sum g_i^2 / 3)``; the first-order distribution
-is that of ``peak(0) + g . u`` (its percentiles are taken on the same samples ``u``).
+First-order estimate: with ``G = d c / d u`` at ``u = 0`` and ``u`` uniform on ``[-1, 1]^d`` (mean 0, variance
+1/3 per component, independent), the active candidate gives ``mean ~ c(0)``, ``std ~ sqrt(sum g_i^2 / 3)`` in
+closed form; the first-order distribution is that of ``max(c(0) + G u)`` over each group (its mean, std and
+percentiles are taken on the same draws ``u`` as the Monte Carlo).
 """
 
 from __future__ import annotations
@@ -136,27 +140,37 @@ class ModalUncertainty(eqx.Module):
         m = jnp.sqrt(jnp.sum(sol.channels["root_moment"] ** 2, axis=-1) + 1e-300)  # (n_save, 2) [N m]
         pe = jnp.sqrt(jnp.sum(sol.channels["attitude_error"] ** 2, axis=-1) + 1e-300) / DEG  # [deg]
         after = sol.ts >= self.pointing_from - 1e-9
-        return jnp.stack([jnp.max(m), jnp.max(jnp.where(after, pe, -1.0))]), sol.ok
+        return jnp.max(m, axis=0), jnp.max(jnp.where(after, pe, -1.0)), sol.ok
 
-    def peaks(self, u):
-        """``(peaks (2,), ok)`` at perturbation ``u`` (d,): maxima over the load cases."""
-        per, ok = jax.vmap(lambda p: self._one(u, p))(self.params)
-        return jnp.max(per, axis=0), jnp.all(ok)
+    def candidates(self, u):
+        """``(c (3 L,), ok)``: the peak root moment of each load case and array (``2 L``, [N m]) then the peak
+        pointing error of each load case (``L``, [deg]), at perturbation ``u`` (d,). The outputs are the maxima
+        of the two groups (:func:`peaks_of`); they are kept apart because two candidates can tie at the nominal
+        data (the two arrays of a symmetric station peak together), where the maximum has a kink and only the
+        candidates have derivatives."""
+        cm, cp, ok = jax.vmap(lambda p: self._one(u, p))(self.params)
+        return jnp.concatenate([cm.ravel(), cp]), jnp.all(ok)
+
+    @property
+    def n_candidates(self) -> int:
+        return 3 * len(self.names)
 
     @eqx.filter_jit
     def samples(self, U):
         """``{"peaks": (K, 2), "ok": (K,)}`` at the perturbations ``U`` (K, d) (primal only)."""
-        v, ok = jax.vmap(self.peaks)(U)
-        return {"peaks": v, "ok": ok}
+        c, ok = jax.vmap(self.candidates)(U)
+        return {"peaks": peaks_of(c, len(self.names)), "ok": ok}
 
     @eqx.filter_jit
     def batched(self, U, T):
+        """``{"candidates": (K, 3 L), "dcandidates": (K, 3 L), "ok": (K,)}``: the candidates at ``U[k]`` and
+        their derivatives along ``T[k]`` (forward mode)."""
         def one(u, t):
-            (v, ok), (dv, _) = jax.jvp(self.peaks, (u,), (t,))
-            return v, dv, ok
+            (c, ok), (dc, _) = jax.jvp(self.candidates, (u,), (t,))
+            return c, dc, ok
 
-        v, dv, ok = jax.vmap(one)(U, T)
-        return {"peaks": v, "dpeaks": dv, "ok": ok}
+        c, dc, ok = jax.vmap(one)(U, T)
+        return {"candidates": c, "dcandidates": dc, "ok": ok}
 
     def chunk_fn(self):
         """Chunk function for :func:`stariss_jax.analysis.batch.run_batch` (``batched=``): input ``u`` (K, d);
@@ -164,8 +178,8 @@ class ModalUncertainty(eqx.Module):
         return lambda chunk: self.samples(chunk["u"])
 
     def gradient(self, k: int) -> tuple[np.ndarray, np.ndarray, bool]:
-        """``(peaks (2,), grad (2, d), ok)`` at the nominal data ``u = 0``: forward mode along the ``d`` unit
-        vectors, ``k`` directions per compiled call."""
+        """``(candidates (3 L,), grad (3 L, d), ok)`` at the nominal data ``u = 0``: forward mode along the ``d``
+        unit vectors, ``k`` directions per compiled call."""
         d = self.d
         E = np.eye(d)
         rows, v0, ok = [], None, True
@@ -175,8 +189,8 @@ class ModalUncertainty(eqx.Module):
             if h < k:
                 part = np.concatenate([part, np.zeros((k - h, d))])
             r = jax.device_get(self.batched(jnp.zeros((k, d)), jnp.asarray(part)))
-            rows.append(np.asarray(r["dpeaks"])[:h])
-            v0 = np.asarray(r["peaks"][0])
+            rows.append(np.asarray(r["dcandidates"])[:h])
+            v0 = np.asarray(r["candidates"][0])
             ok = ok and bool(np.all(r["ok"]))
         return v0, np.concatenate(rows).T, ok
 
@@ -196,18 +210,27 @@ def sample_uniform(n: int, d: int, seed: int) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-1.0, 1.0, size=(n, d))
 
 
-def first_order(value0, grad, U=None) -> dict:
-    """First-order statistics of ``value0 + grad . u`` for ``u`` uniform on ``[-1, 1]^d``.
+def peaks_of(c, n_cases: int):
+    """The outputs ``(..., 2)`` (peak root moment, peak pointing) of candidates ``c`` (..., 3 L)."""
+    return jnp.stack([jnp.max(c[..., :2 * n_cases], axis=-1), jnp.max(c[..., 2 * n_cases:], axis=-1)], axis=-1)
+
+
+def first_order(c0, grad, U, n_cases: int) -> dict:
+    """First-order model of the outputs: every candidate linearised, ``c0 + grad . u``, then the maxima.
 
     Args:
-        value0: (m,) outputs at ``u = 0``; grad: (m, d) their derivatives; U: optional (n, d) samples at which the
-            linear model is also evaluated (for its percentiles on the same draws).
+        c0: (3 L,) candidates at ``u = 0``; grad: (3 L, d) their derivatives; U: (n, d) draws; n_cases: L.
 
     Returns:
-        ``{"mean": (m,), "std": (m,), "linear": (n, m) or None}``.
+        ``{"linear": (n, 2) outputs of the linearised candidates on the draws, "active": (2,) index of the
+        largest candidate of each group at u = 0, "mean": (2,) and "std": (2,) of the active candidate's linear
+        model in closed form (u uniform on [-1, 1]^d: mean c0, variance sum g^2 / 3), "ties": (2,) number of
+        candidates within 1e-9 relative of the active one}``.
     """
-    value0, grad = np.asarray(value0), np.asarray(grad)
-    out = {"mean": value0, "std": np.sqrt(np.sum(grad**2, axis=1) / 3.0), "linear": None}
-    if U is not None:
-        out["linear"] = value0[None, :] + np.asarray(U) @ grad.T
-    return out
+    c0, grad, U = np.asarray(c0), np.asarray(grad), np.asarray(U)
+    lin = np.asarray(peaks_of(jnp.asarray(c0[None, :] + U @ grad.T), n_cases))
+    groups = [np.arange(2 * n_cases), np.arange(2 * n_cases, 3 * n_cases)]
+    active = np.array([g[np.argmax(c0[g])] for g in groups])
+    ties = np.array([int(np.sum(np.abs(c0[g] - c0[a]) <= 1e-9 * abs(c0[a]))) for g, a in zip(groups, active)])
+    return {"linear": lin, "active": active, "mean": c0[active],
+            "std": np.sqrt(np.sum(grad[active] ** 2, axis=1) / 3.0), "ties": ties}

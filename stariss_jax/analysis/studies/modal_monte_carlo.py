@@ -43,6 +43,9 @@ class Settings(DesignSettings):
         freq_rel, damping_factor, shape_angle: the bounds (:class:`~stariss_jax.analysis.uncertainty.
             UncertaintyBounds`).
         grad_chunk: gradient directions per compiled call.
+        small_factors: the bounds shrunk by these factors (log/angle measures) for the check of the first-order
+            estimate against the sampled simulation at small uncertainty (the first ``chunk`` draws, one chunk
+            per factor, the same compiled program).
     """
 
     n_samples: int = 10_000
@@ -52,6 +55,7 @@ class Settings(DesignSettings):
     damping_factor: float = 2.0
     shape_angle: float = 0.05
     grad_chunk: int = 16
+    small_factors: tuple = (0.1, 0.05)
 
     QUICK = dict(**DesignSettings.QUICK_COMMON, n_samples=64, chunk=16, grad_chunk=16)
 
@@ -99,13 +103,14 @@ def statistics(x: np.ndarray) -> dict:
 def run(settings: Settings, out, progress: bool = True) -> dict:
     """Run the study; writes ``report.md``, ``result.json``, ``samples.csv``, ``gradient.csv``,
     ``modal_monte_carlo.png`` and ``samples.zarr`` to ``out``; returns the result dict."""
+    import jax
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from stariss_jax.analysis.batch import open_results
-    from stariss_jax.analysis.uncertainty import first_order, sample_uniform
+    from stariss_jax.analysis.uncertainty import first_order, peaks_of, sample_uniform
 
     if settings.n_samples < 2:
         raise ValueError(f"field 'n_samples': must be >= 2, got {settings.n_samples}")
@@ -120,7 +125,7 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
     import time
 
     t_grad = time.perf_counter()
-    v0, grad, ok0 = model.gradient(settings.grad_chunk)
+    c0, grad, ok0 = model.gradient(settings.grad_chunk)
     t_grad = time.perf_counter() - t_grad
     U = sample_uniform(settings.n_samples, model.d, settings.seed)
     t_mc = time.perf_counter()
@@ -131,16 +136,42 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
     ds = open_results(o.dir / "samples.zarr", unstack=False)
     Y = np.asarray(ds["peaks"].values)  # (n, 2)
     ok = np.asarray(ds["ok"].values)
-    fo = first_order(v0, grad, U)
+    L = len(model.names)
+    fo = first_order(c0, grad, U, L)
+    v0 = np.asarray(peaks_of(c0, L))
     stats = [statistics(Y[:, j]) for j in range(2)]
     lin = [statistics(fo["linear"][:, j]) for j in range(2)]
 
+    # first order against the sampled simulation at small uncertainty: the same draws u, bounds times eps; every
+    # block of the perturbation is linear in (bound scale x u), so the gradient at eps is eps x grad
+    small_rows = {"eps": [], "sample": [], "output": [], "value": [], "first_order": [], "remainder": []}
+    remainder = {}
+    k = settings.chunk
+    Us = U[:k]
+    for eps in settings.small_factors:
+        ys = np.asarray(jax.device_get(model.with_bounds(settings.bounds().scaled(eps)).samples(Us))["peaks"])
+        lin_s = np.asarray(peaks_of(c0[None, :] + eps * Us @ grad.T, L))
+        remainder[eps] = np.max(np.abs(ys - lin_s), axis=0)
+        for i in range(Us.shape[0]):
+            for j in range(2):
+                for key, v in zip(small_rows, (eps, i, j, ys[i, j], lin_s[i, j], ys[i, j] - lin_s[i, j])):
+                    small_rows[key].append(v)
+    ga = grad[fo["active"]]  # (2, d) the active candidates
+    spread = {eps: eps * np.sum(np.abs(ga), axis=1) for eps in settings.small_factors}  # max |eps g.u|
+
     N = model.n_modes
     blocks = {"frequency": slice(0, N), "damping": slice(N, 2 * N), "shape mixing": slice(2 * N, model.d)}
-    share = {name: (np.sum(grad[:, sl] ** 2, axis=1) / np.maximum(np.sum(grad**2, axis=1), 1e-300)).tolist()
+    share = {name: (np.sum(ga[:, sl] ** 2, axis=1) / np.maximum(np.sum(ga**2, axis=1), 1e-300)).tolist()
              for name, sl in blocks.items()}
+    e_big, e_small = max(settings.small_factors), min(settings.small_factors)
+    ratio = remainder[e_big] / np.maximum(remainder[e_small], 1e-300)
+    quad = (e_big / e_small) ** 2
     checks = [("every simulation finished (solver ok, finite)", bool(ok.all() and ok0)),
-              ("nominal peaks inside the sampled range", bool(np.all((Y.min(0) <= v0) & (v0 <= Y.max(0)))))]
+              ("nominal peaks inside the sampled range", bool(np.all((Y.min(0) <= v0) & (v0 <= Y.max(0))))),
+              (f"small uncertainty: the first-order remainder shrinks like eps^2 (ratio >= {0.5 * quad:g} for eps "
+               f"{e_big:g} -> {e_small:g}; eps^2 gives {quad:g})", bool(np.all(ratio >= 0.5 * quad))),
+              (f"small uncertainty (eps = {e_small:g}): remainder <= 5 % of the first-order spread",
+               bool(np.all(remainder[e_small] <= 0.05 * spread[e_small])))]
     passed = all(c for _, c in checks)
     rate = len(rep.computed) * rep.chunk_size / t_mc if rep.computed else float("nan")
     result = {
@@ -148,9 +179,13 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
         "n_uncertain": model.d, "n_modes": N, "load_cases": list(model.names),
         "bounds": dataclasses.asdict(settings.bounds()), "outputs": list(LABELS), "nominal": v0.tolist(),
         "sample": {LABELS[j]: stats[j] for j in range(2)},
-        "first_order": {LABELS[j]: {"mean": float(fo["mean"][j]), "std": float(fo["std"][j]),
-                                    "p99_on_draws": lin[j]["p99"]} for j in range(2)},
-        "variance_share_first_order": share, "gradient_wall_s": t_grad, "samples_wall_s": t_mc,
+        "first_order": {LABELS[j]: {"mean_active": float(fo["mean"][j]), "std_active": float(fo["std"][j]),
+                                    "tied_candidates": int(fo["ties"][j]), "mean_on_draws": lin[j]["mean"],
+                                    "std_on_draws": lin[j]["std"], "p99_on_draws": lin[j]["p99"]}
+                        for j in range(2)},
+        "variance_share_first_order": share,
+        "small_uncertainty": {str(eps): {"max_remainder": remainder[eps].tolist(), "first_order_spread":
+                                         spread[eps].tolist()} for eps in settings.small_factors}, "gradient_wall_s": t_grad, "samples_wall_s": t_mc,
         "samples_per_s": rate, "chunks_computed": len(rep.computed), "chunks_resumed": len(rep.skipped),
         "checks": {n: bool(c) for n, c in checks}, "checks_passed": passed,
         "settings": json_safe(settings.as_dict()),
@@ -158,15 +193,19 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
     result["headline"] = (
         f"{settings.n_samples} samples: peak root moment p99 {stats[0]['p99']:.5g} N m (first order "
         f"{lin[0]['p99']:.5g}), mean {stats[0]['mean']:.5g} +- {stats[0]['std']:.3g} (first order "
-        f"{fo['mean'][0]:.5g} +- {fo['std'][0]:.3g}); pointing p99 {stats[1]['p99']:.4g} deg (first order "
+        f"{lin[0]['mean']:.5g} +- {lin[0]['std']:.3g}); pointing p99 {stats[1]['p99']:.4g} deg (first order "
         f"{lin[1]['p99']:.4g}); checks {'passed' if passed else 'FAILED'}")
 
     o.csv("samples.csv", {"sample": np.arange(settings.n_samples), "peak_root_moment_Nm": Y[:, 0],
                           "peak_pointing_deg": Y[:, 1], "first_order_root_moment_Nm": fo["linear"][:, 0],
                           "first_order_pointing_deg": fo["linear"][:, 1], "ok": ok})
+    o.csv("small_uncertainty.csv", small_rows)
     kind = ["frequency"] * N + ["damping"] * N + ["shape mixing"] * (model.d - 2 * N)
     o.csv("gradient.csv", {"component": np.arange(model.d), "kind": np.array(kind),
-                           "d_root_moment_Nm_du": grad[0], "d_pointing_deg_du": grad[1]})
+                           **{f"d_candidate{i}_du": grad[i] for i in range(grad.shape[0])}})
+    o.json("candidates.json", {"names": [f"root moment [N m], {n}, array {a + 1}" for n in model.names
+                                         for a in range(2)] + [f"pointing [deg], {n}" for n in model.names],
+                               "nominal": c0.tolist()})
     o.json("result.json", result)
 
     fig, axs = plt.subplots(1, 2, figsize=(11, 4))
@@ -188,9 +227,9 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
     rows = []
     for j in range(2):
         s, f = stats[j], result["first_order"][LABELS[j]]
-        rows.append([LABELS[j], v0[j], s["mean"], f"[{s['mean_ci99'][0]:.6g}, {s['mean_ci99'][1]:.6g}]", f["mean"],
-                     s["std"], f["std"], s["p99"], f"[{s['p99_ci99'][0]:.6g}, {s['p99_ci99'][1]:.6g}]",
-                     f["p99_on_draws"]])
+        rows.append([LABELS[j], v0[j], s["mean"], f"[{s['mean_ci99'][0]:.6g}, {s['mean_ci99'][1]:.6g}]",
+                     f["mean_on_draws"], s["std"], f["std_on_draws"], f["std_active"], s["p99"],
+                     f"[{s['p99_ci99'][0]:.6g}, {s['p99_ci99'][1]:.6g}]", f["p99_on_draws"]])
     o.report(f"Study {NAME}: {case.name}" + (" (quick)" if settings.quick else ""), [
         ("What", __doc__.strip()),
         ("Uncertainty bounds", table_md(["quantity", "bound"], [
@@ -201,9 +240,19 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
         ("Settings", settings_md(settings)),
         ("Result", result["headline"] + "\n\n" + table_md(
             ["output", "nominal", "MC mean", "99 % interval", "1st-order mean", "MC std", "1st-order std",
-             "MC p99", "p99 99 % interval", "1st-order p99"], rows)
-         + "\n\nShare of the first-order variance: " + "; ".join(
+             "1st-order std (active candidate, closed form)", "MC p99", "p99 99 % interval", "1st-order p99"], rows)
+         + "\n\nFirst order: every candidate (peak per load case and array) linearised at the nominal data, then "
+         f"the maximum, on the same draws; tied candidates at the nominal data: {fo['ties'].tolist()} (moment, "
+         "pointing)"
+         + "\n\nShare of the first-order variance (active candidates): " + "; ".join(
              f"{k}: {100 * v[0]:.1f} % (moment), {100 * v[1]:.1f} % (pointing)" for k, v in share.items())),
+        ("First order at small uncertainty", table_md(
+            ["eps", "max remainder, moment [N m]", "first-order spread", "max remainder, pointing [deg]",
+             "first-order spread"],
+            [[eps, remainder[eps][0], spread[eps][0], remainder[eps][1], spread[eps][1]]
+             for eps in settings.small_factors])
+         + f"\n\nThe first {k} draws with the bounds shrunk by eps (remainder = sampled peak - (nominal + eps g.u); "
+         "spread = max over the box of |eps g.u|); all rows in `small_uncertainty.csv`."),
         ("Convergence", f"Gradient: {model.d} forward-mode directions in {t_grad:.1f} s; samples: "
          f"{len(rep.computed)} chunks of {rep.chunk_size} computed in {t_mc:.1f} s ({rate:.3g} samples/s), "
          f"{len(rep.skipped)} resumed from the store."),
