@@ -22,7 +22,8 @@ Design variables ``z`` (3,), log scales of the case's values (STYLE.md: positive
 The masses are kept (a stiffer boom would also be heavier: see the mass model of ``array-stiffness``).
 
 Clusters: the picked modes are isolated in their half-wing spectra (relative eigenvalue gaps to their neighbours
->= :data:`MIN_GAP` at the nominal design, checked by :meth:`RollupModel.gaps`), so their eigenvectors and
+>= :data:`MIN_GAP` and far above the cluster tolerance :data:`CLUSTER_RTOL` at the nominal design, checked by
+:func:`load_rollup_model`; :meth:`RollupModel.gaps` lists them), so their eigenvectors and
 eigenvalues are differentiable and the cluster rule of ``eigh_safe`` only removes terms of *other*, clustered
 modes (the rollup's repeated string modes), which do not enter: for an isolated mode ``k`` the derivative
 ``dv_k = sum_{j != k} v_j (v_j^T dA v_k) / (l_k - l_j)`` has no term of a pair inside a cluster.
@@ -50,6 +51,13 @@ VARIABLES = ("boom EI", "boom GJ", "strip tension")
 C_AS = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 MIRROR = np.array([1.0, -1.0, 1.0])
 MIN_GAP = 1e-3
+#: ``eigh_safe``'s cluster tolerance, relative to the largest eigenvalue of a half-wing model. Its default 1e-8 is
+#: too coarse here: the whitened matrices span 1e-1..5e9 rad^2/s^2 (the stiff axial modes), so 1e-8 x 2e7 = 0.2
+#: would lump the low bending modes (eigenvalues 0.08..4, gaps 3e-3..) into one "cluster" and drop their mutual
+#: eigenvector terms (seen: a derivative of the smooth peak root moment with the wrong sign). 1e-12 x 2e7 = 2e-5
+#: still lumps the repeated string modes (gaps 7e-8..3e-7, identical strips) and is far below the picked modes'
+#: gaps (checked by :func:`load_rollup_model`).
+CLUSTER_RTOL = 1e-12
 
 
 def _table_5_5():
@@ -91,7 +99,7 @@ class RollupModel(eqx.Module):
         out = []
         for f in range(len(self.structures)):
             s = self._structure(f, z)
-            res = modal.modal_analysis(s, n_modes=self.n_modes_solved)
+            res = modal.modal_analysis(s, n_modes=self.n_modes_solved, cluster_rtol=CLUSTER_RTOL)
             V = res.full_shapes.reshape(s.n_nodes, 6, -1)[:, :3, :]
             out.append((res.omega2, V))
         return out
@@ -151,6 +159,18 @@ def load_rollup_model(n_modes_solved: int = 80) -> RollupModel:
     fam = tmp.family_modes(jnp.zeros(3))
     w = np.array([float(fam[f][0][k]) for f, k in picks])
     order = np.argsort(w)
+    lam_max = []
+    for s in structures:  # the largest eigenvalue of each family (the cluster tolerance's scale)
+        K, M = asm.assemble(s)
+        red = asm.reduction(s, K)
+        lam_max.append(float(np.max(np.asarray(modal.solve_modes(asm.reduce_matrix(red, K),
+                                                                  asm.reduce_matrix(red, M))[0]))))
+    for (f, k) in picks:
+        w2 = np.asarray(fam[f][0])
+        gap = float(np.min(np.abs(np.delete(w2, k) - w2[k])))
+        if gap <= 10 * CLUSTER_RTOL * lam_max[f] or gap <= MIN_GAP * w2[k]:
+            raise ValueError(f"{FAMILIES[f]} mode {k + 1}: eigenvalue gap {gap:.3g} within the cluster tolerance "
+                             "(its eigenvector derivative would not be defined)")
     return RollupModel(structures=tuple(structures), point_mass=jnp.asarray(mass),
                        picks=tuple(picks[i] for i in order), off=tuple(int(i) for i in off), boom=tuple(boom),
                        n_modes_solved=n_modes_solved)
@@ -165,3 +185,61 @@ def with_structural_design(params, model: RollupModel, z):
                          f"Phase I rollup's {Phi.shape} (use a case with arrays/phase1-rebuilt/modes.npz)")
     return eqx.tree_at(lambda p: (p.arrays.shapes, p.arrays.frequency), params,
                        (jnp.stack([Phi, Phi]), jnp.stack([w, w])))
+
+
+class StructuralEvaluator(eqx.Module):
+    """Smooth peaks of the load cases (:mod:`stariss_jax.analysis.design`) as functions of the member-property
+    design ``z`` (3,) (:data:`VARIABLES`), with their forward-mode derivatives through the FE modal analysis and
+    the whole simulation.
+
+    ``evaluate(z)`` -> ``{"smooth": (2,), "jac": (2, 3), "peak": (L, 2), "ok": (L,)}``: smooth peak of root moment /
+    ``moment_ref`` and pointing / ``pointing_ref`` over time, arrays and load cases (their LSE bound: design.py),
+    the derivatives with respect to ``z``, and the sampled per-case peaks.
+    """
+
+    model: RollupModel
+    evaluator: "object"  # stariss_jax.analysis.design.Evaluator (its load cases, config and aggregation)
+
+    def _point(self, z):
+        Phi, w = self.model.modal_data(z)
+        ev = self.evaluator
+        pb = eqx.tree_at(lambda p: (p.arrays.shapes, p.arrays.frequency), ev.params,
+                         (jnp.broadcast_to(Phi, ev.params.arrays.shapes.shape),
+                          jnp.broadcast_to(w, ev.params.arrays.frequency.shape)))
+        return ev._point(jnp.zeros(ev.n), pb)
+
+    @eqx.filter_jit
+    def _value_and_jac(self, z):
+        def push(t):
+            (c, aux), (dc, _) = jax.jvp(self._point, (z,), (t,))
+            return c, aux, dc
+
+        c, aux, dc = jax.vmap(push, out_axes=(None, None, -1))(jnp.eye(3, dtype=z.dtype))
+        return c, dc, aux
+
+    @eqx.filter_jit
+    def _value(self, z):
+        return self._point(z)
+
+    def evaluate(self, z, derivatives: bool = True) -> dict:
+        z = jnp.asarray(np.asarray(z, dtype=np.float64))
+        if z.shape != (3,):
+            raise ValueError(f"structural design: expected 3 log scales {VARIABLES}, got shape {z.shape}")
+        if derivatives:
+            c, dc, (per, peak, ok) = jax.device_get(self._value_and_jac(z))
+        else:
+            (c, (per, peak, ok)), dc = jax.device_get(self._value(z)), None
+        return {"smooth": np.asarray(c), "jac": None if dc is None else np.asarray(dc), "per_case": np.asarray(per),
+                "peak": np.asarray(peak), "ok": np.asarray(ok)}
+
+
+def make_structural_evaluator(evaluator, model: RollupModel | None = None) -> StructuralEvaluator:
+    """A :class:`StructuralEvaluator` on the load cases, configuration and aggregation of ``evaluator`` (an
+    :class:`~stariss_jax.analysis.design.Evaluator` of a case whose arrays carry the rebuilt Phase I data)."""
+    model = load_rollup_model() if model is None else model
+    n_pts = evaluator.params.arrays.shapes.shape[-3]
+    if n_pts != model.point_mass.shape[0] or evaluator.params.arrays.shapes.shape[-1] != len(model.picks):
+        raise ValueError(f"field 'arrays.modal_data': the case's arrays ({n_pts} points, "
+                         f"{evaluator.params.arrays.shapes.shape[-1]} modes) are not the rebuilt Phase I rollup's "
+                         f"({model.point_mass.shape[0]} points, {len(model.picks)} modes); use phase1-baseline")
+    return StructuralEvaluator(model=model, evaluator=evaluator)
