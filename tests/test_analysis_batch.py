@@ -150,3 +150,48 @@ def test_batch_command_errors_name_the_field(capsys):
     assert "acs.no_such_gain" in capsys.readouterr().err
     assert main(["batch", "phase1-rigid", "--grid", "acs.k_rate=a,b"]) == 2
     assert "--grid 'acs.k_rate=a,b'" in capsys.readouterr().err
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_two_processes_under_jax_distributed_on_loopback_equal_the_single_process_run(tmp_path):
+    """Two real `stariss-jax batch` processes under jax.distributed (coordinator on 127.0.0.1, CPU) write one
+    store: process 0 takes chunks 0, 2, 4 and process 1 chunks 1, 3, 5 (round robin), every chunk is computed
+    once (chunk_run = 1 everywhere, all chunks done), and the combined Dataset equals a single-process run
+    exactly: each process runs the same compiled program (one local device each, same shapes, the suite's
+    persistent cache) on the same inputs, and XLA's CPU code is deterministic."""
+    port = _free_port()
+    out = tmp_path / "two-processes"
+    procs = [subprocess.Popen(_cli(out, "--coordinator", f"127.0.0.1:{port}", "--num-processes", "2",
+                                   "--process-id", str(i)), env=_env(), stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for i in range(2)]
+    res = [p.communicate(timeout=600) for p in procs]
+    for p, (so, se) in zip(procs, res):
+        assert p.returncode == 0, se[-3000:]
+    assert "process 0 of 2: computed chunks [0, 2, 4]" in res[0][0], res[0][0]
+    assert "process 1 of 2: computed chunks [1, 3, 5]" in res[1][0], res[1][0]
+    done, run = _runs(out)
+    assert done.all() and set(run) == {1}
+    ref = tmp_path / "single"
+    single = subprocess.run(_cli(ref), env=_env(), capture_output=True, text=True, timeout=600)
+    assert single.returncode == 0, single.stderr
+    a, b = open_results(out / "results.zarr"), open_results(ref / "results.zarr")
+    for k in ("max_pointing_error_deg", "max_root_moment_Nm", "ok"):
+        np.testing.assert_array_equal(a[k].values, b[k].values)
+    assert (out / "summary.csv").exists()  # written by process 0
+
+
+def test_distributed_options_are_checked(capsys):
+    from stariss_jax.cli import main
+
+    assert main(["batch", "phase1-rigid", "--grid", "acs.k_rate=1,2", "--coordinator", "127.0.0.1:1"]) == 2
+    assert "go together" in capsys.readouterr().err
+    assert main(["batch", "phase1-rigid", "--grid", "acs.k_rate=1,2", "--coordinator", "127.0.0.1:1",
+                 "--num-processes", "2", "--process-id", "2"]) == 2
+    assert "--process-id 2" in capsys.readouterr().err

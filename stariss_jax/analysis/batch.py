@@ -22,6 +22,14 @@ chunk is padded by repeating its last configuration and the padding is dropped. 
 (``jax.local_devices()``, e.g. ``XLA_FLAGS=--xla_force_host_platform_device_count=2`` on a CPU) the chunk size is
 rounded up to a multiple of the device count and each chunk is sharded along the configuration axis
 (``jax.sharding.NamedSharding`` over a one-axis mesh), so every device computes its share of the chunk.
+
+Multi-process runs (``jax.distributed``): when ``jax.process_count() > 1`` every process calls :func:`run_batch`
+with the same arguments and the same store folder (a file system all processes see). Process 0 creates (or
+reopens and checks) the store; after a barrier every process reopens it and computes the chunks ``i`` not yet done
+with ``i % process_count == process_index`` (round robin), on its own local devices, writing each chunk's files
+itself (distinct files, so no two processes write the same file); a final barrier waits for all. The combined
+store is the one a single process would have written: every chunk is the same compiled program on the same
+inputs. The barriers and process 0's error report use the coordination service of ``jax.distributed``.
 """
 
 from __future__ import annotations
@@ -70,6 +78,21 @@ class BatchReport:
     wall_s: float
     run: int
     n_devices: int
+    process_index: int = 0
+    process_count: int = 1
+
+
+_BARRIER_SEQ = [0]
+
+
+def _process_group():
+    """``(process index, process count, coordination client)`` (client ``None`` for a single process)."""
+    count = jax.process_count()
+    if count == 1:
+        return 0, 1, None
+    from jax._src import distributed
+
+    return jax.process_index(), count, distributed.global_state.client
 
 
 def _check_inputs(inputs: dict) -> int:
@@ -140,7 +163,8 @@ def _open_or_create(store: Path, inputs, out_shapes, chunk_size, n, n_chunks, gr
 
 def run_batch(fn: Callable[[dict], dict], inputs: dict, store, *, chunk_size: int = 8, grid_axes: dict | None = None,
               attrs: dict | None = None, resume: bool = True, progress: bool = True, desc: str = "batch",
-              throttle_s: float = 0.0, devices=None, batched: Callable[[dict], dict] | None = None) -> BatchReport:
+              throttle_s: float = 0.0, devices=None, batched: Callable[[dict], dict] | None = None,
+              barrier_timeout_s: float = 24 * 3600.0) -> BatchReport:
     """Evaluate ``fn`` on every configuration of ``inputs``, chunk by chunk, appending the results to ``store``.
 
     Args:
@@ -159,6 +183,8 @@ def run_batch(fn: Callable[[dict], dict], inputs: dict, store, *, chunk_size: in
         batched: instead of ``jit(vmap(fn))``, an already compiled JAX function of a whole chunk (inputs and
             outputs with the leading chunk axis, exactly ``chunk_size`` long; ``fn`` is then unused and no
             sharding is applied): lets a study share one compiled program between its optimiser and its grid.
+        barrier_timeout_s: under ``jax.distributed`` (module docstring), how long a process waits for the others
+            at the barriers [s].
 
     Returns:
         :class:`BatchReport`; the results are in the store (:func:`open_results`).
@@ -183,9 +209,32 @@ def run_batch(fn: Callable[[dict], dict], inputs: dict, store, *, chunk_size: in
     clash = set(out_shapes) & (set(inputs) | {"chunk_done", "chunk_run"})
     if clash:
         raise ValueError(f"run_batch: output names {sorted(clash)} clash with inputs or bookkeeping arrays")
-    root = _open_or_create(store, inputs, out_shapes, chunk_size, n, n_chunks, grid_axes, attrs, resume)
-    run = int(root.attrs.get("runs", 0)) + 1
-    root.attrs["runs"] = run
+    p_index, p_count, client = _process_group()
+    if p_count == 1:
+        root = _open_or_create(store, inputs, out_shapes, chunk_size, n, n_chunks, grid_axes, attrs, resume)
+        run = int(root.attrs.get("runs", 0)) + 1
+        root.attrs["runs"] = run
+    else:
+        _BARRIER_SEQ[0] += 1
+        tag = f"stariss_jax.batch.{_BARRIER_SEQ[0]}"
+        timeout_ms = int(barrier_timeout_s * 1000)
+        if p_index == 0:
+            try:
+                root = _open_or_create(store, inputs, out_shapes, chunk_size, n, n_chunks, grid_axes, attrs, resume)
+                run = int(root.attrs.get("runs", 0)) + 1
+                root.attrs["runs"] = run
+                client.key_value_set(tag + ".error", "")
+            except Exception as exc:
+                client.key_value_set(tag + ".error", f"{type(exc).__name__}: {exc}")
+                client.wait_at_barrier(tag + ".open", timeout_ms)
+                raise
+        client.wait_at_barrier(tag + ".open", timeout_ms)
+        if p_index != 0:
+            err = client.blocking_key_value_get(tag + ".error", timeout_ms)
+            if err:
+                raise RuntimeError(f"run_batch: process 0 could not open the store {store}: {err}")
+            root = _open_or_create(store, inputs, out_shapes, chunk_size, n, n_chunks, grid_axes, attrs, True)
+            run = int(root.attrs["runs"])
     done = np.asarray(root["chunk_done"][...], dtype=bool)
 
     if given:
@@ -200,14 +249,15 @@ def run_batch(fn: Callable[[dict], dict], inputs: dict, store, *, chunk_size: in
         sharding = None
         call = jax.jit(batched)
 
-    todo = [i for i in range(n_chunks) if not done[i]]
+    todo = [i for i in range(n_chunks) if not done[i] and i % p_count == p_index]
     skipped = [i for i in range(n_chunks) if done[i]]
     t0 = time.perf_counter()
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=n_chunks, initial=len(skipped), desc=desc, unit="chunk")
+        bar = tqdm(total=len(skipped) + len(todo), initial=len(skipped), unit="chunk",
+                   desc=desc if p_count == 1 else f"{desc} [process {p_index}/{p_count}]")
     computed = []
     try:
         for i in todo:
@@ -231,8 +281,11 @@ def run_batch(fn: Callable[[dict], dict], inputs: dict, store, *, chunk_size: in
     finally:
         if bar is not None:
             bar.close()
+    if p_count > 1:
+        client.wait_at_barrier(tag + ".done", timeout_ms)  # every process's chunks are on disk
     return BatchReport(store=store, n_configs=n, n_chunks=n_chunks, chunk_size=chunk_size, computed=computed,
-                       skipped=skipped, wall_s=time.perf_counter() - t0, run=run, n_devices=n_dev)
+                       skipped=skipped, wall_s=time.perf_counter() - t0, run=run, n_devices=n_dev,
+                       process_index=p_index, process_count=p_count)
 
 
 def chunk_status(store) -> tuple[int, int]:

@@ -123,12 +123,12 @@ class RollupModel(eqx.Module):
             w2, V = fam[f]
             S = V[:, :, k]
             sgn = 1.0 if FAMILIES[f][1] == "symmetric" else -1.0
-            full = jnp.concatenate([S, sgn * S[off] * MIRROR])
+            full = jnp.concatenate([S, sgn * S[off] * MIRROR[None, :]])
             shapes.append(full)
             freq.append(jnp.sqrt(w2[k]))
         Phi = jnp.einsum("ab,kbn->kan", C_AS, jnp.stack(shapes, axis=-1))
         gm = jnp.einsum("k,kan,kan->n", self.point_mass, Phi, Phi)
-        return Phi / jnp.sqrt(gm), jnp.stack(freq)
+        return Phi / jnp.sqrt(gm)[None, None, :], jnp.stack(freq)
 
 
 def load_rollup_model(n_modes_solved: int = 80) -> RollupModel:

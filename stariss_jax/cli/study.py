@@ -50,7 +50,30 @@ def _parse_grid(items: list[str]) -> dict[str, list[float]]:
     return axes
 
 
+def _init_distributed(args) -> None:
+    """``jax.distributed.initialize`` from ``--distributed`` (auto-detected cluster: SLURM, Open MPI, ...) or the
+    explicit ``--coordinator/--num-processes/--process-id``; before any JAX computation."""
+    explicit = [args.coordinator, args.num_processes, args.process_id]
+    if not args.distributed and all(v is None for v in explicit):
+        return
+    import jax
+
+    if args.distributed and any(v is not None for v in explicit):
+        raise ValueError("--distributed auto-detects the cluster; give it or --coordinator/--num-processes/"
+                         "--process-id, not both")
+    if args.distributed:
+        jax.distributed.initialize()
+        return
+    if any(v is None for v in explicit):
+        raise ValueError("--coordinator, --num-processes and --process-id go together")
+    if not 0 <= args.process_id < args.num_processes:
+        raise ValueError(f"--process-id {args.process_id}: must be in 0..{args.num_processes - 1}")
+    jax.distributed.initialize(coordinator_address=args.coordinator, num_processes=args.num_processes,
+                               process_id=args.process_id)
+
+
 def cmd_batch(args) -> int:
+    _init_distributed(args)  # before the case is loaded (which starts JAX's backend)
     from stariss_jax.analysis.batch import grid_inputs, open_results, run_batch, simulation_fn, write_summary
     from stariss_jax.cli.sim import _load
     from stariss_jax.sim.case import spec_of
@@ -88,6 +111,12 @@ def cmd_batch(args) -> int:
     print(f"{len(report.computed)} chunks computed, {len(report.skipped)} already done (resumed), "
           f"{report.n_chunks} in all, {report.chunk_size} configurations each, {report.n_devices} device(s)",
           flush=True)
+    if report.process_count > 1:
+        print(f"process {report.process_index} of {report.process_count}: computed chunks {report.computed}",
+              flush=True)
+        if report.process_index != 0:
+            return 0  # process 0 writes the summaries
+
     csv_path, json_path = write_summary(store, out)
     ds = open_results(store)
     print(ds)
@@ -127,6 +156,12 @@ def add_subcommands(sub) -> None:
     p.add_argument("--fresh", action="store_true", help="start afresh instead of resuming an existing store")
     p.add_argument("--throttle", type=float, default=0.0, help="pause after each chunk [s]")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    g = p.add_argument_group("multi-process (jax.distributed; every process runs the same command)")
+    g.add_argument("--distributed", action="store_true",
+                   help="jax.distributed.initialize() with the cluster auto-detected (SLURM, Open MPI, ...)")
+    g.add_argument("--coordinator", default=None, metavar="HOST:PORT", help="coordinator address (process 0's)")
+    g.add_argument("--num-processes", type=int, default=None, help="number of processes")
+    g.add_argument("--process-id", type=int, default=None, help="this process's index, 0..N-1")
     _add_run_options(p)
     p.set_defaults(func=cmd_batch)
 
