@@ -199,6 +199,7 @@ class StructuralEvaluator(eqx.Module):
 
     model: RollupModel
     evaluator: "object"  # stariss_jax.analysis.design.Evaluator (its load cases, config and aggregation)
+    z_design: jax.Array  # (n,) the evaluator's design vector held fixed (e.g. ln of the stiffness scale)
 
     def _point(self, z):
         Phi, w = self.model.modal_data(z)
@@ -206,7 +207,7 @@ class StructuralEvaluator(eqx.Module):
         pb = eqx.tree_at(lambda p: (p.arrays.shapes, p.arrays.frequency), ev.params,
                          (jnp.broadcast_to(Phi, ev.params.arrays.shapes.shape),
                           jnp.broadcast_to(w, ev.params.arrays.frequency.shape)))
-        return ev._point(jnp.zeros(ev.n), pb)
+        return ev._point(self.z_design, pb)
 
     @eqx.filter_jit
     def _value_and_jac(self, z):
@@ -233,13 +234,18 @@ class StructuralEvaluator(eqx.Module):
                 "peak": np.asarray(peak), "ok": np.asarray(ok)}
 
 
-def make_structural_evaluator(evaluator, model: RollupModel | None = None) -> StructuralEvaluator:
+def make_structural_evaluator(evaluator, model: RollupModel | None = None, z_design=None) -> StructuralEvaluator:
     """A :class:`StructuralEvaluator` on the load cases, configuration and aggregation of ``evaluator`` (an
-    :class:`~stariss_jax.analysis.design.Evaluator` of a case whose arrays carry the rebuilt Phase I data)."""
+    :class:`~stariss_jax.analysis.design.Evaluator` of a case whose arrays carry the rebuilt Phase I data), its
+    own design vector held at ``z_design`` (n,) (default 0: the case's values; e.g. ``[ln s*, 0, 0]`` evaluates
+    the member properties of a wing whose stiffness is scaled by ``s*``)."""
     model = load_rollup_model() if model is None else model
     n_pts = evaluator.params.arrays.shapes.shape[-3]
     if n_pts != model.point_mass.shape[0] or evaluator.params.arrays.shapes.shape[-1] != len(model.picks):
         raise ValueError(f"field 'arrays.modal_data': the case's arrays ({n_pts} points, "
                          f"{evaluator.params.arrays.shapes.shape[-1]} modes) are not the rebuilt Phase I rollup's "
                          f"({model.point_mass.shape[0]} points, {len(model.picks)} modes); use phase1-baseline")
-    return StructuralEvaluator(model=model, evaluator=evaluator)
+    z_design = np.zeros(evaluator.n) if z_design is None else np.asarray(z_design, dtype=np.float64)
+    if z_design.shape != (evaluator.n,):
+        raise ValueError(f"z_design: expected shape ({evaluator.n},) for paths {evaluator.paths}, got {z_design.shape}")
+    return StructuralEvaluator(model=model, evaluator=evaluator, z_design=jnp.asarray(z_design))

@@ -62,6 +62,11 @@ class Settings(DesignSettings):
             augmented-Lagrangian outer iterations and Adam steps per outer iteration; lr, lr_decay: Adam step and
             its decay per step; b1: Adam's first-moment decay; mu: penalty parameter; slsqp_maxiter: SLSQP
             iterations.
+        members: also evaluate, at the SLSQP optimum, the constraints' derivatives with respect to the member
+            properties of the rebuilt rollup FE model (ln boom EI, ln boom GJ, ln strip tension; forward mode
+            through the FE modal analysis and the simulation, :mod:`stariss_jax.analysis.structural`), checked by
+            central differences with step ``members_fd_step`` (needs the rebuilt Phase I arrays, phase1-baseline;
+            one more compiled program).
     """
 
     strength_exponent: float = 0.75
@@ -77,6 +82,8 @@ class Settings(DesignSettings):
     b1: float = 0.5
     mu: float = 10.0
     slsqp_maxiter: int = 20
+    members: bool = False
+    members_fd_step: float = 1e-3
 
     QUICK = dict(**DesignSettings.QUICK_COMMON, n_grid=6, n_starts=2, outer=3, inner=4,
                  slsqp_maxiter=10)
@@ -255,6 +262,8 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
     x_sq = float(res.x[0])
     g_sq, dg_sq, ok_sq = prob.single(x_sq)
 
+    members = member_sensitivities(ev, x_sq, settings, progress) if settings.members else None
+
     # checks; over-estimate of the smooth peaks in units of their normalisation (moment: the limit at s = 1)
     over = (g_grid - g_exact) * np.stack([np.exp(settings.strength_exponent * xs), np.ones_like(xs)], axis=1)
     feas_al = np.all(g_al <= FEAS_TOL, axis=1)
@@ -276,6 +285,9 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
         ("smooth peaks over-estimate the sampled peaks by at most tol of the normalisation",
          bool(np.all(over >= -1e-12) and np.all(over <= settings.tol + 1e-12))),
     ]
+    if members is not None:
+        checks.append((f"member-property derivatives equal central differences (normwise relative <= "
+                       f"{MEMBERS_FD_TOL:g})", bool(members["fd_max_rel_error"] <= MEMBERS_FD_TOL)))
     passed = all(c for _, c in checks)
     active = ["root moment", "pointing"][int(np.argmax(g_sq))]
     result = {
@@ -288,6 +300,7 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
         "slsqp": {"success": bool(res.success), "message": str(res.message), "nit": int(res.nit)},
         "grid_log_step": step, "simulation_batches": prob.n_sim_calls + -(-xs.size // ev.k),
         "load_cases": list(ev.names), "checks": {name: bool(c) for name, c in checks}, "checks_passed": passed,
+        "members": members,
         "wall_time_s": __import__("time").perf_counter() - o.t0,
         "settings": json_safe(settings.as_dict()),
     }
@@ -362,6 +375,49 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
         ("Convergence history (AL/Adam, all starts)",
          table_md(["step", "outer", "s per start", "max g per start", "lambda_M per start"], hist_rows)
          + f"\n\nSLSQP: {res.message} after {res.nit} iterations; full history in `history.csv`."),
+        ("Member properties of the rollup FE model (at the SLSQP optimum)", members_md(members)),
         ("Checks", table_md(["check", "passed"], rows)),
     ])
     return result
+
+
+MEMBERS_FD_TOL = 1e-3  # eigenvalue round-off ~1e-8 relative / step 1e-3 -> 1e-5; truncation ~1e-6 (structural.py)
+
+
+def member_sensitivities(ev, x_opt: float, settings, progress=True) -> dict:
+    """Derivatives of the two constraints with respect to ``(ln boom EI, ln boom GJ, ln strip tension)`` of the
+    rebuilt rollup FE model, for the wing whose stiffness is scaled by ``s* = exp(x_opt)``, with central
+    differences (step ``members_fd_step``) as the check. ``g_M = smooth_M s*^-b - 1`` so ``dg_M = dsmooth_M
+    s*^-b``; ``dg/d ln s`` of the stiffness scale is given beside them for comparison."""
+    from stariss_jax.analysis.structural import VARIABLES, make_structural_evaluator
+
+    if progress:
+        print("member properties: FE modal analysis -> simulation (compiles one more program)", flush=True)
+    z = np.zeros(ev.n)
+    z[0] = x_opt
+    se = make_structural_evaluator(ev, z_design=z)
+    r = se.evaluate(np.zeros(3))
+    h, e = settings.members_fd_step, np.eye(3)
+    fd = np.stack([(se.evaluate(h * e[i], derivatives=False)["smooth"]
+                    - se.evaluate(-h * e[i], derivatives=False)["smooth"]) / (2 * h) for i in range(3)], axis=1)
+    scale = np.array([np.exp(-settings.strength_exponent * x_opt), 1.0])
+    dg, dg_fd = r["jac"] * scale[:, None], fd * scale[:, None]
+    err = max(float(np.linalg.norm(dg[m] - dg_fd[m]) / max(np.linalg.norm(dg_fd[m]), 1e-300)) for m in range(2))
+    return {"variables": list(VARIABLES), "s": float(np.exp(x_opt)), "smooth": r["smooth"].tolist(),
+            "dg_dln": dg.tolist(), "dg_dln_fd": dg_fd.tolist(), "fd_max_rel_error": err,
+            "fd_step": h, "ok": bool(np.all(r["ok"]))}
+
+
+def members_md(members) -> str:
+    if members is None:
+        return "Not evaluated (`--set members=true`)."
+    rows = []
+    for m, name in enumerate(("g_moment", "g_pointing")):
+        rows.append([name, *members["dg_dln"][m], *members["dg_dln_fd"][m]])
+    return (f"At s = {members['s']:.4g}: derivatives of the constraints with respect to the log member properties "
+            "(forward mode through the FE modal analysis with cluster-safe eigen-derivatives and the whole "
+            "simulation; central differences beside them, step "
+            f"{members['fd_step']:g}; max normwise relative difference {members['fd_max_rel_error']:.2e}). "
+            "The masses are kept fixed.\n\n" + table_md(
+                ["constraint", *(f"d/dln {v}" for v in members["variables"]),
+                 *(f"FD d/dln {v}" for v in members["variables"])], rows))
