@@ -398,8 +398,9 @@ def member_sensitivities(ev, x_opt: float, settings, progress=True) -> dict:
     se = make_structural_evaluator(ev, z_design=z)
     r = se.evaluate(np.zeros(3))
     h, e = settings.members_fd_step, np.eye(3)
-    fd = np.stack([(se.evaluate(h * e[i], derivatives=False)["smooth"]
-                    - se.evaluate(-h * e[i], derivatives=False)["smooth"]) / (2 * h) for i in range(3)], axis=1)
+    # the values of the same compiled program (forward mode carries the primal): no second compilation
+    fd = np.stack([(se.evaluate(h * e[i])["smooth"] - se.evaluate(-h * e[i])["smooth"]) / (2 * h)
+                   for i in range(3)], axis=1)
     scale = np.array([np.exp(-settings.strength_exponent * x_opt), 1.0])
     dg, dg_fd = r["jac"] * scale[:, None], fd * scale[:, None]
     err = max(float(np.linalg.norm(dg[m] - dg_fd[m]) / max(np.linalg.norm(dg_fd[m]), 1e-300)) for m in range(2))
