@@ -40,7 +40,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from stariss_jax.analysis.design import DEG, Aggregation, LoadCaseSettings, load_cases, LOAD_CASES
+from stariss_jax.analysis.design import DEG, LOAD_CASES, Aggregation, LoadCaseSettings, load_cases
 from stariss_jax.sim.model import Config, Params
 from stariss_jax.sim.simulate import simulate
 

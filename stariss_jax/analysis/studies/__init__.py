@@ -3,8 +3,10 @@ notebook. A study writes PNG figures, a CSV/JSON table and a markdown report (se
 result, checks) to its output folder, every file atomically.
 
 Studies: ``array-stiffness`` (:mod:`.array_stiffness`), ``sensitivity-map`` (:mod:`.sensitivity_map`),
-``ocs-cmg-tuning`` (:mod:`.ocs_cmg_tuning`), ``modal-monte-carlo`` (:mod:`.modal_monte_carlo`). Their ``--quick`` sizes share one compiled evaluator
-(:mod:`stariss_jax.analysis.design`: same static configuration, load cases, design paths and batch of 2).
+``ocs-cmg-tuning`` (:mod:`.ocs_cmg_tuning`), ``modal-monte-carlo`` (:mod:`.modal_monte_carlo`). The ``--quick``
+sizes of the first three share one compiled evaluator (:mod:`stariss_jax.analysis.design`: same static
+configuration, load cases, design paths and batch of 2); the Monte Carlo has its own two programs
+(:mod:`stariss_jax.analysis.uncertainty`: primal samples, forward-mode gradient).
 """
 
 from __future__ import annotations

@@ -185,7 +185,8 @@ def run(settings: Settings, out, progress: bool = True) -> dict:
                         for j in range(2)},
         "variance_share_first_order": share,
         "small_uncertainty": {str(eps): {"max_remainder": remainder[eps].tolist(), "first_order_spread":
-                                         spread[eps].tolist()} for eps in settings.small_factors}, "gradient_wall_s": t_grad, "samples_wall_s": t_mc,
+                                         spread[eps].tolist()} for eps in settings.small_factors},
+        "gradient_wall_s": t_grad, "samples_wall_s": t_mc,
         "samples_per_s": rate, "chunks_computed": len(rep.computed), "chunks_resumed": len(rep.skipped),
         "checks": {n: bool(c) for n, c in checks}, "checks_passed": passed,
         "settings": json_safe(settings.as_dict()),
