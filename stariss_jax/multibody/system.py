@@ -43,6 +43,11 @@ class System:
         flex_frames: carrying frame of each flexible appendage (empty for rigid arrays).
         appendage_model: ``"rigid"``, ``"hybrid"`` or ``"synthetic"`` (the arrays' model, 4.1.4).
         n_modes: cantilever modes per flexible appendage (padded to the largest).
+        n_station_modes: elastic modes of a modal (flexible) station, whose modal speeds follow the rigid ones
+            in ``nu`` (0: rigid station, Phase I). See :mod:`stariss_jax.multibody.modal_station`.
+        node_frames: station node index (row of the modal data) of each node frame (modal station only). Frames
+            are then ordered station (0), node frames (``1 .. K``), drivers (``1 + K + J``).
+        joint_parent: carrying frame of each joint's hinge (empty: the station, Phase I).
     """
 
     joint_mirror: tuple
@@ -52,6 +57,9 @@ class System:
     flex_frames: tuple
     appendage_model: str
     n_modes: int
+    n_station_modes: int = 0
+    node_frames: tuple = ()
+    joint_parent: tuple = ()
 
     @property
     def n_joints(self) -> int:
@@ -59,7 +67,16 @@ class System:
 
     @property
     def n_frames(self) -> int:
-        return 1 + self.n_joints
+        return 1 + len(self.node_frames) + self.n_joints
+
+    @property
+    def n_speeds(self) -> int:
+        """Core generalised speeds: the rigid ones, then the station modal speeds (``n_station_modes``)."""
+        return self.n_rigid_speeds + self.n_station_modes
+
+    def driver_frame(self, J: int) -> int:
+        """Frame index of joint ``J``'s driver."""
+        return 1 + len(self.node_frames) + J
 
     @property
     def n_rigid_speeds(self) -> int:
@@ -79,9 +96,9 @@ class System:
 
     @property
     def free_speeds(self) -> np.ndarray:
-        """Indices of the rigid speeds that are not locked."""
+        """Indices of the core speeds (rigid, then station modal) that are not locked."""
         locked = set(self.locked_speeds.tolist())
-        return np.array([i for i in range(self.n_rigid_speeds) if i not in locked], dtype=int)
+        return np.array([i for i in range(self.n_speeds) if i not in locked], dtype=int)
 
     @property
     def locked_speeds(self) -> np.ndarray:

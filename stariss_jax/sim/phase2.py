@@ -1,0 +1,422 @@
+"""The Phase II adapter: a flexible (modal) station with the report's two drivers and arrays hung on station node
+frames, rigid appendages fixed at nodes, and the sensor and the station actuator at structural nodes (report 4.2).
+
+The mechanics are the multibody core with the modal station of :mod:`stariss_jax.multibody.modal_station`; this
+module maps a Phase II case onto it: parameters (:class:`Phase2Params` = the Phase I ``Params`` of the bodies,
+actuators, orbit and guidance, plus :class:`~stariss_jax.multibody.modal_station.StationModesParams`), the
+static node choices (:class:`Phase2Config`), the state (:class:`Phase2State` = the Phase I ``State`` plus the
+station modal coordinates and rates) and the vector field with its channels (:func:`evaluate`).
+
+Sensors and actuators at nodes (4.2, line 264; design notes 1.1)
+-----------------------------------------------------------------
+* The attitude sensor at node ``s`` reads the station attitude and rate plus the elastic rotation there:
+  ``phi_sensed = phi_eps - Gamma''_s eta_s`` (``phi_eps`` commanded - actual) and ``w_sensed = w_s + Gamma''_s
+  eta_s'``, to first order in the deflection.
+* The station actuator (``config.base.controller``, today's ``StationActuation``: a torque and, for jets, a
+  force with its moment about the reference point) is mounted at node ``c``: its force ``f`` acts at the node and
+  its couple about the node is ``T_c = torque_s - q_c x f``; both are taken in the node frame's axes, and the
+  generalised forces are ``(C_c JV_c)^T f + JO_c^T T_c``, i.e. ``(f, q_c x f + T_c)`` on the rigid speeds and
+  ``Gamma'_c^T f + Gamma''_c^T T_c`` on the station modes (exactly, with the node frame's current partials).
+* The array drive torques are internal between a node frame and a driver: they act on the joint speeds only and
+  give no generalised force on the station modes (their partial velocities cancel; design notes, P2).
+
+State ordering (for twins): core speeds ``nu = (v_s (3), w_s (3), u (2 x 2, joint-major), eta_s' (N))``, then the
+arrays' modal rates ``eta' (2, N_a)`` (hybrid arrays); :func:`generalised_mass` returns the mass matrix in that
+order and :func:`speeds` the vector.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import tomllib
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from stariss_jax.bodies import flexible, rigid
+from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
+from stariss_jax.frames.rotations import dcm_from_quat, quat_derivative
+from stariss_jax.integrate.rk4 import rk4_solve
+from stariss_jax.multibody import modal_station as ms
+from stariss_jax.multibody.kinematics import joint_dcms, point_maps
+from stariss_jax.multibody.mechanics import FlexStack, RigidStack, rigid_stack
+from stariss_jax.multibody.system import System
+from stariss_jax.orbit.sampled import sampled_fn
+from stariss_jax.orbit.sun import sun_vector_report
+from stariss_jax.sim import actuators
+from stariss_jax.sim.dynamics import axis_inertia, orbit_frame
+from stariss_jax.sim.initial import initial_state as phase1_initial_state
+from stariss_jax.sim.model import Config, Params, State
+
+
+class Phase2Params(eqx.Module):
+    """Parameters of a Phase II case.
+
+    Attributes:
+        base: the Phase I groups (drivers, arrays, actuators, orbit, guidance, initial, fixed). In Phase II,
+            ``base.drivers.hinge`` is each hinge from its driver node (node frame), ``base.fixed.root`` each
+            appendage's attachment from its node (node frame); ``base.station`` holds the undeformed station's
+            rigid properties (computed at load from the nodes), read only by the actuators (gain scaling).
+        station: the station's modal data (:class:`~stariss_jax.multibody.modal_station.StationModesParams`).
+    """
+
+    base: Params
+    station: ms.StationModesParams
+
+
+@dataclasses.dataclass(frozen=True)
+class Phase2Config:
+    """Static choices of a Phase II case (hashable).
+
+    Attributes:
+        base: the Phase I :class:`~stariss_jax.sim.model.Config` (controller, OCS, array model, step, ...).
+        driver_nodes: node row (of the modal data) of each driver's hinge (2,).
+        sensor_node: node row of the attitude/rate sensor; actuator_node: node row of the station actuator.
+        fixed_nodes: node row of each fixed appendage (``base.fixed`` rows).
+        inertia_nodes: node rows whose inertia is carried (rigid rows on their node frames; the loader takes the
+            nodes with a nonzero inertia in the data).
+        node_ids: the data's node labels (for outputs).
+    """
+
+    base: Config
+    driver_nodes: tuple = (0, 0)
+    sensor_node: int = 0
+    actuator_node: int = 0
+    fixed_nodes: tuple = ()
+    inertia_nodes: tuple = ()
+    node_ids: tuple = ()
+
+    @property
+    def node_frames(self) -> tuple:
+        used = set(self.driver_nodes) | {self.sensor_node, self.actuator_node} | set(self.fixed_nodes)
+        return tuple(sorted(used | set(self.inertia_nodes)))
+
+    def slot(self, node: int) -> int:
+        """Frame index of a node's frame."""
+        return 1 + self.node_frames.index(node)
+
+
+class Phase2State(eqx.Module):
+    """Phase I state plus the station modal coordinates ``eta_s`` (N,) and rates ``eta_s_dot`` (N,)."""
+
+    base: State
+    eta_s: jax.Array
+    eta_s_dot: jax.Array
+
+
+class Prepared2(eqx.Module):
+    """Parameter-only quantities of a Phase II case (computed once per simulation)."""
+
+    system: System = eqx.field(static=True)
+    body: ms.StationBody
+    rigid: RigidStack
+    flex: FlexStack | None
+    arrays_rigid: tuple
+    hinge_rho: jax.Array
+
+
+def system_of(params: Phase2Params, config: Phase2Config) -> System:
+    c = config.base
+    n_modes = params.base.arrays.frequency.shape[-1] if c.array_model != "rigid" else 0
+    return ms.modal_system(c.locks, c.array_model, n_modes, params.station.frequency.shape[0], config.node_frames,
+                           config.driver_nodes, config.fixed_nodes, config.inertia_nodes)
+
+
+def prepare(params: Phase2Params, config: Phase2Config) -> Prepared2:
+    """Precompute the parameter-only quantities (differentiable in ``params``)."""
+    system = system_of(params, config)
+    p = params.base
+    d, fx, st = p.drivers, p.fixed, params.station
+    nJ = system.n_joints
+    rho = [jnp.zeros((nJ, 3))]
+    mass, cg, inertia = [d.mass], [d.cg], [d.inertia]
+    flex = None
+    if system.appendage_model == "rigid":
+        a = p.arrays
+        rho.append(d.cg + d.root)
+        mass.append(a.mass)
+        cg.append(a.cg)
+        inertia.append(a.inertia)
+        arrays_rigid = (a.mass, a.cg, a.inertia)
+    else:
+        arr = p.arrays
+        integ = flexible.modal_integrals(arr)
+        z6 = jnp.zeros((2, 6, 6))
+        flex = FlexStack(rho=d.cg + d.root, integrals=integ, stiffness_scale=arr.stiffness_scale,
+                         synthetic_frequency=arr.synthetic_frequency, synthetic_damping=arr.synthetic_damping,
+                         allocated=z6, syn_rows=z6)
+        arrays_rigid = flexible.rigid_equivalent(arr)
+    rho.append(fx.root)
+    mass.append(fx.mass)
+    cg.append(fx.cg)
+    inertia.append(fx.inertia)
+    inodes = np.asarray(config.inertia_nodes, dtype=int)
+    ni = inodes.size
+    rho.append(jnp.zeros((ni, 3)))
+    mass.append(jnp.zeros(ni))
+    cg.append(jnp.zeros((ni, 3)))
+    inertia.append(st.node_inertia[inodes])
+    rig = rigid_stack(jnp.concatenate(rho), jnp.concatenate(mass), jnp.concatenate(cg), jnp.concatenate(inertia))
+    body = ms.station_body(st)
+    return Prepared2(system=system, body=body, rigid=rig, flex=flex, arrays_rigid=arrays_rigid,
+                     hinge_rho=d.hinge)
+
+
+def speeds(state: Phase2State, config: Phase2Config):
+    """All generalised speeds in the order of :func:`generalised_mass`."""
+    b = state.base
+    nu = jnp.concatenate([b.v_s, b.w_s, b.u.reshape(-1), state.eta_s_dot])
+    if config.base.array_model == "hybrid":
+        nu = jnp.concatenate([nu, b.eta_dot.reshape(-1)])
+    return nu
+
+
+def generalised_mass(state: Phase2State, params: Phase2Params, config: Phase2Config, prep: Prepared2 | None = None):
+    """Generalised mass matrix and speeds ``(M, speeds)`` at ``state``; order: ``(v_s, w_s, u, eta_s', eta')``."""
+    prep = prepare(params, config) if prep is None else prep
+    eta_a = state.base.eta if config.base.array_model == "hybrid" else None
+    M = ms.modal_generalised_mass(prep.system, prep.body, prep.hinge_rho, prep.rigid, prep.flex, state.base.theta,
+                                  state.eta_s, eta_a)
+    return M, speeds(state, config)
+
+
+def _node_rotation_at(prep: Prepared2, node: int, eta_s):
+    """Station -> node rotation (3, 3) of one node at ``eta_s``."""
+    th = prep.body.G2[node] @ eta_s
+    return ms.node_rotation(th[None], jnp.zeros((1, 3)))[0][0]
+
+
+def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, frame=None,
+             prep: Prepared2 | None = None):
+    """The model at one instant: ``(state_dot, channels)`` (see the module docstring)."""
+    if prep is None:
+        prep = prepare(params, config)
+    p, c, b = params.base, config.base, state.base
+    system = prep.system
+    N = system.n_station_modes
+    C_is = dcm_from_quat(b.q_is)
+    C_si = C_is.T
+    C_oi, w_oi_o = orbit_frame(t, p, c) if frame is None else frame
+    g = p.guidance
+    C_ci = commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, C_oi)
+    phi_eps = attitude_error(C_si, C_ci)
+    w_ref_s = C_si @ (C_oi.T @ w_oi_o)
+    rate_err = b.w_s - w_ref_s
+    # sensor at a node: the elastic rotation and rate there (first order)
+    G2s = prep.body.G2[config.sensor_node]
+    th_s, th_s_dot = G2s @ state.eta_s, G2s @ state.eta_s_dot
+    phi_sensed = phi_eps - th_s
+    rate_sensed = rate_err + th_s_dot
+    sensed_state = eqx.tree_at(lambda s: s.w_s, b, b.w_s + th_s_dot)
+    st_act = actuators.station_actuation(t, sensed_state, p, c, phi_sensed, rate_sensed)
+
+    # arrays: the sun error with the drivers' node rotation
+    theta = b.theta
+    th_dot = rigid.theta_rates(b.u)
+    sun_s = C_si @ sun_vector_report(p.sun.gamma, p.sun.delta)
+    nd = np.asarray(config.driver_nodes, dtype=int)
+    th_n = jnp.einsum("jan,n->ja", prep.body.G2[nd], state.eta_s)
+    C_p = ms.node_rotation(th_n, jnp.zeros_like(th_n))[0]  # station -> driver node
+    C_Jp = joint_dcms(theta, system)
+    C_Js = jnp.einsum("jab,jbc->jac", C_Jp, C_p)
+    normals = C_Js[:, 1, :]
+    vane = jnp.einsum("jba,jb->ja", C_Js, jnp.asarray(system.mirrors[:, :, 2]))
+    roll = C_p[:, 0, :]
+    arr_err = array_errors(sun_s, normals, jnp.stack([roll, vane], axis=1))
+    ad = actuators.array_drive(t, b, p, c, arr_err, th_dot,
+                               lambda: axis_inertia(p, theta, prep.arrays_rigid, system))
+    drive = jnp.where(jnp.asarray(np.array(c.locks, dtype=bool)), 0.0, ad.drive)
+
+    # generalised forces: drive torques on the joint speeds; the actuator's wrench at its node
+    nu = jnp.concatenate([b.v_s, b.w_s, b.u.reshape(-1), state.eta_s_dot])
+    q_drive = jnp.concatenate([jnp.zeros(6), drive.reshape(-1), jnp.zeros(N)])
+    eta = (state.eta_s, b.eta if c.array_model == "hybrid" else jnp.zeros((2, 0)))
+    eta_dot = (state.eta_s_dot, b.eta_dot if c.array_model == "hybrid" else jnp.zeros((2, 0)))
+    k_act = config.actuator_node
+    f_act = st_act.force_s
+    T_act = st_act.torque_s - jnp.cross(prep.body.node_position[k_act], f_act)
+    mech = ms.modal_mechanics(system, prep.body, prep.hinge_rho, prep.rigid, prep.flex, theta, nu, eta, eta_dot,
+                              q_drive, node_wrench=(config.slot(k_act), f_act, T_act))
+    nu_dot = mech["nu_dot"]
+    nr = system.n_rigid_speeds
+    eta_s_ddot = nu_dot[nr:]
+    new_base = State(
+        r_i=C_is @ b.v_s, q_is=quat_derivative(b.q_is, b.w_s), v_s=nu_dot[0:3], w_s=nu_dot[3:6], theta=th_dot,
+        u=nu_dot[6:10].reshape(2, 2), acs=st_act.acs_dot, ocs_err=ad.ocs_err_dot, ocs_rate=ad.ocs_rate_dot,
+        ocs_torque=ad.ocs_torque_dot, eta=b.eta_dot,
+        eta_dot=mech["eta_ddot"] if c.array_model == "hybrid" else jnp.zeros_like(b.eta_dot),
+        syn=jnp.zeros_like(b.syn), syn_dot=jnp.zeros_like(b.syn_dot), act=actuators.merge_rates(st_act, ad))
+    state_dot = Phase2State(base=new_base, eta_s=state.eta_s_dot, eta_s_dot=eta_s_ddot)
+
+    # channels
+    fr = mech["frames"]
+    chan_nodes = np.asarray(channel_nodes(config), dtype=int)
+    slots = np.asarray([config.slot(int(k)) for k in chan_nodes], dtype=int)
+    pn = point_maps(fr, slots, jnp.zeros((slots.size, 3)))
+    node_acc = jnp.einsum("pin,n->pi", pn.T, nu_dot) + pn.a0  # node frame: inertial accel, angular accel
+    G1c, G2c = prep.body.G1[chan_nodes], prep.body.G2[chan_nodes]
+    loads = mech["loads"]
+    rigid_loads = mech["rigid_loads"]
+    channels = {
+        "station_rate": b.w_s,
+        "attitude_error": phi_eps,
+        "sensed_attitude_error": phi_sensed,
+        "sensed_rate_error": rate_sensed,
+        "rate_error": rate_err,
+        "station_modal_coordinate": state.eta_s,
+        "station_modal_rate": state.eta_s_dot,
+        "node_deflection": jnp.einsum("kan,n->ka", G1c, state.eta_s),
+        "node_rotation": jnp.einsum("kan,n->ka", G2c, state.eta_s),
+        "node_acceleration": node_acc,
+        "node_modal_acceleration": jnp.concatenate([jnp.einsum("kan,n->ka", G1c, eta_s_ddot),
+                                                    jnp.einsum("kan,n->ka", G2c, eta_s_ddot)], axis=1),
+        "driver_angle": theta,
+        "driver_rate": th_dot,
+        "array_error": arr_err,
+        "drive_torque": drive,
+        "control_torque": st_act.torque_s,
+        "root_force": loads[:, :3],
+        "root_moment": loads[:, 3:],
+        "constraint_torque": mech["constraint_torque"],
+        "angular_momentum": C_is @ (mech["momentum_s"] + st_act.momentum_s),
+        "energy": mech["energy"],
+        **st_act.channels,
+        **ad.channels,
+    }
+    fixed = [i for i, k in enumerate(system.rigid_kinds) if k == "fixed"]
+    if fixed:
+        channels["fixed_root_force"] = rigid_loads[fixed, :3]
+        channels["fixed_root_moment"] = rigid_loads[fixed, 3:]
+    if c.array_model == "hybrid":
+        channels["modal_coordinate"] = b.eta
+        channels["base_acceleration"] = mech["base_acceleration"]
+    return state_dot, channels
+
+
+def channel_nodes(config: Phase2Config) -> tuple:
+    """Node rows of the node channels, in order: sensor, actuator, the drivers' nodes, the fixed appendages'."""
+    return (config.sensor_node, config.actuator_node) + tuple(config.driver_nodes) + tuple(config.fixed_nodes)
+
+
+def derivative(t, state, params, config, frame=None, prep=None) -> Phase2State:
+    return evaluate(t, state, params, config, frame, prep)[0]
+
+
+def diagnostics(t, state, params, config, prep=None) -> dict:
+    return evaluate(t, state, params, config, None, prep)[1]
+
+
+def initial_state(params: Phase2Params, config: Phase2Config, eta_s=None, eta_s_dot=None) -> Phase2State:
+    """Phase I's initial state (attitude, drivers on the sun, ...) with the station undeformed at rest
+    (or ``eta_s``, ``eta_s_dot`` (N,) when given)."""
+    base_cfg = config.base
+    base = phase1_initial_state(params.base, base_cfg)
+    N = params.station.frequency.shape[0]
+    z = jnp.zeros(N)
+    return Phase2State(base=base, eta_s=z if eta_s is None else jnp.asarray(eta_s),
+                       eta_s_dot=z if eta_s_dot is None else jnp.asarray(eta_s_dot))
+
+
+def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None = None, n_steps: int | None = None,
+             save_every: int | None = None, with_channels: bool = True):
+    """Fixed-step RK4 integration (``config.base.dt``, ``n_steps`` steps, default ``config.base.n_steps``).
+
+    Returns ``(ts, ys, channels)`` (channels at the saved states, or ``None``). Pure in ``params`` (jit, grad,
+    vmap); the discrete actuator updates of Phase I are not applied (use smooth or continuous actuators).
+    """
+    c = config.base
+    if actuators.needs_discrete(c):
+        raise ValueError(f"Phase II: controller {c.controller!r} / ocs {c.ocs!r} need discrete updates, which the "
+                         "Phase II adapter does not apply; use smooth actuator forms or continuous ones")
+    prep = prepare(params, config)
+    y0 = initial_state(params, config) if y0 is None else y0
+    n = c.n_steps if n_steps is None else n_steps
+    se = c.save_every if save_every is None else save_every
+    n_save = max(1, n // se)
+    f = lambda t, y, fr: derivative(t, y, params, config, fr, prep)  # noqa: E731
+    frame_fn = lambda t: orbit_frame(t, params.base, c)  # noqa: E731
+    if c.orbit_sample_steps > 0:
+        m = c.orbit_sample_steps
+        frame_fn = sampled_fn(frame_fn, 0.0, -(-(n_save * se) // m), m * c.dt)
+    ts, ys, _ = rk4_solve(f, y0, c.dt, n_save, se, env_fn=frame_fn)
+    ch = None
+    if with_channels:
+        ch = jax.vmap(lambda t, y: evaluate(t, y, params, config, None, prep)[1])(ts, ys)
+    return ts, ys, ch
+
+
+# ------------------------------------------------------------------------------------------------ case files
+def _node_row(ids, node, field):
+    ids = [int(i) for i in ids]
+    if int(node) not in ids:
+        raise ValueError(f"field '{field}': node {node} is not in the station modal data (ids {ids[0]}..{ids[-1]})")
+    return ids.index(int(node))
+
+
+def load_phase2_case(name_or_path):
+    """Load a Phase II case file: the Phase I sections (drivers, arrays, actuators, orbit, guidance, initial,
+    fixed) plus ``[station_modes]`` (modal data and node choices) in place of ``[station]``.
+
+    Returns ``(name, params, config, doc)``. Raises ``CaseError``/``ValueError`` naming the offending field.
+    """
+    from stariss_jax.paths import data_dir
+    from stariss_jax.sim import case as case_mod
+
+    path = case_mod.resolve_case(name_or_path)
+    raw = path.read_bytes()
+    doc = tomllib.loads(raw.decode("utf-8"))
+    if "station" in doc:
+        raise case_mod.CaseError(f"{path}: field 'station': a Phase II case takes its station from "
+                                 "[station_modes] (node masses); remove [station]")
+    sm = dict(doc.pop("station_modes", None) or {})
+    if not sm:
+        raise case_mod.CaseError(f"{path}: field 'station_modes' is missing")
+    nodes = dict(sm.pop("nodes", {}))
+    known = {"modal_data", "max_frequency_hz", "n_modes", "damping", "stiffness_scale", "reference",
+             "rigid_below_hz"}
+    for k in sm:
+        if k not in known:
+            raise case_mod.CaseError(f"field 'station_modes.{k}': unknown key (known: {sorted(known)})")
+    if "modal_data" not in sm:
+        raise case_mod.CaseError("field 'station_modes.modal_data' is missing")
+    f = Path(sm["modal_data"])
+    if not f.is_absolute():
+        f = path.parent / f if (path.parent / f).exists() else data_dir() / f
+    with np.load(f) as d:
+        ids = tuple(int(i) for i in d["node_ids"]) if "node_ids" in d.files else tuple(range(d["node_xyz"].shape[0]))
+    st = ms.station_modes_from_file(f, damping=sm.get("damping"), max_frequency_hz=sm.get("max_frequency_hz"),
+                                    n_modes=sm.get("n_modes"), rigid_below_hz=sm.get("rigid_below_hz", 0.01),
+                                    reference=sm.get("reference", "mass_centre"), field="station_modes.modal_data")
+    st = eqx.tree_at(lambda s: s.stiffness_scale, st, jnp.asarray(float(sm.get("stiffness_scale", 1.0))))
+    mass, cg, inertia = (np.asarray(x) for x in ms.rigid_properties(st))
+    doc["station"] = {"mass": {"value": float(mass), "unit": "kg"}, "cg": {"value": cg.tolist(), "unit": "m"},
+                      "inertia": {"value": inertia.tolist(), "unit": "kg*m^2"}}
+    params = case_mod.params_from_dict(doc, path.parent)
+    config = case_mod._config_from(doc.get("config", {}))
+    for key in nodes:
+        if key not in ("drivers", "sensor", "actuator", "fixed"):
+            raise case_mod.CaseError(f"field 'station_modes.nodes.{key}': unknown key "
+                                     "(known: drivers, sensor, actuator, fixed)")
+    try:
+        drv = tuple(_node_row(ids, k, "station_modes.nodes.drivers") for k in nodes["drivers"])
+        sensor = _node_row(ids, nodes["sensor"], "station_modes.nodes.sensor")
+        act = _node_row(ids, nodes["actuator"], "station_modes.nodes.actuator")
+        fixed = tuple(_node_row(ids, k, "station_modes.nodes.fixed") for k in nodes.get("fixed", []))
+    except KeyError as exc:
+        raise case_mod.CaseError(f"field 'station_modes.nodes.{exc.args[0]}' is missing") from exc
+    if len(drv) != 2:
+        raise case_mod.CaseError("field 'station_modes.nodes.drivers': expected two node ids")
+    if len(fixed) != params.fixed.mass.shape[0]:
+        raise case_mod.CaseError(f"field 'station_modes.nodes.fixed': {len(fixed)} nodes for "
+                                 f"{params.fixed.mass.shape[0]} fixed appendages")
+    J = np.asarray(st.node_inertia)
+    inertia_nodes = tuple(int(k) for k in np.nonzero(np.abs(J).reshape(J.shape[0], -1).max(1) > 0)[0])
+    cfg2 = Phase2Config(base=config, driver_nodes=drv, sensor_node=sensor, actuator_node=act, fixed_nodes=fixed,
+                        inertia_nodes=inertia_nodes, node_ids=ids)
+    name = doc.get("case", {}).get("name", path.stem)
+    _ = hashlib.sha256(raw).hexdigest()
+    return name, Phase2Params(base=params, station=st), cfg2, doc
