@@ -361,12 +361,18 @@ def load_phase2_case(name_or_path):
     """Load a Phase II case file: the Phase I sections (drivers, arrays, actuators, orbit, guidance, initial,
     fixed) plus ``[station_modes]`` (modal data and node choices) in place of ``[station]``.
 
-    Returns ``(name, params, config, doc)``. Raises ``CaseError``/``ValueError`` naming the offending field.
+    Built-in Phase II cases live in ``data/cases/phase2/`` (outside the Phase I case list, whose loader has no
+    modal station). Returns ``(name, params, config, doc)``. Raises ``CaseError``/``ValueError`` naming the offending field.
     """
-    from stariss_jax.paths import data_dir
+    from stariss_jax.paths import cases_dir, data_dir
     from stariss_jax.sim import case as case_mod
 
-    path = case_mod.resolve_case(name_or_path)
+    path = Path(name_or_path)
+    if not (path.suffix == ".toml" and path.is_file()):
+        path = cases_dir() / "phase2" / f"{name_or_path}.toml"
+        if not path.is_file():
+            names = sorted(p.stem for p in (cases_dir() / "phase2").glob("*.toml"))
+            raise FileNotFoundError(f"Phase II case '{name_or_path}' is neither a file nor a built-in ({names})")
     raw = path.read_bytes()
     doc = tomllib.loads(raw.decode("utf-8"))
     if "station" in doc:
