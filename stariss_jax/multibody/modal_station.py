@@ -216,7 +216,7 @@ def rigid_properties(st: StationModesParams):
     m, q = st.node_mass, st.node_position
     mass = jnp.sum(m)
     cg = jnp.einsum("k,ka->a", m, q) / mass
-    d = q - cg
+    d = q - cg[None, :]
     I = jnp.einsum("k,ka,kb->ab", m, d, d)
     return mass, cg, jnp.trace(I) * jnp.eye(3) - I + jnp.sum(st.node_inertia, axis=0)
 
