@@ -112,10 +112,10 @@ def _perturbed_states(y, n, seed):
 
 @pytest.mark.parametrize("case", ["phase1-rigid", "phase1-free-flexible"])
 def test_no_station_modes_equals_phase1(case):
-    """With N = 0 the modal station (node masses with rotary inertias, drivers on node frames) is the rigid
-    station of Phase I with the composite mass properties, with a rigid appendage fixed at a node: every rate, root load, momentum, energy and the mass
-    matrix agree to 1e-12 relative at 4 random states (observed ~1e-15: the two cores sum the same terms in a
-    different order)."""
+    """With N = 0 the modal station (node masses with rotary inertias, drivers on node frames, a rigid appendage
+    fixed at a node) is the rigid station of Phase I with the composite mass properties: every rate, root load,
+    momentum, energy and the mass matrix agree to 1e-12 relative at 4 random states (observed ~1e-15: the two
+    cores sum the same terms in a different order)."""
     c = load_case(case)
     st = _random_station()
     drv = (2, 4)

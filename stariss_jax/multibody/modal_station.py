@@ -297,7 +297,7 @@ def modal_frames(system: System, body: StationBody, hinge_rho, theta, nu, eta_s)
         :class:`~stariss_jax.multibody.kinematics.Frames` with ``F = 1 + K + n_joints`` rows (fields as for the
         rigid station, with the partials over all ``n`` core speeds).
     """
-    nJ, K, N = system.n_joints, len(system.node_frames), system.n_station_modes
+    nJ, K = system.n_joints, len(system.node_frames)
     n = system.n_speeds
     nr = system.n_rigid_speeds
     v, w, eta_dot = nu[0:3], nu[3:6], nu[nr:]
@@ -449,7 +449,8 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
         dict: ``nu_dot`` (10 + N,) (the station modal accelerations last), ``eta_ddot`` (A, N_a), ``loads``
         (A or rigid arrays, 6) carrier -> array at its root (frame components), ``rigid_loads`` (B, 6),
         ``constraint_torque`` (n_joints, 2), ``momentum_s`` (3,) about the system mass centre, ``energy`` [J]
-        (kinetic + strain), ``strain_station`` [J], ``base_acceleration`` (A, 6) (hybrid), ``frames``.
+        (kinetic + strain), ``strain_station`` [J], ``base_acceleration`` (A, 6) (hybrid), ``frames`` (the
+        :class:`~stariss_jax.multibody.kinematics.Frames`, for node outputs).
     """
     eta_s, eta_a = eta
     eta_s_dot, eta_a_dot = eta_dot
@@ -511,7 +512,7 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
         jnp.concatenate([L_s[None], L]), jnp.concatenate([H_s[None], H]))
     out.update(nu_dot=nu_dot, eta_ddot=eta_ddot, loads=loads, rigid_loads=rigid_loads,
                constraint_torque=lam.reshape(nJ, 2), momentum_s=momentum, energy=energy, strain_station=strain_s,
-               frames=a["fr"], node_acceleration=None)
+               frames=a["fr"])
     return out
 
 

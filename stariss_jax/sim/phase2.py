@@ -95,6 +95,9 @@ class Phase2Config:
         used = set(self.driver_nodes) | {self.sensor_node, self.actuator_node} | set(self.fixed_nodes)
         return tuple(sorted(used | set(self.inertia_nodes)))
 
+    def replace(self, **kw) -> "Phase2Config":
+        return dataclasses.replace(self, **kw)
+
     def slot(self, node: int) -> int:
         """Frame index of a node's frame."""
         return 1 + self.node_frames.index(node)
@@ -303,10 +306,12 @@ def channel_nodes(config: Phase2Config) -> tuple:
 
 
 def derivative(t, state, params, config, frame=None, prep=None) -> Phase2State:
+    """Time derivative of ``state`` (a :class:`Phase2State` of rates); ``frame``, ``prep`` as in :func:`evaluate`."""
     return evaluate(t, state, params, config, frame, prep)[0]
 
 
 def diagnostics(t, state, params, config, prep=None) -> dict:
+    """Output channels at one instant (see :func:`evaluate`)."""
     return evaluate(t, state, params, config, None, prep)[1]
 
 
@@ -362,7 +367,8 @@ def load_phase2_case(name_or_path):
     fixed) plus ``[station_modes]`` (modal data and node choices) in place of ``[station]``.
 
     Built-in Phase II cases live in ``data/cases/phase2/`` (outside the Phase I case list, whose loader has no
-    modal station). Returns ``(name, params, config, doc)``. Raises ``CaseError``/``ValueError`` naming the offending field.
+    modal station). Returns ``(name, params, config, doc)`` (``doc["sha256"]``: the file's hash). Raises
+    ``CaseError``/``ValueError`` naming the offending field.
     """
     from stariss_jax.paths import cases_dir, data_dir
     from stariss_jax.sim import case as case_mod
@@ -424,5 +430,5 @@ def load_phase2_case(name_or_path):
     cfg2 = Phase2Config(base=config, driver_nodes=drv, sensor_node=sensor, actuator_node=act, fixed_nodes=fixed,
                         inertia_nodes=inertia_nodes, node_ids=ids)
     name = doc.get("case", {}).get("name", path.stem)
-    _ = hashlib.sha256(raw).hexdigest()
+    doc["sha256"] = hashlib.sha256(raw).hexdigest()
     return name, Phase2Params(base=params, station=st), cfg2, doc
