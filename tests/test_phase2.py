@@ -113,7 +113,9 @@ def _perturbed_states(y, n, seed):
 @pytest.mark.parametrize("case", ["phase1-rigid", "phase1-free-flexible"])
 def test_no_station_modes_equals_phase1(case):
     """With N = 0 the modal station (node masses with rotary inertias, drivers on node frames, a rigid appendage
-    fixed at a node) is the rigid station of Phase I with the composite mass properties: every rate, root load,
+    fixed at a node, a flexible fixed appendage with no modes at another) is the rigid station of Phase I with the
+    composite mass properties (and two rigid fixed appendages, the second the composite of the flexible one's mass
+    points, computed in the test): every rate, root load,
     momentum, energy and the mass matrix agree to 1e-12 relative at 4 random states (observed ~1e-15: the two
     cores sum the same terms in a different order)."""
     c = load_case(case)
@@ -123,21 +125,41 @@ def test_no_station_modes_equals_phase1(case):
     fixed = FixedAppendageParams(root=st.node_position[3:4] + jnp.array([[1.0, -2.0, 0.5]]),
                                  mass=jnp.array([3000.0]), cg=jnp.array([[0.5, 1.5, -1.0]]),
                                  inertia=jnp.array([[[4e3, 10.0, 0.0], [10.0, 5e3, 0.0], [0.0, 0.0, 6e3]]]))
-    p = eqx.tree_at(lambda x: x.fixed, c.params, fixed)
+    # and a flexible fixed appendage at node 5 with no modes: in Phase I, the rigid body of its mass points
+    rng = np.random.default_rng(5)
+    pts, pm_ = jnp.asarray(rng.normal(size=(1, 6, 3)) * 3), jnp.asarray(rng.uniform(50, 500, (1, 6)))
+    ff = ms.FixedFlexParams(root=jnp.array([[0.5, 0.2, -1.0]]), point_position=pts, point_mass=pm_,
+                            shapes=jnp.zeros((1, 6, 3, 0)), frequency=jnp.zeros((1, 0)), damping=jnp.zeros((1, 0)),
+                            stiffness_scale=jnp.asarray(1.0))
+    m_f = jnp.sum(pm_, axis=1)
+    cg_f = jnp.einsum("fk,fka->fa", pm_, pts) / m_f[:, None]
+    dd = pts - cg_f[:, None, :]
+    I_f = jnp.einsum("fk,fka,fkb->fab", pm_, dd, dd)
+    I_f = jnp.einsum("faa->f", I_f)[:, None, None] * jnp.eye(3)[None] - I_f
+    both_fixed = FixedAppendageParams(root=jnp.concatenate([fixed.root, st.node_position[5:6] + ff.root]),
+                                      mass=jnp.concatenate([fixed.mass, m_f]),
+                                      cg=jnp.concatenate([fixed.cg, cg_f]),
+                                      inertia=jnp.concatenate([fixed.inertia, I_f]))
+    p = eqx.tree_at(lambda x: x.fixed, c.params, both_fixed)
     p1, P2 = _phase1_twin(p, st, drv)
-    P2 = eqx.tree_at(lambda x: x.base.fixed.root, P2, fixed.root - st.node_position[3:4])
+    P2 = eqx.tree_at(lambda x: x.base.fixed, P2,
+                     eqx.tree_at(lambda f: f.root, fixed, fixed.root - st.node_position[3:4]))
+    P2 = phase2.Phase2Params(base=P2.base, station=st, fixed_flex=ff)
     cfg2 = phase2.Phase2Config(base=c.config, driver_nodes=drv, sensor_node=1, actuator_node=0, fixed_nodes=(3,),
-                               inertia_nodes=tuple(range(7)))
+                               inertia_nodes=tuple(range(7)), fixed_flex_nodes=(5,))
     ys = _perturbed_states(initial_state(p1, c.config), 4, 1)
 
     def both(y):
         d1, ch1 = dynamics.evaluate(0.3, y, p1, c.config)
-        y2 = phase2.Phase2State(base=y, eta_s=jnp.zeros(0), eta_s_dot=jnp.zeros(0))
+        z = jnp.zeros((1, 0))
+        y2 = phase2.Phase2State(base=y, eta_s=jnp.zeros(0), eta_s_dot=jnp.zeros(0), eta_f=z, eta_f_dot=z)
         d2, ch2 = phase2.evaluate(0.3, y2, P2, cfg2)
         M1, _ = dynamics.generalised_mass(y, p1, c.config)
         M2, _ = phase2.generalised_mass(y2, P2, cfg2)
-        keys = ("root_force", "root_moment", "energy", "angular_momentum", "control_torque", "fixed_root_force",
-                "fixed_root_moment")
+        keys = ("root_force", "root_moment", "energy", "angular_momentum", "control_torque")
+        ch2 = dict(ch2, fixed_root_force=jnp.concatenate([ch2["fixed_root_force"], ch2["fixed_flex_root_force"]]),
+                   fixed_root_moment=jnp.concatenate([ch2["fixed_root_moment"], ch2["fixed_flex_root_moment"]]))
+        keys += ("fixed_root_force", "fixed_root_moment")
         return (d1, {k: ch1[k] for k in keys}, M1), (d2.base, {k: ch2[k] for k in keys}, M2)
 
     a, b = jax.jit(jax.vmap(both))(ys)
@@ -178,9 +200,9 @@ def test_stiff_station_tends_to_phase1():
 
 # ------------------------------------------------------------------------------------------------ conservation
 def test_phase2_free_conserves_momentum_and_energy():
-    """``phase2-free`` (undamped station and arrays, no control, nonzero rates; the station starts undeformed and
-    is excited by the centrifugal and Coriolis loads) over 200 s: angular momentum to 1e-10 and energy to 1e-8
-    relative (the issue's targets). The model conserves both exactly; what is left is RK4's error: momentum to
+    """``phase2-free`` (undamped station, arrays and a flexible appendage fixed at node 3, no control, nonzero
+    rates; the station starts undeformed and is excited by the centrifugal and Coriolis loads) over 200 s: angular
+    momentum to 1e-10 and energy to 1e-8 relative (the issue's targets). The model conserves both exactly; what is left is RK4's error: momentum to
     round-off, and an energy loss ~ (omega dt)^6 / 72 of the modal energy per step (omega dt = 0.14 for the 4.3 Hz
     modes at dt = 5 ms). That stays below 1e-8 here because the elastic energy is a tiny part of the total; a
     station started with every mode at 1e-2 sqrt(kg) m would lose 1.4e-5 of the total over 200 s (measured: RK4,
@@ -192,6 +214,7 @@ def test_phase2_free_conserves_momentum_and_energy():
     assert np.max(np.linalg.norm(H - H[0], axis=1)) <= 1e-10 * np.linalg.norm(H[0])
     assert np.max(np.abs(E - E[0])) <= 1e-8 * abs(E[0])
     assert np.max(np.abs(np.asarray(ys.eta_s))) > 1e-5  # the station did vibrate
+    assert np.max(np.abs(np.asarray(ys.eta_f))) > 1e-5  # and the fixed appendage
 
 
 # ------------------------------------------------------------------------------------------------ gradients

@@ -258,6 +258,60 @@ def station_body(st: StationModesParams) -> StationBody:
     return StationBody(integrals=integ, stiffness_scale=st.stiffness_scale, node_position=q, G1=G1, G2=G2)
 
 
+# ------------------------------------------------------------------------------------ fixed flexible appendages
+class FixedFlexParams(eqx.Module):
+    """Flexible appendages fixed at station nodes (report 4.2.2): mass points with cantilever modes (stacked over
+    ``F`` appendages; mass points padded with zero masses to a common count, the same mode count ``N_f``).
+
+    Attributes:
+        root: attachment point from its node, node frame [m], (F, 3).
+        point_position: undeformed mass points from the attachment point, node frame [m], (F, n, 3).
+        point_mass: [kg], (F, n); shapes: cantilever shapes (clamped at the attachment), node frame, (F, n, 3, N_f).
+        frequency: [rad/s] (F, N_f); damping: ratios (F, N_f); stiffness_scale: () multiplies their stiffness.
+    """
+
+    root: jax.Array = param("m", ("n_fixed_flex", 3), "attachment points of the flexible fixed appendages from "
+                            "their nodes, node frame")
+    point_position: jax.Array = param("m", ("n_fixed_flex", "n_points", 3), "mass points from the attachment "
+                                      "point, node frame (from fixed_flex.modal_data)", source="data")
+    point_mass: jax.Array = param("kg", ("n_fixed_flex", "n_points"), "mass-point masses (zero: padding)",
+                                  interval=(0.0, float("inf")), source="data")
+    shapes: jax.Array = param("m", ("n_fixed_flex", "n_points", 3, "n_modes"), "cantilever mode shapes, node "
+                              "frame (from fixed_flex.modal_data)", source="data")
+    frequency: jax.Array = param("rad/s", ("n_fixed_flex", "n_modes"), "cantilever frequencies at "
+                                 "stiffness_scale = 1", positive=True, source="data")
+    damping: jax.Array = param("1", ("n_fixed_flex", "n_modes"), "modal damping ratios",
+                               interval=(0.0, float("inf")), broadcast=True)
+    stiffness_scale: jax.Array = param("1", (), "multiplies the fixed appendages' stiffness", positive=True,
+                                       case_default=1.0)
+
+
+def _integrals_one(m, r, Phi, w, zeta):
+    """Modal integrals of one mass-point body (the fields :func:`~stariss_jax.bodies.flexible.appendage_terms_one`
+    reads; the synthetic-model fields are zeros)."""
+    Z = jnp.concatenate([r[:, :, None], Phi], axis=2)
+    first = jnp.einsum("k,kai->ai", m, Z)
+    second = jnp.einsum("k,kai,kbj->abij", m, Z, Z)
+    modal_mass = jnp.einsum("aaij->ij", second[:, :, 1:, 1:])
+    mu = jnp.diagonal(modal_mass)
+    N = Phi.shape[2]
+    z6 = jnp.zeros((6, 6))
+    return flexible.ModalIntegrals(
+        mass=jnp.sum(m), first=first, second=second, modal_mass=modal_mass, modal_mass_inv=jnp.linalg.inv(modal_mass)
+        if N else jnp.zeros((0, 0)), stiffness=mu * w**2, damping=2.0 * zeta * w * mu, delta=jnp.zeros((N, 6)),
+        rigid6=z6, synthetic=z6, second_t=jnp.transpose(second, (2, 0, 1, 3)))
+
+
+def fixed_flex_stack(fp: FixedFlexParams) -> FlexStack:
+    """The flexible fixed appendages as a :class:`~stariss_jax.multibody.mechanics.FlexStack` (F rows)."""
+    integ = jax.vmap(_integrals_one)(fp.point_mass, fp.point_position, fp.shapes, fp.frequency, fp.damping)
+    F = fp.root.shape[0]
+    z = jnp.zeros((F, 6, 6))
+    return FlexStack(rho=fp.root, integrals=integ, stiffness_scale=fp.stiffness_scale,
+                     synthetic_frequency=jnp.zeros((F, 6)), synthetic_damping=jnp.zeros((F, 6)), allocated=z,
+                     syn_rows=z)
+
+
 # ---------------------------------------------------------------------------------------------- kinematics
 def node_rotation(theta, theta_dot):
     """Node-frame rotation of the small rotation vectors ``theta`` (K, 3) [rad] applied as the 1-2-3 sequence.
@@ -355,7 +409,7 @@ def modal_frames(system: System, body: StationBody, hinge_rho, theta, nu, eta_s)
 
 
 def modal_system(locks, appendage_model: str, n_modes: int, n_station_modes: int, node_frames, driver_nodes,
-                 fixed_nodes=(), inertia_nodes=()) -> System:
+                 fixed_nodes=(), inertia_nodes=(), fixed_flex_nodes=()) -> System:
     """The Phase II topology: a modal station with node frames, the report's two drivers on node frames (an
     array on each), rigid appendages fixed on node frames, and rigid rows for the node inertias.
 
@@ -364,7 +418,8 @@ def modal_system(locks, appendage_model: str, n_modes: int, n_station_modes: int
         n_modes: cantilever modes per array; n_station_modes: N;
         node_frames: station node rows (of the modal data) that get a frame (sorted, unique);
         driver_nodes: node row of each joint's hinge; fixed_nodes: node row of each fixed appendage;
-        inertia_nodes: node rows whose inertia is a rigid row on their frame.
+        inertia_nodes: node rows whose inertia is a rigid row on their frame; fixed_flex_nodes: node row of each
+        flexible fixed appendage.
     Rigid stack order: drivers, rigid arrays, fixed appendages, node inertias.
     """
     if appendage_model not in ("rigid", "hybrid"):
@@ -372,7 +427,8 @@ def modal_system(locks, appendage_model: str, n_modes: int, n_station_modes: int
                          "'hybrid' arrays")
     node_frames = tuple(int(k) for k in node_frames)
     slot = {k: 1 + i for i, k in enumerate(node_frames)}
-    for name, nodes in (("driver", driver_nodes), ("fixed", fixed_nodes), ("inertia", inertia_nodes)):
+    for name, nodes in (("driver", driver_nodes), ("fixed", fixed_nodes), ("inertia", inertia_nodes),
+                        ("fixed_flex", fixed_flex_nodes)):
         for k in nodes:
             if int(k) not in slot:
                 raise ValueError(f"modal_system: {name} node {k} has no node frame ({node_frames})")
@@ -394,45 +450,63 @@ def modal_system(locks, appendage_model: str, n_modes: int, n_station_modes: int
     return System(joint_mirror=REPORT_MIRRORS, locked=tuple(bool(x) for pair in locks for x in pair),
                   rigid_frames=tuple(rigid_frames), rigid_kinds=tuple(kinds), flex_frames=flex_frames,
                   appendage_model=appendage_model, n_modes=int(n_modes), n_station_modes=int(n_station_modes),
-                  node_frames=node_frames, joint_parent=tuple(slot[int(k)] for k in driver_nodes))
+                  node_frames=node_frames, joint_parent=tuple(slot[int(k)] for k in driver_nodes),
+                  fixed_flex_frames=tuple(slot[int(k)] for k in fixed_flex_nodes))
 
 
 # ---------------------------------------------------------------------------------------------- mechanics
-def _assemble(system: System, body: StationBody, hinge_rho, rig: RigidStack, flex: FlexStack | None, theta, nu,
-              eta_s, eta_s_dot, eta, eta_dot):
+def _leaf_stacks(system: System, flex, ffx):
+    """The flexible stacks (arrays, then fixed appendages) with their frames: list of ``(stack, frames)``."""
+    out = []
+    if system.appendage_model == "hybrid":
+        out.append((flex, system.flex_frames))
+    if system.fixed_flex_frames:
+        out.append((ffx, system.fixed_flex_frames))
+    return out
+
+
+def _assemble(system: System, body: StationBody, hinge_rho, rig: RigidStack, leaves, theta, nu, eta_s, eta_s_dot,
+              etas, eta_dots):
     """Kinematics and Kane sums of the whole system (shared by :func:`modal_mechanics` and
-    :func:`modal_generalised_mass`)."""
+    :func:`modal_generalised_mass`). ``leaves``: :func:`_leaf_stacks`; ``etas``/``eta_dots``: their modal
+    coordinates and rates, one (A_g, N_g) array per leaf stack."""
     nr, N = system.n_rigid_speeds, system.n_station_modes
     ms = slice(nr, nr + N)
     fr = modal_frames(system, body, hinge_rho, theta, nu, eta_s)
     B = rig.rho.shape[0]
-    hybrid = system.appendage_model == "hybrid"
-    if hybrid:
-        pm = point_maps(fr, system.rigid_frames + system.flex_frames, jnp.concatenate([rig.rho, flex.rho]))
-    else:
-        pm = point_maps(fr, system.rigid_frames, rig.rho)
+    frames_all = system.rigid_frames + sum((f for _, f in leaves), ())
+    rho_all = jnp.concatenate([rig.rho] + [st_.rho for st_, _ in leaves])
+    pm = point_maps(fr, frames_all, rho_all)
     bias_r = kane.rigid_bias6(rig.first, rig.inertia, pm.Om[:B])
     w, v = nu[3:6], nu[0:3]
     st = flexible.appendage_terms_one(body.integrals, eta_s, eta_s_dot, w, body.stiffness_scale)
-    out = dict(fr=fr, pm=pm, bias_r=bias_r, st=st, B=B)
-    if hybrid:
-        tm = flexible.appendage_terms_stack(flex.integrals, eta, eta_dot, pm.Om[B:], flex.stiffness_scale)
-        M, q_bias = kane.kane_sums(pm.T, jnp.concatenate([rig.inertia6, tm.inertia6]), pm.a0,
-                                   jnp.concatenate([bias_r, tm.bias6]))
-        out["tm"] = tm
-    else:
-        M, q_bias = kane.kane_sums(pm.T, rig.inertia6, pm.a0, bias_r)
+    tms, rows, start = [], [], B
+    for (stack, fr_g), e, ed in zip(leaves, etas, eta_dots):  # at most two stacks (arrays, fixed appendages)
+        A = len(fr_g)
+        tms.append(flexible.appendage_terms_stack(stack.integrals, e, ed, pm.Om[start:start + A],
+                                                  stack.stiffness_scale))
+        rows.append(slice(start, start + A))
+        start += A
+    M, q_bias = kane.kane_sums(pm.T, jnp.concatenate([rig.inertia6] + [t.inertia6 for t in tms]), pm.a0,
+                               jnp.concatenate([bias_r] + [t.bias6 for t in tms]))
     # the station's node masses: T~ = [T_0; E_s] with T_0 the reference point's map (selection of v, w)
     a0_s = jnp.concatenate([jnp.cross(w, v), jnp.zeros(3)])
     M = M.at[0:6, 0:6].add(st.inertia6).at[0:6, ms].add(st.coupling).at[ms, 0:6].add(st.coupling.T)
     M = M.at[ms, ms].add(body.integrals.modal_mass)
     q_bias = q_bias.at[0:6].add(st.inertia6 @ a0_s + st.bias6).at[ms].add(st.coupling.T @ a0_s + st.bias_modal)
-    out.update(M=M, q_bias=q_bias, a0_s=a0_s)
-    return out
+    return dict(fr=fr, pm=pm, bias_r=bias_r, st=st, B=B, tms=tms, rows=rows, M=M, q_bias=q_bias, a0_s=a0_s)
+
+
+def _block_diag(mats):
+    """Block-diagonal matrix of stacks (A_g, N_g, N_g) -> (sum A_g N_g) square."""
+    blocks = [jnp.einsum("ab,aik->aibk", jnp.eye(m.shape[0]), m).reshape(m.shape[0] * m.shape[1],
+                                                                         m.shape[0] * m.shape[1]) for m in mats]
+    return jax.scipy.linalg.block_diag(*blocks) if blocks else jnp.zeros((0, 0))
 
 
 def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStack, flex: FlexStack | None, theta,
-                    nu, eta, eta_dot, q_app, node_wrench=None) -> dict:
+                    nu, eta, eta_dot, q_app, node_wrench=None, ffx: FlexStack | None = None, eta_f=None,
+                    eta_f_dot=None) -> dict:
     """Accelerations and outputs of a modal-station system at one instant.
 
     Args:
@@ -444,21 +518,29 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
         q_app: applied generalised forces on the core speeds (10 + N,) (e.g. the drive torques on the joints).
         node_wrench: ``None`` or ``(frame, f (3,), T (3,))``: a force at the origin of node frame ``frame`` and a
             couple, both in that frame's axes [N, N m]; adds ``(C JV_o)^T f + JO^T T`` to the generalised forces.
+        ffx, eta_f, eta_f_dot: flexible fixed appendages (:func:`fixed_flex_stack`) and their modal coordinates
+            and rates (F, N_f) (``system.fixed_flex_frames``; ``None`` when there are none).
 
     Returns:
-        dict: ``nu_dot`` (10 + N,) (the station modal accelerations last), ``eta_ddot`` (A, N_a), ``loads``
-        (A or rigid arrays, 6) carrier -> array at its root (frame components), ``rigid_loads`` (B, 6),
-        ``constraint_torque`` (n_joints, 2), ``momentum_s`` (3,) about the system mass centre, ``energy`` [J]
-        (kinetic + strain), ``strain_station`` [J], ``base_acceleration`` (A, 6) (hybrid), ``frames`` (the
+        dict: ``nu_dot`` (10 + N,) (the station modal accelerations last), ``eta_ddot`` (A, N_a),
+        ``eta_f_ddot`` (F, N_f), ``loads`` (arrays, 6) carrier -> array at its root (frame components),
+        ``fixed_flex_loads`` (F, 6), ``rigid_loads`` (B, 6), ``constraint_torque`` (n_joints, 2),
+        ``momentum_s`` (3,) about the system mass centre, ``energy`` [J] (kinetic + strain), ``strain_station``
+        [J], ``base_acceleration`` (A, 6) (hybrid), ``frames`` (the
         :class:`~stariss_jax.multibody.kinematics.Frames`, for node outputs).
     """
     eta_s, eta_a = eta
     eta_s_dot, eta_a_dot = eta_dot
     nJ = system.n_joints
     nr, N = system.n_rigid_speeds, system.n_station_modes
+    n = system.n_speeds
     ms = slice(nr, nr + N)
     free, locked = system.free_speeds, system.locked_speeds
-    a = _assemble(system, body, hinge_rho, rig, flex, theta, nu, eta_s, eta_s_dot, eta_a, eta_a_dot)
+    leaves = _leaf_stacks(system, flex, ffx)
+    hybrid = system.appendage_model == "hybrid"
+    etas = ([eta_a] if hybrid else []) + ([eta_f] if system.fixed_flex_frames else [])
+    eta_dots = ([eta_a_dot] if hybrid else []) + ([eta_f_dot] if system.fixed_flex_frames else [])
+    a = _assemble(system, body, hinge_rho, rig, leaves, theta, nu, eta_s, eta_s_dot, etas, eta_dots)
     pm, st, bias_r, B, M = a["pm"], a["st"], a["bias_r"], a["B"], a["M"]
     rhs = (q_app - a["q_bias"]).at[ms].add(-st.elastic)
     if node_wrench is not None:
@@ -466,41 +548,56 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
         fr = a["fr"]
         rhs = rhs + (fr.C[k] @ fr.JVo[k]).T @ f + fr.JO[k].T @ T
     strain_s = 0.5 * body.stiffness_scale * jnp.sum(body.integrals.stiffness * eta_s**2)
+    mass, first, inertia = [rig.mass], [rig.first], [rig.inertia]
+    energy = strain_s
     out = {}
-    if system.appendage_model == "hybrid":
-        tm = a["tm"]
-        integ = flex.integrals
-        T_f, a0_f = pm.T[B:], pm.a0[B:]
-        M_re = jnp.einsum("ain,aik->ank", T_f, tm.coupling)
-        rhs_e = -(jnp.einsum("aik,ai->ak", tm.coupling, a0_f) + tm.bias_modal + tm.elastic)
-        nu_dot, eta_ddot, lam = kane.solve_hybrid(M, M_re, integ.modal_mass_inv, rhs, rhs_e, free, locked, 2 * nJ)
+    if leaves:
+        tms, rows = a["tms"], a["rows"]
+        # every leaf's modal block is constant and block diagonal: one Schur complement over all of them
+        M_re = jnp.concatenate([jnp.einsum("ain,aik->nak", pm.T[r], t.coupling).reshape(n, t.coupling.shape[0]
+                                                                                         * t.coupling.shape[2])
+                                for t, r in zip(tms, rows)], axis=1)
+        rhs_e = jnp.concatenate([-(jnp.einsum("aik,ai->ak", t.coupling, pm.a0[r]) + t.bias_modal + t.elastic)
+                                 .reshape(-1) for t, r in zip(tms, rows)])
+        Minv = _block_diag([stk.integrals.modal_mass_inv for stk, _ in leaves])
+        nu_dot, ee, lam = kane.solve_hybrid(M, M_re[None], Minv[None], rhs, rhs_e[None], free, locked, 2 * nJ)
         acc = jnp.einsum("bin,n->bi", pm.T, nu_dot) + pm.a0
-        base = acc[B:]
-        loads = (jnp.einsum("aij,aj->ai", tm.inertia6, base) + jnp.einsum("aik,ak->ai", tm.coupling, eta_ddot)
-                 + tm.bias6)
-        strain_a = flexible.elastic_energy(integ, eta_a, flex.stiffness_scale)
-        modal_ke = 0.5 * jnp.einsum("ai,aik,ak->", eta_a_dot, integ.modal_mass, eta_a_dot)
-        energy = 0.5 * nu @ M @ nu + jnp.einsum("r,ark,ak->", nu, M_re, eta_a_dot) + modal_ke + strain_a
-        mass = jnp.concatenate([rig.mass, integ.mass])
-        first = jnp.concatenate([rig.first, tm.first])
-        inertia = jnp.concatenate([rig.inertia, tm.inertia])
-        out["base_acceleration"] = base
+        parts, i0 = [], 0
+        for (stk, _), t, r, e, ed in zip(leaves, tms, rows, etas, eta_dots):
+            A_g, N_g = e.shape
+            edd = ee[0, i0:i0 + A_g * N_g].reshape(A_g, N_g)
+            i0 += A_g * N_g
+            base = acc[r]
+            ld = (jnp.einsum("aij,aj->ai", t.inertia6, base) + jnp.einsum("aik,ak->ai", t.coupling, edd) + t.bias6)
+            parts.append((edd, ld, base))
+            energy = (energy + flexible.elastic_energy(stk.integrals, e, stk.stiffness_scale)
+                      + 0.5 * jnp.einsum("ai,aik,ak->", ed, stk.integrals.modal_mass, ed))
+            mass.append(stk.integrals.mass)
+            first.append(t.first)
+            inertia.append(t.inertia)
+        ed_all = jnp.concatenate([ed.reshape(-1) for ed in eta_dots])
+        energy = energy + 0.5 * nu @ M @ nu + nu @ M_re @ ed_all
     else:
         nu_dot, lam = kane.solve_locked(M, rhs, free, locked, 2 * nJ)
         acc = jnp.einsum("bin,n->bi", pm.T, nu_dot) + pm.a0
-        eta_ddot = jnp.zeros_like(eta_a)
-        energy = 0.5 * nu @ M @ nu
-        mass, first, inertia = rig.mass, rig.first, rig.inertia
-        loads = None
+        energy = energy + 0.5 * nu @ M @ nu
+        parts = []
     rigid_loads = jnp.einsum("bij,bj->bi", rig.inertia6, acc[:B]) + bias_r
-    if loads is None:
-        loads = rigid_loads[system.array_rows]
-    energy = energy + strain_s
+    k = 0
+    if hybrid:
+        out["eta_ddot"], out["loads"], out["base_acceleration"] = parts[0]
+        k = 1
+    else:
+        out["eta_ddot"] = jnp.zeros_like(eta_a)
+        out["loads"] = rigid_loads[system.array_rows]
+    if system.fixed_flex_frames:
+        out["eta_f_ddot"], out["fixed_flex_loads"], out["fixed_flex_base_acceleration"] = parts[k]
+    mass, first, inertia = jnp.concatenate(mass), jnp.concatenate(first), jnp.concatenate(inertia)
     L = mass[:, None] * pm.V + jnp.cross(pm.Om, first)
     H = jnp.cross(first, pm.V) + jnp.einsum("bij,bj->bi", inertia, pm.Om)
-    if system.appendage_model == "hybrid":
-        L = L.at[B:].add(jnp.einsum("aik,ak->ai", flex.integrals.first[:, :, 1:], eta_a_dot))
-        H = H.at[B:].add(tm.modal_momentum)
+    for (stk, _), t, r, ed in zip(leaves, a["tms"], a["rows"], eta_dots):
+        L = L.at[r].add(jnp.einsum("aik,ak->ai", stk.integrals.first[:, :, 1:], ed))
+        H = H.at[r].add(t.modal_momentum)
     # the station's node masses, about the reference point (station frame)
     v, w = nu[0:3], nu[3:6]
     L_s = st.inertia6[0:3, 0:3] @ v + jnp.cross(w, st.first) + st.coupling[0:3] @ eta_s_dot
@@ -510,25 +607,25 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
         jnp.concatenate([E3, pm.C]), jnp.concatenate([jnp.zeros((1, 3)), pm.position]),
         jnp.concatenate([body.integrals.mass[None], mass]), jnp.concatenate([st.first[None], first]),
         jnp.concatenate([L_s[None], L]), jnp.concatenate([H_s[None], H]))
-    out.update(nu_dot=nu_dot, eta_ddot=eta_ddot, loads=loads, rigid_loads=rigid_loads,
-               constraint_torque=lam.reshape(nJ, 2), momentum_s=momentum, energy=energy, strain_station=strain_s,
-               frames=a["fr"])
+    out.update(nu_dot=nu_dot, rigid_loads=rigid_loads, constraint_torque=lam.reshape(nJ, 2), momentum_s=momentum,
+               energy=energy, strain_station=strain_s, frames=a["fr"])
     return out
 
 
 def modal_generalised_mass(system: System, body: StationBody, hinge_rho, rig: RigidStack, flex: FlexStack | None,
-                           theta, eta_s, eta_a):
-    """Generalised mass matrix ``(10 + N + A N_a)`` square of a modal-station system: core speeds ``(v_s, w_s, u,
-    eta_s')``, then the arrays' modal rates (hybrid arrays). Symmetric positive definite."""
+                           theta, eta_s, eta_a, ffx: FlexStack | None = None, eta_f=None):
+    """Generalised mass matrix of a modal-station system: core speeds ``(v_s, w_s, u, eta_s')``, then the
+    arrays' modal rates (hybrid arrays), then the flexible fixed appendages' modal rates. Symmetric positive
+    definite."""
     n = system.n_speeds
-    zero_a = jnp.zeros_like(eta_a) if eta_a is not None else None
-    a = _assemble(system, body, hinge_rho, rig, flex, theta, jnp.zeros(n), eta_s, jnp.zeros_like(eta_s), eta_a,
-                  zero_a)
+    leaves = _leaf_stacks(system, flex, ffx)
+    etas = ([eta_a] if system.appendage_model == "hybrid" else []) + ([eta_f] if system.fixed_flex_frames else [])
+    a = _assemble(system, body, hinge_rho, rig, leaves, theta, jnp.zeros(n), eta_s, jnp.zeros_like(eta_s), etas,
+                  [jnp.zeros_like(e) for e in etas])
     M = a["M"]
-    if system.appendage_model != "hybrid":
+    if not leaves:
         return M
-    tm, B = a["tm"], a["B"]
-    A, Na = eta_a.shape
-    M_re = jnp.einsum("ain,aik->nak", a["pm"].T[B:], tm.coupling).reshape(n, A * Na)
-    Mee = jnp.einsum("ab,aik->aibk", jnp.eye(A), flex.integrals.modal_mass).reshape(A * Na, A * Na)
+    M_re = jnp.concatenate([jnp.einsum("ain,aik->nak", a["pm"].T[r], t.coupling).reshape(
+        n, t.coupling.shape[0] * t.coupling.shape[2]) for t, r in zip(a["tms"], a["rows"])], axis=1)
+    Mee = _block_diag([stk.integrals.modal_mass for stk, _ in leaves])
     return jnp.block([[M, M_re], [M_re.T, Mee]])

@@ -48,6 +48,8 @@ class System:
         node_frames: station node index (row of the modal data) of each node frame (modal station only). Frames
             are then ordered station (0), node frames (``1 .. K``), drivers (``1 + K + J``).
         joint_parent: carrying frame of each joint's hinge (empty: the station, Phase I).
+        fixed_flex_frames: carrying frame of each flexible appendage fixed on the station (modal station only;
+            a second flexible stack after the arrays).
     """
 
     joint_mirror: tuple
@@ -60,6 +62,7 @@ class System:
     n_station_modes: int = 0
     node_frames: tuple = ()
     joint_parent: tuple = ()
+    fixed_flex_frames: tuple = ()
 
     @property
     def n_joints(self) -> int:
@@ -115,7 +118,7 @@ class System:
     def __post_init__(self):
         if len(self.locked) != 2 * self.n_joints:
             raise ValueError(f"System.locked has {len(self.locked)} flags for {self.n_joints} joints (2 each)")
-        for f in self.rigid_frames + self.flex_frames:
+        for f in self.rigid_frames + self.flex_frames + self.fixed_flex_frames:
             if not 0 <= f < self.n_frames:
                 raise ValueError(f"System: carrying frame {f} does not exist ({self.n_frames} frames)")
 

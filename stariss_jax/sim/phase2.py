@@ -62,10 +62,13 @@ class Phase2Params(eqx.Module):
             appendage's attachment from its node (node frame); ``base.station`` holds the undeformed station's
             rigid properties (computed at load from the nodes), read only by the actuators (gain scaling).
         station: the station's modal data (:class:`~stariss_jax.multibody.modal_station.StationModesParams`).
+        fixed_flex: flexible appendages fixed at nodes
+            (:class:`~stariss_jax.multibody.modal_station.FixedFlexParams`), or ``None``.
     """
 
     base: Params
     station: ms.StationModesParams
+    fixed_flex: ms.FixedFlexParams | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,6 +83,7 @@ class Phase2Config:
         inertia_nodes: node rows whose inertia is carried (rigid rows on their node frames; the loader takes the
             nodes with a nonzero inertia in the data).
         node_ids: the data's node labels (for outputs).
+        fixed_flex_nodes: node row of each flexible fixed appendage (``Phase2Params.fixed_flex`` rows).
     """
 
     base: Config
@@ -89,10 +93,12 @@ class Phase2Config:
     fixed_nodes: tuple = ()
     inertia_nodes: tuple = ()
     node_ids: tuple = ()
+    fixed_flex_nodes: tuple = ()
 
     @property
     def node_frames(self) -> tuple:
         used = set(self.driver_nodes) | {self.sensor_node, self.actuator_node} | set(self.fixed_nodes)
+        used |= set(self.fixed_flex_nodes)
         return tuple(sorted(used | set(self.inertia_nodes)))
 
     def replace(self, **kw) -> "Phase2Config":
@@ -104,11 +110,14 @@ class Phase2Config:
 
 
 class Phase2State(eqx.Module):
-    """Phase I state plus the station modal coordinates ``eta_s`` (N,) and rates ``eta_s_dot`` (N,)."""
+    """Phase I state plus the station modal coordinates ``eta_s`` (N,) and rates ``eta_s_dot`` (N,), and the
+    flexible fixed appendages' ``eta_f``, ``eta_f_dot`` (F, N_f) (``None`` without them)."""
 
     base: State
     eta_s: jax.Array
     eta_s_dot: jax.Array
+    eta_f: jax.Array | None = None
+    eta_f_dot: jax.Array | None = None
 
 
 class Prepared2(eqx.Module):
@@ -120,13 +129,14 @@ class Prepared2(eqx.Module):
     flex: FlexStack | None
     arrays_rigid: tuple
     hinge_rho: jax.Array
+    fixed_flex: FlexStack | None = None
 
 
 def system_of(params: Phase2Params, config: Phase2Config) -> System:
     c = config.base
     n_modes = params.base.arrays.frequency.shape[-1] if c.array_model != "rigid" else 0
     return ms.modal_system(c.locks, c.array_model, n_modes, params.station.frequency.shape[0], config.node_frames,
-                           config.driver_nodes, config.fixed_nodes, config.inertia_nodes)
+                           config.driver_nodes, config.fixed_nodes, config.inertia_nodes, config.fixed_flex_nodes)
 
 
 def prepare(params: Phase2Params, config: Phase2Config) -> Prepared2:
@@ -165,8 +175,11 @@ def prepare(params: Phase2Params, config: Phase2Config) -> Prepared2:
     inertia.append(st.node_inertia[inodes])
     rig = rigid_stack(jnp.concatenate(rho), jnp.concatenate(mass), jnp.concatenate(cg), jnp.concatenate(inertia))
     body = ms.station_body(st)
+    if len(config.fixed_flex_nodes) != (0 if params.fixed_flex is None else params.fixed_flex.root.shape[0]):
+        raise ValueError("Phase2Config.fixed_flex_nodes: one node per row of Phase2Params.fixed_flex")
+    ffx = ms.fixed_flex_stack(params.fixed_flex) if config.fixed_flex_nodes else None
     return Prepared2(system=system, body=body, rigid=rig, flex=flex, arrays_rigid=arrays_rigid,
-                     hinge_rho=d.hinge)
+                     hinge_rho=d.hinge, fixed_flex=ffx)
 
 
 def speeds(state: Phase2State, config: Phase2Config):
@@ -175,6 +188,8 @@ def speeds(state: Phase2State, config: Phase2Config):
     nu = jnp.concatenate([b.v_s, b.w_s, b.u.reshape(-1), state.eta_s_dot])
     if config.base.array_model == "hybrid":
         nu = jnp.concatenate([nu, b.eta_dot.reshape(-1)])
+    if config.fixed_flex_nodes:
+        nu = jnp.concatenate([nu, state.eta_f_dot.reshape(-1)])
     return nu
 
 
@@ -183,7 +198,7 @@ def generalised_mass(state: Phase2State, params: Phase2Params, config: Phase2Con
     prep = prepare(params, config) if prep is None else prep
     eta_a = state.base.eta if config.base.array_model == "hybrid" else None
     M = ms.modal_generalised_mass(prep.system, prep.body, prep.hinge_rho, prep.rigid, prep.flex, state.base.theta,
-                                  state.eta_s, eta_a)
+                                  state.eta_s, eta_a, prep.fixed_flex, state.eta_f)
     return M, speeds(state, config)
 
 
@@ -243,7 +258,8 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     f_act = st_act.force_s
     T_act = st_act.torque_s - jnp.cross(prep.body.node_position[k_act], f_act)
     mech = ms.modal_mechanics(system, prep.body, prep.hinge_rho, prep.rigid, prep.flex, theta, nu, eta, eta_dot,
-                              q_drive, node_wrench=(config.slot(k_act), f_act, T_act))
+                              q_drive, node_wrench=(config.slot(k_act), f_act, T_act), ffx=prep.fixed_flex,
+                              eta_f=state.eta_f, eta_f_dot=state.eta_f_dot)
     nu_dot = mech["nu_dot"]
     nr = system.n_rigid_speeds
     eta_s_ddot = nu_dot[nr:]
@@ -253,7 +269,8 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
         ocs_torque=ad.ocs_torque_dot, eta=b.eta_dot,
         eta_dot=mech["eta_ddot"] if c.array_model == "hybrid" else jnp.zeros_like(b.eta_dot),
         syn=jnp.zeros_like(b.syn), syn_dot=jnp.zeros_like(b.syn_dot), act=actuators.merge_rates(st_act, ad))
-    state_dot = Phase2State(base=new_base, eta_s=state.eta_s_dot, eta_s_dot=eta_s_ddot)
+    state_dot = Phase2State(base=new_base, eta_s=state.eta_s_dot, eta_s_dot=eta_s_ddot, eta_f=state.eta_f_dot,
+                            eta_f_dot=mech.get("eta_f_ddot"))
 
     # channels
     fr = mech["frames"]
@@ -294,6 +311,10 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     if fixed:
         channels["fixed_root_force"] = rigid_loads[fixed, :3]
         channels["fixed_root_moment"] = rigid_loads[fixed, 3:]
+    if config.fixed_flex_nodes:
+        channels["fixed_flex_root_force"] = mech["fixed_flex_loads"][:, :3]
+        channels["fixed_flex_root_moment"] = mech["fixed_flex_loads"][:, 3:]
+        channels["fixed_flex_modal_coordinate"] = state.eta_f
     if c.array_model == "hybrid":
         channels["modal_coordinate"] = b.eta
         channels["base_acceleration"] = mech["base_acceleration"]
@@ -301,8 +322,10 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
 
 
 def channel_nodes(config: Phase2Config) -> tuple:
-    """Node rows of the node channels, in order: sensor, actuator, the drivers' nodes, the fixed appendages'."""
-    return (config.sensor_node, config.actuator_node) + tuple(config.driver_nodes) + tuple(config.fixed_nodes)
+    """Node rows of the node channels, in order: sensor, actuator, the drivers' nodes, the fixed appendages', the
+    flexible fixed appendages'."""
+    return ((config.sensor_node, config.actuator_node) + tuple(config.driver_nodes) + tuple(config.fixed_nodes)
+            + tuple(config.fixed_flex_nodes))
 
 
 def derivative(t, state, params, config, frame=None, prep=None) -> Phase2State:
@@ -322,8 +345,9 @@ def initial_state(params: Phase2Params, config: Phase2Config, eta_s=None, eta_s_
     base = phase1_initial_state(params.base, base_cfg)
     N = params.station.frequency.shape[0]
     z = jnp.zeros(N)
+    zf = None if params.fixed_flex is None else jnp.zeros(params.fixed_flex.frequency.shape)
     return Phase2State(base=base, eta_s=z if eta_s is None else jnp.asarray(eta_s),
-                       eta_s_dot=z if eta_s_dot is None else jnp.asarray(eta_s_dot))
+                       eta_s_dot=z if eta_s_dot is None else jnp.asarray(eta_s_dot), eta_f=zf, eta_f_dot=zf)
 
 
 def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None = None, n_steps: int | None = None,
@@ -407,6 +431,7 @@ def load_phase2_case(name_or_path):
     mass, cg, inertia = (np.asarray(x) for x in ms.rigid_properties(st))
     doc["station"] = {"mass": {"value": float(mass), "unit": "kg"}, "cg": {"value": cg.tolist(), "unit": "m"},
                       "inertia": {"value": inertia.tolist(), "unit": "kg*m^2"}}
+    ff_entries = doc.pop("fixed_flex", [])
     params = case_mod.params_from_dict(doc, path.parent)
     config = case_mod._config_from(doc.get("config", {}))
     for key in nodes:
@@ -425,10 +450,69 @@ def load_phase2_case(name_or_path):
     if len(fixed) != params.fixed.mass.shape[0]:
         raise case_mod.CaseError(f"field 'station_modes.nodes.fixed': {len(fixed)} nodes for "
                                  f"{params.fixed.mass.shape[0]} fixed appendages")
+    ff_params, ff_nodes = fixed_flex_from(ff_entries, ids, path.parent, data_dir())
+    if len(fixed) + len(ff_nodes) > 4:
+        raise case_mod.CaseError(f"field 'fixed_flex': {len(fixed)} rigid + {len(ff_nodes)} flexible fixed "
+                                 "appendages; the report's model carries at most four (4.2)")
     J = np.asarray(st.node_inertia)
     inertia_nodes = tuple(int(k) for k in np.nonzero(np.abs(J).reshape(J.shape[0], -1).max(1) > 0)[0])
     cfg2 = Phase2Config(base=config, driver_nodes=drv, sensor_node=sensor, actuator_node=act, fixed_nodes=fixed,
-                        inertia_nodes=inertia_nodes, node_ids=ids)
+                        inertia_nodes=inertia_nodes, node_ids=ids, fixed_flex_nodes=ff_nodes)
     name = doc.get("case", {}).get("name", path.stem)
     doc["sha256"] = hashlib.sha256(raw).hexdigest()
-    return name, Phase2Params(base=params, station=st), cfg2, doc
+    return name, Phase2Params(base=params, station=st, fixed_flex=ff_params), cfg2, doc
+
+
+def fixed_flex_from(entries, ids, case_dir: Path, data: Path):
+    """Flexible fixed appendages of a case's ``[[fixed_flex]]`` entries: each has ``modal_data`` (an NPZ of
+    cantilever modes: our ``point_position``/``point_mass``/``shapes``/``frequency`` form or a ``stariss-jax
+    modes`` file), ``node`` (station node id), ``root`` (attachment from the node, node frame; a length),
+    optionally ``n_modes`` (the lowest kept) and ``damping``. The mass points are padded with zero masses to a
+    common count; every appendage must keep the same number of modes. Returns ``(FixedFlexParams | None,
+    node rows)``."""
+    from stariss_jax.sim import case as case_mod
+    from stariss_jax.units import UnitError, quantity_to_si
+
+    if not entries:
+        return None, ()
+    rows = []
+    for i, e in enumerate(entries):
+        field = f"fixed_flex[{i}]"
+        for k in e:
+            if k not in ("modal_data", "node", "root", "n_modes", "damping"):
+                raise case_mod.CaseError(f"field '{field}.{k}': unknown key (known: modal_data, node, root, "
+                                         "n_modes, damping)")
+        for k in ("modal_data", "node", "root"):
+            if k not in e:
+                raise case_mod.CaseError(f"field '{field}.{k}' is missing")
+        f = Path(e["modal_data"])
+        if not f.is_absolute():
+            f = case_dir / f if (case_dir / f).exists() else data / f
+        d = case_mod._npz_fields(f)
+        try:
+            root = np.asarray(quantity_to_si(e["root"], f"{field}.root", "m"), dtype=float).reshape(3)
+        except UnitError as exc:
+            raise case_mod.CaseError(str(exc)) from exc
+        nm = e.get("n_modes", d["frequency"].shape[0])
+        if not 0 <= nm <= d["frequency"].shape[0]:
+            raise case_mod.CaseError(f"field '{field}.n_modes': {nm} not in 0..{d['frequency'].shape[0]}")
+        zeta = e.get("damping", d.get("damping", np.zeros_like(d["frequency"])))
+        zeta = np.broadcast_to(np.asarray(zeta, dtype=float), d["frequency"].shape)[:nm]
+        rows.append((root, d["point_position"], d["point_mass"], d["shapes"][:, :, :nm], d["frequency"][:nm], zeta,
+                     _node_row(ids, e["node"], f"{field}.node")))
+    if len({r[4].shape[0] for r in rows}) != 1:
+        raise case_mod.CaseError("field 'fixed_flex': every flexible fixed appendage must keep the same number of "
+                                 "modes (n_modes)")
+    n = max(r[2].shape[0] for r in rows)
+
+    def pad(x):
+        return np.concatenate([x, np.zeros((n - x.shape[0],) + x.shape[1:])])
+
+    fp = ms.FixedFlexParams(
+        root=jnp.asarray(np.stack([r[0] for r in rows])),
+        point_position=jnp.asarray(np.stack([pad(r[1]) for r in rows])),
+        point_mass=jnp.asarray(np.stack([pad(r[2]) for r in rows])),
+        shapes=jnp.asarray(np.stack([pad(r[3]) for r in rows])),
+        frequency=jnp.asarray(np.stack([r[4] for r in rows])),
+        damping=jnp.asarray(np.stack([r[5] for r in rows])), stiffness_scale=jnp.asarray(1.0))
+    return fp, tuple(r[6] for r in rows)
