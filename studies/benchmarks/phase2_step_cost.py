@@ -1,6 +1,8 @@
 """Indicative cost per RK4 step of phase2-baseline against phase1-baseline in the same process (docs/phase2.md,
 Speed): 10 s of each, channels every 20 steps, best of 5 interleaved repeats. Shared machines: relative only."""
-import jax, jax.numpy as jnp, numpy as np, time
+import time
+
+import jax
 jax.config.update("jax_enable_x64", True)
 from stariss_jax.sim import phase2
 from stariss_jax.sim.case import load_case
