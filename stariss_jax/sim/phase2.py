@@ -333,6 +333,15 @@ def derivative(t, state, params, config, frame=None, prep=None) -> Phase2State:
     return evaluate(t, state, params, config, frame, prep)[0]
 
 
+def derivative_and_mass(state: Phase2State, params: Phase2Params, config: Phase2Config, t=0.0):
+    """For the NumPy twins: ``(state_dot, M, speeds)`` at ``state`` and time ``t`` (the orbit frame evaluated at
+    ``t``), with ``M`` and ``speeds`` in the order of the module docstring (``(v_s, w_s, u, eta_s', eta',
+    eta_f')``)."""
+    prep = prepare(params, config)
+    M, nu = generalised_mass(state, params, config, prep)
+    return derivative(t, state, params, config, None, prep), M, nu
+
+
 def diagnostics(t, state, params, config, prep=None) -> dict:
     """Output channels at one instant (see :func:`evaluate`)."""
     return evaluate(t, state, params, config, None, prep)[1]
