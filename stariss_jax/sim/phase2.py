@@ -12,8 +12,8 @@ Sensors and actuators at nodes (4.2, line 264; design notes 1.1)
 * The attitude sensor at node ``s`` reads the station attitude and rate plus the elastic rotation there:
   ``phi_sensed = phi_eps - Gamma''_s eta_s`` (``phi_eps`` commanded - actual) and ``w_sensed = w_s + Gamma''_s
   eta_s'``, to first order in the deflection.
-* The station actuator (``config.base.controller``, today's ``StationActuation``: a torque and, for jets, a
-  force with its moment about the reference point) is mounted at node ``c``: its force ``f`` acts at the node and
+* The station actuators (``stariss_jax.sim.actuators.actuation``: their summed torque and, for jets, force with
+  its moment about the reference point) are mounted at node ``c``: its force ``f`` acts at the node and
   its couple about the node is ``T_c = torque_s - q_c x f``; both are taken in the node frame's axes, and the
   generalised forces are ``(C_c JV_c)^T f + JO_c^T T_c``, i.e. ``(f, q_c x f + T_c)`` on the rigid speeds and
   ``Gamma'_c^T f + Gamma''_c^T T_c`` on the station modes (exactly, with the node frame's current partials).
@@ -229,9 +229,6 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     th_s, th_s_dot = G2s @ state.eta_s, G2s @ state.eta_s_dot
     phi_sensed = phi_eps - th_s
     rate_sensed = rate_err + th_s_dot
-    sensed_state = eqx.tree_at(lambda s: s.w_s, b, b.w_s + th_s_dot)
-    st_act = actuators.station_actuation(t, sensed_state, p, c, phi_sensed, rate_sensed)
-
     # arrays: the sun error with the drivers' node rotation
     theta = b.theta
     th_dot = rigid.theta_rates(b.u)
@@ -245,9 +242,11 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     vane = jnp.einsum("jba,jb->ja", C_Js, jnp.asarray(system.mirrors[:, :, 2]))
     roll = C_p[:, 0, :]
     arr_err = array_errors(sun_s, normals, jnp.stack([roll, vane], axis=1))
-    ad = actuators.array_drive(t, b, p, c, arr_err, th_dot,
-                               lambda: axis_inertia(p, theta, prep.arrays_rigid, system))
-    drive = jnp.where(jnp.asarray(np.array(c.locks, dtype=bool)), 0.0, ad.drive)
+    # every selected actuator (stariss_jax/sim/actuators/), fed with the sensed rate and errors
+    inputs = actuators.Inputs(t, b.w_s + th_s_dot, phi_sensed, rate_sensed, p.station.inertia, arr_err, th_dot,
+                              lambda: axis_inertia(p, theta, prep.arrays_rigid, system))
+    st_act = actuators.actuation(b.act, inputs, p, c)
+    drive = jnp.where(jnp.asarray(np.array(c.locks, dtype=bool)), 0.0, st_act.joint_torque)
 
     # generalised forces: drive torques on the joint speeds; the actuator's wrench at its node
     nu = jnp.concatenate([b.v_s, b.w_s, b.u.reshape(-1), state.eta_s_dot])
@@ -265,10 +264,9 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     eta_s_ddot = nu_dot[nr:]
     new_base = State(
         r_i=C_is @ b.v_s, q_is=quat_derivative(b.q_is, b.w_s), v_s=nu_dot[0:3], w_s=nu_dot[3:6], theta=th_dot,
-        u=nu_dot[6:10].reshape(2, 2), acs=st_act.acs_dot, ocs_err=ad.ocs_err_dot, ocs_rate=ad.ocs_rate_dot,
-        ocs_torque=ad.ocs_torque_dot, eta=b.eta_dot,
+        u=nu_dot[6:10].reshape(2, 2), eta=b.eta_dot,
         eta_dot=mech["eta_ddot"] if c.array_model == "hybrid" else jnp.zeros_like(b.eta_dot),
-        syn=jnp.zeros_like(b.syn), syn_dot=jnp.zeros_like(b.syn_dot), act=actuators.merge_rates(st_act, ad))
+        syn=jnp.zeros_like(b.syn), syn_dot=jnp.zeros_like(b.syn_dot), act=st_act.act_dot)
     state_dot = Phase2State(base=new_base, eta_s=state.eta_s_dot, eta_s_dot=eta_s_ddot, eta_f=state.eta_f_dot,
                             eta_f_dot=mech.get("eta_f_ddot"))
 
@@ -305,7 +303,6 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
         "angular_momentum": C_is @ (mech["momentum_s"] + st_act.momentum_s),
         "energy": mech["energy"],
         **st_act.channels,
-        **ad.channels,
     }
     fixed = [i for i, k in enumerate(system.rigid_kinds) if k == "fixed"]
     if fixed:
