@@ -19,6 +19,7 @@ from stariss_jax.multibody.mechanics import FlexStack, RigidStack, rigid_stack
 from stariss_jax.multibody.system import System, phase1_system
 from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
 from stariss_jax.frames.rotations import dcm_from_quat, quat_derivative
+from stariss_jax.fusion import small_dots_fused
 from stariss_jax.orbit.circular import circular_orbit_state
 from stariss_jax.orbit.constants import DEFAULT_EARTH
 from stariss_jax.orbit.rtn import orbit_rtn, rtn_frame
@@ -298,8 +299,17 @@ def mechanics(state: State, params: Params, config: Config, prep: Prepared, nu, 
 
 
 def derivative(t, state: State, params: Params, config: Config, frame=None, prep=None) -> State:
-    """Time derivative of ``state`` (a ``State`` pytree of rates); ``frame``, ``prep`` as in :func:`evaluate`."""
-    return evaluate(t, state, params, config, frame, prep)[0]
+    """Time derivative of ``state`` (a ``State`` pytree of rates); ``frame``, ``prep`` as in :func:`evaluate`.
+
+    Traced with its small matrix products rewritten as fusible multiply-sums (:mod:`stariss_jax.fusion`: about 25
+    fewer CPU kernels per evaluation, same values to round-off)."""
+    if prep is None:
+        prep = prepare(params, config)
+
+    def field(t_, state_, frame_, params_, prep_):
+        return evaluate(t_, state_, params_, config, frame_, prep_)[0]
+
+    return small_dots_fused(field)(t, state, frame, params, prep)
 
 
 def diagnostics(t, state: State, params: Params, config: Config, prep=None) -> dict:

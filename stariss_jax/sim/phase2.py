@@ -40,6 +40,7 @@ import numpy as np
 from stariss_jax.bodies import flexible, rigid
 from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
 from stariss_jax.frames.rotations import dcm_from_quat, quat_derivative
+from stariss_jax.fusion import small_dots_fused
 from stariss_jax.integrate.rk4 import rk4_solve
 from stariss_jax.multibody import modal_station as ms
 from stariss_jax.multibody.kinematics import joint_dcms, point_maps
@@ -326,8 +327,16 @@ def channel_nodes(config: Phase2Config) -> tuple:
 
 
 def derivative(t, state, params, config, frame=None, prep=None) -> Phase2State:
-    """Time derivative of ``state`` (a :class:`Phase2State` of rates); ``frame``, ``prep`` as in :func:`evaluate`."""
-    return evaluate(t, state, params, config, frame, prep)[0]
+    """Time derivative of ``state`` (a :class:`Phase2State` of rates); ``frame``, ``prep`` as in :func:`evaluate`.
+
+    Traced with its small matrix products as fusible multiply-sums (:mod:`stariss_jax.fusion`)."""
+    if prep is None:
+        prep = prepare(params, config)
+
+    def field(t_, state_, frame_, params_, prep_):
+        return evaluate(t_, state_, params_, config, frame_, prep_)[0]
+
+    return small_dots_fused(field)(t, state, frame, params, prep)
 
 
 def derivative_and_mass(state: Phase2State, params: Phase2Params, config: Phase2Config, t=0.0):
