@@ -215,7 +215,8 @@ def _check(errs, label):
 
 
 def test_phase2_matches_the_mass_point_reference_with_the_same_node_rotation(models, monkeypatch):
-    # finite station deformation (eta_s ~ 0.3 sqrt(kg) m: node deflections ~1e-3 m, node-47 rotations ~1e-4 rad)
+    # finite station deformation (eta_s ~ 0.3 sqrt(kg) m: node deflections up to ~4e-3 m, node-47 rotations ~5e-4
+    # rad, so a missing or wrong term linear in eta_s would show at ~1e-4, far above the bound)
     # and rates (eta_s' ~ 1), the arrays deformed and vibrating, the drivers turning, the station tumbling slowly
     p, cfg, ref = models
     monkeypatch.setattr(flex_station, "so3_exp", so3_123)
