@@ -33,7 +33,9 @@ second-order part of the parametrisation, so the two are *different coordinates*
 Tolerance 1e-10 relative (to each block's largest entry): round-off of two independent formulations (JAX sums the
 modal integrals once and solves a Schur-eliminated 22-unknown core; the reference sums 390 particles' inertia
 forces per evaluation and solves the full system, whose driver columns carry 1/K_G = 1/6800, condition ~K_G^2
-before its Jacobi scaling). Observed <= ~2e-14 for the accelerations (see the report in the test output).
+before its Jacobi scaling). Observed: accelerations <= 1.3e-14, root moment 4.5e-14, energy and momentum
+<= 5e-15, mass matrix <= 1.8e-12 (its small driver-translation block); ``pytest -s`` prints them. The JAX side is
+jitted once (all states share shapes).
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ import dataclasses
 import re
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -168,10 +171,23 @@ def _rel(a, b):
     return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-300))
 
 
+_JITTED = {}
+
+
+def _jax_side(p, cfg):
+    """``(state rates, M, channels)`` at ``(y, t)``, jitted once per case (every state here has the same shapes)."""
+    key = id(p)
+    if key not in _JITTED:
+        def f(y, t):
+            dj, M, _ = phase2.derivative_and_mass(y, p, cfg, t=t)
+            return dj, M, phase2.diagnostics(t, y, p, cfg)
+        _JITTED[key] = (p, jax.jit(f))
+    return _JITTED[key][1]
+
+
 def _compare(p, cfg, ref, y, t=0.0):
     """All relative differences (JAX vs reference) at state ``y``."""
-    dj, M, _ = phase2.derivative_and_mass(y, p, cfg, t=t)
-    ch = phase2.diagnostics(t, y, p, cfg)
+    dj, M, ch = _jax_side(p, cfg)(y, jnp.asarray(t, dtype=float))
     yr, R0 = _to_reference(ref, y)
     s = ref.unpack(yr)
     dr = ref.unpack(ref.rhs(t, yr))
