@@ -24,22 +24,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.bodies import rigid
-from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
+from stariss_jax.control.guidance import array_errors
 from stariss_jax.frames.rotations import dcm_from_quat
 from stariss_jax.linalg import cholesky_solve
 from stariss_jax.orbit.sun import sun_vector_report
 from stariss_jax.sim import actuators as A
-from stariss_jax.sim.dynamics import array_geometry, axis_inertia, generalised_mass, orbit_frame, prepare
+from stariss_jax.sim.dynamics import array_geometry, axis_inertia, generalised_mass, prepare, station_errors
 from stariss_jax.sim.synthetic import synthetic_update
-
-
-def _station_errors(t, state, params, config, frame):
-    """(phi_eps (3,) rad commanded - actual, rate_err (3,) rad/s actual - commanded, C_si), as in ``evaluate``."""
-    C_si = dcm_from_quat(state.q_is).T
-    C_oi, w_oi_o = orbit_frame(t, params, config) if frame is None else frame
-    g = params.guidance
-    phi = attitude_error(C_si, commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, C_oi))
-    return phi, state.w_s - C_si @ (C_oi.T @ w_oi_o), C_si
 
 
 def lock_drive_rates(state, params, config, lock_mask, impulse_s=None, prep=None):
@@ -86,8 +77,8 @@ class Env(NamedTuple):
 def make_env(t, params, config, frame, prep) -> Env:
     """The :class:`Env` of the Phase I station model at time ``t``."""
 
-    def station_errors(state):
-        phi, rate_err, _ = _station_errors(t, state, params, config, frame)
+    def errors(state):
+        _, phi, rate_err = station_errors(t, state.q_is, state.w_s, params, config, frame)
         return phi, rate_err
 
     def array_inputs(state):
@@ -101,7 +92,7 @@ def make_env(t, params, config, frame, prep) -> Env:
     def lock(state, impulse_s):
         return lock_drive_rates(state, params, config, A.drive_locks(state.act, config), impulse_s, prep)
 
-    return Env(station_errors, array_inputs, lock)
+    return Env(errors, array_inputs, lock)
 
 
 def actuator_updates(t, state, params, config, frame, prep=None):

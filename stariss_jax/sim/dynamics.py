@@ -154,6 +154,22 @@ def prepare(params: Params, config: Config) -> Prepared:
                     zoh=zoh)
 
 
+def station_errors(t, q_is, w_s, params: Params, config: Config, frame=None):
+    """Guidance errors of the station frame (4.1.5.3.1, line 1860): ``(C_is, phi_eps, rate_err)``.
+
+    Args: t [s]; q_is (4,) station -> ECI quaternion; w_s (3,) station rate [rad/s], station axes; ``frame`` =
+    ``orbit_frame(t, params, config)`` when precomputed, else None.
+    Returns: ``C_is`` (3, 3) station -> ECI; ``phi_eps`` (3,) attitude error commanded - actual [rad] and
+    ``rate_err`` (3,) station rate minus the commanded frame's rate [rad/s], both station axes.
+    """
+    C_is = dcm_from_quat(q_is)
+    C_si = C_is.T
+    C_oi, w_oi_o = orbit_frame(t, params, config) if frame is None else frame
+    g = params.guidance
+    phi_eps = attitude_error(C_si, commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, C_oi))
+    return C_is, phi_eps, w_s - C_si @ (C_oi.T @ w_oi_o)
+
+
 def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: Prepared | None = None):
     """Evaluate the model at one instant. Returns ``(state_dot, channels)``.
 
@@ -162,14 +178,8 @@ def evaluate(t, state: State, params: Params, config: Config, frame=None, prep: 
     """
     if prep is None:
         prep = prepare(params, config)
-    C_is = dcm_from_quat(state.q_is)
+    C_is, phi_eps, rate_err = station_errors(t, state.q_is, state.w_s, params, config, frame)
     C_si = C_is.T
-    C_oi, w_oi_o = orbit_frame(t, params, config) if frame is None else frame
-    g = params.guidance
-    C_ci = commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, C_oi)
-    phi_eps = attitude_error(C_si, C_ci)
-    w_ref_s = C_si @ (C_oi.T @ w_oi_o)
-    rate_err = state.w_s - w_ref_s
 
     theta = state.theta
     gear = params.drivers.gear_ratio

@@ -38,8 +38,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.bodies import flexible, rigid
-from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
-from stariss_jax.frames.rotations import dcm_from_quat, quat_derivative
+from stariss_jax.control.guidance import array_errors
+from stariss_jax.frames.rotations import quat_derivative
 from stariss_jax.fusion import small_dots_fused
 from stariss_jax.integrate.rk4 import rk4_solve
 from stariss_jax.multibody import modal_station as ms
@@ -49,7 +49,7 @@ from stariss_jax.multibody.system import System
 from stariss_jax.orbit.sampled import sampled_fn
 from stariss_jax.orbit.sun import sun_vector_report
 from stariss_jax.sim import actuators
-from stariss_jax.sim.dynamics import axis_inertia, orbit_frame
+from stariss_jax.sim.dynamics import axis_inertia, orbit_frame, station_errors
 from stariss_jax.sim.initial import initial_state as phase1_initial_state
 from stariss_jax.sim.model import Config, Params, State
 
@@ -217,14 +217,8 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     p, c, b = params.base, config.base, state.base
     system = prep.system
     N = system.n_station_modes
-    C_is = dcm_from_quat(b.q_is)
+    C_is, phi_eps, rate_err = station_errors(t, b.q_is, b.w_s, p, c, frame)
     C_si = C_is.T
-    C_oi, w_oi_o = orbit_frame(t, p, c) if frame is None else frame
-    g = p.guidance
-    C_ci = commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, C_oi)
-    phi_eps = attitude_error(C_si, C_ci)
-    w_ref_s = C_si @ (C_oi.T @ w_oi_o)
-    rate_err = b.w_s - w_ref_s
     # sensor at a node: the elastic rotation and rate there (first order)
     G2s = prep.body.G2[config.sensor_node]
     th_s, th_s_dot = G2s @ state.eta_s, G2s @ state.eta_s_dot
