@@ -226,11 +226,17 @@ class FlexPointsReference(Phase1Reference):
             Q[6 + 2 * J] = tau[J, 0] / self.d.KG[J]
             Q[7 + 2 * J] = tau[J, 1]
         Q[10:] = self._elastic(s).reshape(-1)
-        rhs = Q - f
+        z, lam = self.solve_locked(M, Q - f)
+        return z, lam, bodies
+
+    def solve_locked(self, M, rhs):
+        """Solve ``M z = rhs`` with the locked driver speeds held at zero: ``(z (nz,), lambda (2, 2))``, the
+        constraint torques on the locked axes (array side). Symmetric Jacobi equilibration first (the w_hat
+        columns carry 1/K_G)."""
+        nz = M.shape[0]
         locked = np.zeros(nz, dtype=bool)
         locked[6:10] = self.locked
         free = ~locked
-        # symmetric Jacobi equilibration (the w_hat columns carry 1/K_G)
         Mf = M[np.ix_(free, free)]
         sc = 1.0 / np.sqrt(np.diag(Mf))
         z = np.zeros(nz)
@@ -239,7 +245,7 @@ class FlexPointsReference(Phase1Reference):
         Gdiag = np.array([1.0 / self.d.KG[0], 1.0, 1.0 / self.d.KG[1], 1.0])
         for i in np.flatnonzero(self.locked):
             lam[i] = (M[6 + i] @ z - rhs[6 + i]) / Gdiag[i]
-        return z, lam.reshape(2, 2), bodies
+        return z, lam.reshape(2, 2)
 
     def rhs(self, t, y):
         s = self.unpack(y)

@@ -433,19 +433,8 @@ class FlexStationReference(FlexPointsReference):
     def kane(self, s, T_cmg, tau):
         """Solve Kane's equations: ``(z (nz,), lambda (2, 2) constraint torques, bodies)``."""
         M, rhs, bodies, _ = self.mass_and_forces(s, T_cmg, tau)
-        nz = self.nz
-        locked = np.zeros(nz, dtype=bool)
-        locked[6:10] = self.locked
-        free = ~locked
-        Mf = M[np.ix_(free, free)]
-        sc = 1.0 / np.sqrt(np.diag(Mf))
-        z = np.zeros(nz)
-        z[free] = sc * np.linalg.solve(Mf * sc[:, None] * sc[None, :], sc * rhs[free])
-        lam = np.zeros(4)
-        Gdiag = np.array([1.0 / self.d.KG[0], 1.0, 1.0 / self.d.KG[1], 1.0])
-        for i in np.flatnonzero(self.locked):
-            lam[i] = (M[6 + i] @ z - rhs[6 + i]) / Gdiag[i]
-        return z, lam.reshape(2, 2), bodies
+        z, lam = self.solve_locked(M, rhs)
+        return z, lam, bodies
 
     def rhs(self, t, y):
         s = self.unpack(y)

@@ -8,7 +8,6 @@ constraint torques, errors, energy, momentum) at one instant. Both share :func:`
 from __future__ import annotations
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 

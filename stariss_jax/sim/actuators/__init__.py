@@ -29,21 +29,15 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.sim.actuators import cmg3pm, jets, ocs_bangbang, ocs_continuous, rcs_proportional, simple_cmg, wobble
-from stariss_jax.sim.actuators.common import (  # noqa: F401  (re-exported: the case loader and discrete use them)
-    IN,
+from stariss_jax.sim.actuators.common import (  # noqa: F401  (re-exported for the case loader)
     channel_map_for,
-    cmg_inputs,
-    cmg_params,
     default_cmg3pm,
     default_ocs_bb,
     default_rcs6,
     default_rcs16,
     default_wobble,
-    jets_params,
-    sharpened,
-    vmap_axes,
 )
-from stariss_jax.sim.actuators.protocol import Actuator, Inputs, Output  # noqa: F401
+from stariss_jax.sim.actuators.protocol import Actuator, Inputs
 
 #: Every actuator, in evaluation (and summation) order.
 REGISTRY: tuple[Actuator, ...] = (
