@@ -1,5 +1,11 @@
-"""Work-precision table (issue 10): wall time against the error of ``max_root_moment_Nm`` and
-``max_pointing_error_deg`` for RK4 at several steps and for Tsit5 / Dopri8 at several tolerances.
+"""Work-precision table (issue 10): wall time against the error of ``max_root_moment_Nm`` and of the pointing
+error for RK4 at several steps and for Tsit5 / Dopri8 at several tolerances.
+
+Pointing: ``max_pointing_error_deg`` is the maximum over the whole run, which for ``phase1-baseline`` is the
+initial attitude offset at t = 0 (the same number for every solver: its "error" is 0 by construction). The
+column that measures the integration is the one after acquisition,
+``max_pointing_error_after_acquisition_deg`` (t >= ``t_acquire``, 20 s in the baseline: the requirement window
+[A11]), with ``rms_pointing_error_deg`` beside it.
 
 Usage: python studies/benchmarks/work_precision.py [--case phase1-baseline] [--t-end 60] [--out FILE.json]
 
@@ -22,7 +28,8 @@ import stariss_jax  # noqa: F401
 from stariss_jax.sim.case import load_case
 from stariss_jax.sim.simulate import simulate
 
-KEYS = ("max_root_moment_Nm", "max_pointing_error_deg")
+KEYS = ("max_root_moment_Nm", "max_pointing_error_deg", "max_pointing_error_after_acquisition_deg",
+        "rms_pointing_error_deg")
 
 
 def _run(params, config):
@@ -63,11 +70,12 @@ def main() -> None:
         rows.append(row)
         print(json.dumps(row), flush=True)
     print(f"\nreference (rk4, dt = 0.0005 s, {args.t_end:g} s of {args.case}): {ref_vals}\n")
-    print("| solver | setting | wall [s] | compile [s] | rel. error max root moment | rel. error max pointing |")
-    print("|---|---|---|---|---|---|")
+    print("| solver | setting | wall [s] | compile [s] | rel. error: max root moment | max pointing (whole run) | "
+          "max pointing after acquisition | rms pointing |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|")
     for r in rows:
-        print(f"| {r['solver']} | {r['setting']} | {r['wall_s']:.2f} | {r['compile_s']:.1f} | "
-              f"{r['max_root_moment_Nm_rel_err']:.1e} | {r['max_pointing_error_deg_rel_err']:.1e} |")
+        errs = " | ".join(f"{r[k + '_rel_err']:.1e}" for k in KEYS)
+        print(f"| {r['solver']} | {r['setting']} | {r['wall_s']:.2f} | {r['compile_s']:.1f} | {errs} |")
     if args.out:
         from stariss_jax.outputs import write_json_atomic
 
