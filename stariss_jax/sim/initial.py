@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -24,7 +27,32 @@ def sun_pointing_angles(sun_s):
 
 
 def initial_state(params: Params, config: Config) -> State:
-    """Build the state at t = 0. Locked driver axes start at rest (their rates are forced to zero)."""
+    """Build the state at t = 0. Locked driver axes start at rest (their rates are forced to zero).
+
+    Called with concrete (not traced) inputs, as the command line and the studies do before compiling a run, it
+    runs as one compiled program (:data:`_initial_state_compiled`, keyed on the static half of ``config``)
+    instead of some 140 one-operation programs that JAX would compile one by one (each a few tens of ms on the
+    CPU: a large part of a cold run's start-up). Inside ``jit``/``vmap``/``grad`` it is traced as usual.
+    """
+    if _concrete(params, config):
+        static, traced = config.split()
+        return _initial_state_compiled(params, traced, static)
+    return _initial_state(params, config)
+
+
+def _concrete(params, config) -> bool:
+    leaves = jax.tree_util.tree_leaves(params) + [getattr(config, f.name) for f in dataclasses.fields(config)]
+    return not any(isinstance(x, jax.core.Tracer) for x in leaves)
+
+
+def _initial_state_compiled_impl(params, traced, static):
+    return _initial_state(params, static.merge(traced))
+
+
+_initial_state_compiled = jax.jit(_initial_state_compiled_impl, static_argnums=2)
+
+
+def _initial_state(params: Params, config: Config) -> State:
     ini = params.initial
     C_oi, w_oi_o = orbit_frame(0.0, params, config)
     C_so = dcm_station_from_rtn(ini.attitude[0], ini.attitude[1], ini.attitude[2])

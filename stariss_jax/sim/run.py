@@ -97,8 +97,10 @@ def run_case(params: Params, config: Config, progress: bool = True, check: bool 
     ts = np.concatenate(ts_parts)
     ch = {key: np.concatenate([c[key] for c in ch_parts]) for key in ch_parts[0]}
     if ts.size:
+        # one compiled program, not one per operation (see initial_state): ~35 compilations fewer per run
         summ = {key: np.asarray(v) for key, v in
-                summarize(jnp.asarray(ts), {k2: jnp.asarray(v) for k2, v in ch.items()}, config.t_acquire).items()}
+                _summarize_compiled(jnp.asarray(ts), {k2: jnp.asarray(v) for k2, v in ch.items()},
+                                    jnp.asarray(config.t_acquire, dtype=jnp.float64)).items()}
     else:
         summ = {}
     summ["wall_time_s"] = wall
@@ -106,6 +108,9 @@ def run_case(params: Params, config: Config, progress: bool = True, check: bool 
     summ["solver_ok"] = ok
     summ["failure_time_s"] = t_fail
     return ts, ch, summ, ok
+
+
+_summarize_compiled = jax.jit(summarize)
 
 
 def _finite_prefix(ts, ch: dict, t_fail: float) -> int:
