@@ -74,7 +74,8 @@ from stariss_jax.structures import complex_modes as cm
 __all__ = [
     "StationModal", "AppendageModal", "ComplexStationParams", "SecondOrderModel", "ComplexModel",
     "station_modal", "appendage_modal", "second_order_model", "complex_model", "component_frequencies",
-    "derivative", "simulate", "linear_frequencies", "first_order_full", "node_force",
+    "truncate_form", "component_forms", "derivative", "simulate", "linear_frequencies", "first_order_full", "node_force", "point_displacement",
+    "modal_data_from_structures",
 ]
 
 
@@ -297,6 +298,9 @@ def component_frequencies(p: ComplexStationParams, spin, rigid: bool = False, n_
     out = []
     for i, s in enumerate(mod.slices()):
         n = mod.sizes[i]
+        if n == 0:
+            out.append(jnp.zeros(0))
+            continue
         Nk = None if n_modes is None else n_modes[i]
         f = cm.real_modal_form(jnp.eye(n), spin * mod.G1[s, s], mod.K0[s, s] + spin**2 * mod.K2[s, s], Nk,
                                cluster_rtol)
@@ -304,9 +308,31 @@ def component_frequencies(p: ComplexStationParams, spin, rigid: bool = False, n_
     return tuple(out)
 
 
+def truncate_form(f: cm.RealModalForm, N: int) -> cm.RealModalForm:
+    """The lowest ``N`` modes of a :class:`.complex_modes.RealModalForm` (the same as computing ``N`` modes)."""
+    n_all = f.omega.shape[0]
+    cols = np.r_[np.arange(N), n_all + np.arange(N)]
+    return cm.RealModalForm(omega=f.omega[:N], shapes=f.shapes[:, :N], W=f.W[:, cols], V=f.V[cols], E=f.E)
+
+
+def component_forms(p: ComplexStationParams, rigid: bool = False, rotational_centrifugal: bool = False,
+                    cluster_rtol: float = 1e-8):
+    """Every complex mode of each flexible component at ``p.nominal_spin`` (tuple of
+    :class:`.complex_modes.RealModalForm`, ``None`` for a component without modes): pass them (or
+    :func:`truncate_form` of them) to :func:`complex_model` to build several truncations from one eigen-solve."""
+    O0 = jnp.asarray(p.nominal_spin, dtype=float)
+    mod = second_order_model(p, O0, rigid=rigid, rotational_centrifugal=rotational_centrifugal)
+    out = []
+    for s in (mod.slices()[1:] if rigid else mod.slices()):
+        nb = s.stop - s.start
+        out.append(None if nb == 0 else cm.real_modal_form(jnp.eye(nb), O0 * mod.G1[s, s],
+                                                           mod.K0[s, s] + O0**2 * mod.K2[s, s], None, cluster_rtol))
+    return tuple(out)
+
+
 def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: bool = True,
                   damping: str = "modal", variation: str = "exact", rotational_centrifugal: bool = False,
-                  cluster_rtol: float = 1e-8) -> ComplexModel:
+                  cluster_rtol: float = 1e-8, forms=None) -> ComplexModel:
     """The complex-mode model at spin ``spin_rate`` with modes computed at ``p.nominal_spin``.
 
     Args:
@@ -317,6 +343,8 @@ def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: boo
         damping: ``"modal"`` (Eq 11 on the ``Z2`` rows) or ``"physical"`` (``C = diag(2 zeta w)`` projected).
         variation: ``"exact"`` or ``"report"`` (Eq 10a, first order in ``Omega - Omega_0``).
         rotational_centrifugal: see :func:`second_order_model`.
+        forms: optional output of :func:`component_forms` (same ``p``, ``rigid`` and flags): the retained modes
+            are sliced from it instead of solved again.
     """
     if damping not in ("modal", "physical"):
         raise ValueError(f"damping = {damping!r}: 'modal' or 'physical'")
@@ -330,7 +358,7 @@ def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: boo
     if len(n_modes) != len(flex):
         raise ValueError(f"n_modes = {n_modes}: expected {len(flex)} counts (station, then each appendage)")
     for k, (s, Nk) in enumerate(zip(flex, n_modes)):
-        if not 0 < Nk <= s.stop - s.start:
+        if not (0 < Nk <= s.stop - s.start or Nk == s.stop - s.start == 0):
             raise ValueError(f"n_modes[{k}] = {Nk}: need 1..{s.stop - s.start}")
     n_q = mod.M.shape[0]
     n_r = 6 if rigid else 0
@@ -349,11 +377,19 @@ def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: boo
     if rigid:
         Pq = Pq.at[:6, :6].set(jnp.eye(6))
         Pv = Pv.at[:6, 6:12].set(jnp.eye(6))
-    forms, zsl = [], []
+    given, forms, zsl = forms, [], []
     o = 2 * n_r
     for s, Nk in zip(flex, n_modes):
         nb = s.stop - s.start
-        f = cm.real_modal_form(jnp.eye(nb), O0 * mod.G1[s, s], mod.K0[s, s] + O0**2 * mod.K2[s, s], Nk, cluster_rtol)
+        if nb == 0:  # a component without modes (a rigid station carrying appendages)
+            forms.append(None)
+            zsl.append(slice(o, o))
+            continue
+        if given is None:
+            f = cm.real_modal_form(jnp.eye(nb), O0 * mod.G1[s, s], mod.K0[s, s] + O0**2 * mod.K2[s, s], Nk,
+                                   cluster_rtol)
+        else:
+            f = truncate_form(given[len(forms)], Nk)
         forms.append(f)
         zs = slice(o, o + 2 * Nk)
         zsl.append(zs)
@@ -371,6 +407,8 @@ def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: boo
         B = B.at[6:12, r].set(jnp.eye(6))
     for s, zs, f, (zeta, Nk) in zip(flex, zsl, forms, _zetas(p, n_modes)):
         nb = s.stop - s.start
+        if nb == 0:
+            continue
         E = jnp.zeros((nb, n_q)).at[:, s].set(jnp.eye(nb))
         G0 = O0 * mod.G1[s, s]
         K0 = mod.K0[s, s] + O0**2 * mod.K2[s, s]
@@ -421,11 +459,17 @@ def linear_frequencies(model: ComplexModel):
     return jnp.linalg.eigvals(model.state_matrix())
 
 
-def node_force(p: ComplexStationParams, node: int, force, rigid: bool = True):
-    """Generalised force (n_q,) of a force ``force`` (3,) [N] (station frame) applied at station node ``node``
-    (``T_k^T F``)."""
+def node_force(p: ComplexStationParams, point: int, force, rigid: bool = True):
+    """Generalised force (n_q,) of a force ``force`` (3,) [N] (station frame) applied at mass point ``point``
+    (``T_k^T F``); points are numbered station nodes first, then each appendage's points in order."""
     T, _, _, _ = _point_maps(p, rigid)
-    return T[node].T @ jnp.asarray(force, dtype=float)
+    return T[point].T @ jnp.asarray(force, dtype=float)
+
+
+def point_displacement(p: ComplexStationParams, point: int, q, rigid: bool = True):
+    """Displacement (3,) [m] of mass point ``point`` (numbered as in :func:`node_force`) for coordinates ``q``."""
+    T, _, _, _ = _point_maps(p, rigid)
+    return T[point] @ q
 
 
 def modal_data_from_structures(station_struct, station_modes, appendages=(), axis=(0.0, 0.0, 1.0),

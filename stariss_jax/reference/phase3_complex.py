@@ -207,7 +207,11 @@ def first_order(st, apps, axis, spin, nominal_spin, n_modes, rigid=True, damping
     flex = blocks[1:] if rigid else blocks
     comps = []
     for bl, Nk in zip(flex, n_modes):
-        comps.append(complex_modes(np.eye(bl.stop - bl.start), G0f[bl, bl], K0f[bl, bl], Nk))
+        nb = bl.stop - bl.start
+        if nb == 0:  # a component without modes
+            comps.append((np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0))))
+            continue
+        comps.append(complex_modes(np.eye(nb), G0f[bl, bl], K0f[bl, bl], Nk))
     nr = 6 if rigid else 0
     nx = 2 * nr + 2 * sum(n_modes)
     # q = Pq X, q' = Pv X
@@ -237,6 +241,8 @@ def first_order(st, apps, axis, spin, nominal_spin, n_modes, rigid=True, damping
     zetas = [st.zeta] + [a.zeta for a in apps]
     for bl, z, (w, W, V), zeta in zip(flex, zs, comps, zetas):
         Nk = len(w)
+        if Nk == 0:
+            continue
         L = np.block([[np.zeros((Nk, Nk)), np.diag(w)], [-np.diag(w), np.zeros((Nk, Nk))]])
         if damping == "modal":  # Eq 11
             L[Nk:, Nk:] -= np.diag(2 * zeta[:Nk] * w)
