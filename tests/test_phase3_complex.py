@@ -58,6 +58,9 @@ def _twin(d, zs=0.02, za=0.01):
 D0 = _data()
 P0 = _jax_params(D0)
 T0 = _twin(D0)
+# one compiled program per static signature, shared by the tests (eager JAX compiles every primitive separately)
+_model = eqx.filter_jit(cs.complex_model)
+_matrices = eqx.filter_jit(lambda *a, **k: (lambda m: (m.state_matrix(), m.Pq, m.Pv))(cs.complex_model(*a, **k)))
 
 
 def _gauge(jm, Pq, Pv):
@@ -114,13 +117,14 @@ def test_short_run_matches_twin_exact_solution():
     force. Tolerance 1e-8 of the peak: RK4's global error ~ T w^5 dt^4 / 120 with w <= 10 rad/s is ~3e-8 of the
     amplitude for the fastest mode, less in practice (~1e-10 observed)."""
     O = 1.0
-    jm = cs.complex_model(P0, jnp.asarray(O), NM, rigid=True)
+    jm = _model(P0, jnp.asarray(O), NM, rigid=True)
     C, A, B, _, Pq, Pv = ref.first_order(*T0, AXIS, O, O0, NM, rigid=True)
     Q = _gauge(jm, Pq, Pv)
     rng = np.random.default_rng(2)
     X0 = 0.1 * rng.normal(size=jm.n_state)
     f = rng.normal(size=jm.B.shape[1])
-    ts, Xs = cs.simulate(jm, jnp.asarray(X0), 0.002, 10, 100, force=lambda t: jnp.asarray(f))
+    run = eqx.filter_jit(lambda m, x0, f: cs.simulate(m, x0, 0.002, 10, 100, force=lambda t: f))
+    ts, Xs = run(jm, jnp.asarray(X0), jnp.asarray(f))
     S, b = np.linalg.solve(C, A), np.linalg.solve(C, B @ f)
     n = len(S)
     Aa = np.zeros((n + 1, n + 1))
@@ -139,11 +143,11 @@ def test_all_modes_is_exact_and_report_variation_is_first_order():
     errs = []
     for dO, var in ((0.3, "exact"), (0.3, "report"), (0.15, "report")):
         O = O0 + dO
-        jm = cs.complex_model(P0, jnp.asarray(O), nm, rigid=True, damping="physical", variation=var)
+        S, Pq, Pv = _matrices(P0, jnp.asarray(O), nm, rigid=True, damping="physical", variation=var)
         M, G, Cp, K, _ = ref.second_order(*T0, AXIS, O, rigid=True)
         Af = ref.full_first_order(M, G, Cp, K)
-        P = np.vstack([np.asarray(jm.Pq), np.asarray(jm.Pv)])
-        errs.append(np.max(np.abs(P @ np.asarray(jm.state_matrix()) - Af @ P)) / np.max(np.abs(Af)))
+        P = np.vstack([np.asarray(Pq), np.asarray(Pv)])
+        errs.append(np.max(np.abs(P @ np.asarray(S) - Af @ P)) / np.max(np.abs(Af)))
     assert errs[0] < 1e-11
     assert errs[1] > 1e-6
     assert abs(errs[1] / errs[2] - 4.0) < 0.1
@@ -154,8 +158,8 @@ def test_report_modal_damping_is_viscous_modal_damping_without_spin():
     modes are real (no spin): the two damping forms give the same state matrix with all modes (1e-11)."""
     p = _jax_params(D0, nominal=0.0)
     nm = (D0["w"].size, D0["wa"].size)
-    a = cs.complex_model(p, jnp.asarray(0.0), nm, rigid=False, damping="modal").state_matrix()
-    b = cs.complex_model(p, jnp.asarray(0.0), nm, rigid=False, damping="physical").state_matrix()
+    a = _matrices(p, jnp.asarray(0.0), nm, rigid=False, damping="modal")[0]
+    b = _matrices(p, jnp.asarray(0.0), nm, rigid=False, damping="physical")[0]
     assert np.max(np.abs(np.asarray(a - b))) < 1e-11 * np.max(np.abs(np.asarray(b)))
 
 
@@ -166,8 +170,8 @@ def test_frequency_gradient_vs_central_difference():
     def w_station(O):
         return cs.component_frequencies(P0, O)[0]
 
-    jac = np.asarray(jax.jacfwd(w_station)(jnp.asarray(O0)))
-    g2 = float(jax.grad(lambda O: w_station(O)[1])(jnp.asarray(O0)))
+    jac = np.asarray(jax.jit(jax.jacfwd(w_station))(jnp.asarray(O0)))
+    g2 = float(jax.jit(jax.grad(lambda O: w_station(O)[1]))(jnp.asarray(O0)))
 
     def twin_w(O):
         M, G, _, K, sizes = ref.second_order(*T0, AXIS, O, rigid=False)
@@ -192,12 +196,12 @@ def test_gradients_at_a_repeated_cluster():
     dc = _data(seed=3, NF=3, cluster=True)
     pc = _jax_params(dc)
     tc = _twin(dc)
-    w_app = np.asarray(cs.component_frequencies(pc, O0)[1])
+    w_app = np.asarray(eqx.filter_jit(cs.component_frequencies)(pc, jnp.asarray(O0))[1])
     assert abs(w_app[1] / w_app[0] - 1) < 1e-10  # a real cluster
     from stariss_jax.structures.complex_modes import cluster_safe_count
     assert cluster_safe_count(w_app, 3) == 4  # truncation moved to the boundary
 
-    g = float(jax.grad(lambda O: jnp.sum(cs.component_frequencies(pc, O)[1][:2] ** 2))(jnp.asarray(O0)))
+    g = float(jax.jit(jax.grad(lambda O: jnp.sum(cs.component_frequencies(pc, O)[1][:2] ** 2)))(jnp.asarray(O0)))
     ds = _data(seed=3, NF=3)
 
     def single(O):
