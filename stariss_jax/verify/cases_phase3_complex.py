@@ -228,3 +228,102 @@ def _undamped(p):
 
     p = eqx.tree_at(lambda q: q.station.damping, p, jnp.zeros_like(p.station.damping))
     return eqx.tree_at(lambda q: q.appendages[0].damping, p, jnp.zeros_like(p.appendages[0].damping))
+
+
+# ------------------------------------------------------------------------------------------- spin-frequencies
+def _rebuilt(folder: str):
+    from stariss_jax.paths import data_dir
+    from stariss_jax.structures import io, modal
+
+    s, _ = io.load_structure(data_dir() / "structures" / folder / "model.toml")
+    return s, modal.modal_analysis(s)
+
+
+@register("spin-frequencies", "Linearised spinning system (complex-mode form) of the rebuilt artificial-G station "
+          "and array vs Table 5-17/5-22 trends and the FE gyroscopic analysis", expected_s=55)
+def case_spin_frequencies(reduced: bool = False) -> list[Row]:
+    """Frequencies of the linearised spinning system ``C_m^-1 A`` of ``multibody/complex_station.py``.
+
+    Station (rebuilt ``artificial-g-station``, free-free, every elastic mode, rigid rows on, spin about structure Z,
+    no pre-stress, no rotational centrifugal terms: the report's convention, line 4714): (a) the first four elastic
+    frequencies against the FE gyroscopic analysis of the same model
+    (:func:`.gyroscopic.free_spin_frequencies`, SciPy eig of the assembled G, K_c); 1e-8 (exact component-mode
+    synthesis, round-off). (b) Trends against Table 5-17 (Gupta's 0/4/12 RPM): elastic mode 2 (out of the spin
+    plane) invariant to 1e-4; mode 1 (in the plane) 4/0 and 12/0 RPM ratios 2.2929/2.2948 and 2.2851/2.2948,
+    tolerance 1e-3 (ours -0.05 % and -0.44 % against -0.08 % and -0.42 %). Only ratios are compared: the rebuilt
+    station is calibrated on mode 1 and its modes 3-4 are other shapes than the report's (5.3/6.2 Hz against
+    8.42/8.68 Hz: docs/phase3-complex.md), so their trends are not compared. (c) A 12-mode truncation (cluster-safe)
+    moves modes 1-2 by less than 1e-3 relative at 12 RPM (the rigid-elastic coupling is carried by the rigid rows).
+    Array (rebuilt ``artificial-g-array``, cantilever at node 26, every mode, the station frame at steady spin): (d)
+    modes 1-4 against :func:`.gyroscopic.spinning_modal_analysis` of the FE (1e-8); (e) Table 5-22 trends:
+    out-of-plane modes 1-2 change by less than 1e-3 from 0 to 12 RPM (printed: 6e-4), and the in-plane mode's
+    ``f0^2 - f^2`` at 12 RPM against Gupta's 0.3768^2 - 0.3185^2 = 0.0405 Hz^2 (mode 3), tolerance 3 %: the law
+    ``f^2 = f0^2 - f_spin^2`` (0.04 Hz^2) holds for a purely in-plane mode; the rebuilt and the report's modes
+    differ in frequency (0.285 against 0.377 Hz) but not in that trend. Reduced: 0, 4 and 12 RPM (full: also 8).
+    """
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.multibody import complex_station as cs
+    from stariss_jax.structures import gyroscopic as gy
+    from stariss_jax.structures.complex_modes import cluster_safe_count
+
+    cid = "spin-frequencies"
+    rows = []
+    rpm = np.array([0.0, 4.0, 12.0] if reduced else [0.0, 4.0, 8.0, 12.0])
+    spins = np.asarray(gy.rpm_to_rad_s(rpm))
+    i4, i12 = 1, len(rpm) - 1
+    s, res = _rebuilt("artificial-g-station")
+    p = cs.modal_data_from_structures(s, res)
+    NS = p.station.frequency.shape[0]
+
+    def station_matrix(O, n):
+        q = eqx.tree_at(lambda x: x.nominal_spin, p, O)
+        return cs.complex_model(q, O, (n,), rigid=True).state_matrix()
+
+    S_all = np.asarray(eqx.filter_jit(jax.vmap(lambda O: station_matrix(O, NS)))(jnp.asarray(spins)))
+    f = np.array([_elastic_roots(S, 2 * np.pi * 0.5)[:4] for S in S_all]) / (2 * np.pi)
+    fe = gy.free_spin_frequencies(s, rpm, 4)
+    for k in range(4):
+        for i in (0, i12):
+            rows.append(Row(cid, f"station elastic mode {k + 1} at {rpm[i]:g} rpm vs FE gyroscopic analysis [Hz]",
+                            f[i, k], fe[i, k], 1e-8))
+    rows.append(Row(cid, "station elastic mode 2: rel change 0 -> 12 rpm (Table 5-17: < 1e-4)",
+                    abs(f[i12, 1] / f[0, 1] - 1), 0.0, 1e-4, scale=1.0))
+    rows.append(Row(cid, "station elastic mode 1: 4/0 rpm ratio vs Table 5-17 2.2929/2.2948", f[i4, 0] / f[0, 0],
+                    2.2929 / 2.2948, 1e-3))
+    rows.append(Row(cid, "station elastic mode 1: 12/0 rpm ratio vs Gupta 2.2851/2.2948 (12 rpm listing)",
+                    f[i12, 0] / f[0, 0], 2.2851 / 2.2948, 1e-3))
+    n12 = cluster_safe_count(np.asarray(res.omega)[6:], 12)
+    S12 = np.asarray(eqx.filter_jit(lambda O: station_matrix(O, n12))(jnp.asarray(spins[i12])))
+    f12 = _elastic_roots(S12, 2 * np.pi * 0.5)[:2] / (2 * np.pi)
+    for k in range(2):
+        rows.append(Row(cid, f"station {n12}-mode truncation, elastic mode {k + 1} at 12 rpm vs all modes [Hz]",
+                        f12[k], f[i12, k], 1e-3))
+    # array: cantilever appendage on a station frame held at steady spin (no station modes)
+    sa, resa = _rebuilt("artificial-g-array")
+    root = int(np.nonzero(np.array(sa.node_ids) == 26)[0][0])
+    st0 = cs.station_modal(np.zeros((1, 3)), np.ones(1), np.zeros((1, 3, 3)), np.zeros((1, 6, 0)), np.zeros(0))
+    pa = cs.modal_data_from_structures(sa, resa)  # for the appendage data only
+    ap = cs.appendage_modal(np.asarray(sa.nodes) - np.asarray(sa.nodes)[root][None], pa.station.node_mass,
+                            np.asarray(resa.full_shapes).reshape(sa.n_nodes, 6, -1)[:, :3],
+                            np.asarray(resa.omega), 0)
+    NF = ap.frequency.shape[0]
+
+    def array_matrix(O):
+        q = cs.ComplexStationParams(st0, (ap,), jnp.array([0.0, 0.0, 1.0]), O)
+        return cs.complex_model(q, O, (0, NF), rigid=False).state_matrix()
+
+    Sa = np.asarray(eqx.filter_jit(jax.vmap(array_matrix))(jnp.asarray(spins)))
+    fa = np.array([_elastic_roots(S, 0.0)[:12] for S in Sa]) / (2 * np.pi)
+    fea = np.asarray(eqx.filter_jit(lambda x, O: gy.spinning_modal_analysis(x, O, n_modes=4).omega)(
+        sa, jnp.asarray(spins[i12]))) / (2 * np.pi)
+    for k in range(4):
+        rows.append(Row(cid, f"array mode {k + 1} at 12 rpm vs FE spinning_modal_analysis [Hz]", fa[i12, k], fea[k],
+                        1e-8))
+    rows.append(Row(cid, "array out-of-plane modes 1, 2: max rel change 0 -> 12 rpm (Table 5-22: 6e-4)",
+                    float(np.max(np.abs(fa[i12, :2] / fa[0, :2] - 1))), 0.0, 1e-3, scale=1.0))
+    rows.append(Row(cid, "array in-plane mode 3: f0^2 - f^2 at 12 rpm vs Gupta 0.3768^2 - 0.3185^2 [Hz^2]",
+                    fa[0, 2] ** 2 - fa[i12, 2] ** 2, 0.3768**2 - 0.3185**2, 3e-2))
+    return rows
