@@ -73,12 +73,15 @@ def toy_structures(n_app: int = 4):
 def toy_params(station_damping=0.01, appendage_damping=0.01, n_app: int = 4):
     """:class:`.complex_station.ComplexStationParams` of :func:`toy_structures` (all modes; spin axis z, nominal
     spin ``TOY_SPIN``), and the structures."""
+    import equinox as eqx
+
     from stariss_jax.multibody import complex_station as cs
     from stariss_jax.structures import modal
 
     station, app, combined, root = toy_structures(n_app)
-    p = cs.modal_data_from_structures(station, modal.modal_analysis(station),
-                                      [(app, modal.modal_analysis(app), TOY_NODE, np.array(TOY_FRAME), root,
+    modes = eqx.filter_jit(modal.modal_analysis)
+    p = cs.modal_data_from_structures(station, modes(station),
+                                      [(app, modes(app), TOY_NODE, np.array(TOY_FRAME), root,
                                         appendage_damping)],
                                       nominal_spin=TOY_SPIN, station_damping=station_damping)
     return p, (station, app, combined)
@@ -93,10 +96,16 @@ def fe_free_spin(s, spin_rate, axis=(0.0, 0.0, 1.0), rotational_centrifugal=Fals
     from stariss_jax.structures import assembly as asm
     from stariss_jax.structures import gyroscopic as gy
 
-    K, M = asm.assemble(s)
-    red = asm.reduction(s, K)
-    G, Kc = gy.structure_spin_matrices(s, spin_rate * np.asarray(axis, float), rotational_centrifugal)
-    Mr, Gr, Kr = (np.asarray(asm.reduce_matrix(red, A)) for A in (M, G, K + Kc))
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    def mats(s, spin):
+        K, M = asm.assemble(s)
+        red = asm.reduction(s, K)
+        G, Kc = gy.structure_spin_matrices(s, spin, rotational_centrifugal)
+        return tuple(asm.reduce_matrix(red, A) for A in (M, G, K + Kc))
+
+    Mr, Gr, Kr = (np.asarray(a) for a in eqx.filter_jit(mats)(s, jnp.asarray(spin_rate * np.asarray(axis, float))))
     n = len(Mr)
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(Mr, Kr), -np.linalg.solve(Mr, Gr)]])
     lam = sla.eigvals(A)
@@ -204,11 +213,14 @@ def case_phase3_complex_convergence(reduced: bool = False) -> list[Row]:
 
     cid = "phase3-complex-convergence"
     rows = []
+    import equinox as eqx
+
     p, (station, app, combined) = toy_params()
     NS, NF = p.station.frequency.shape[0], p.appendages[0].frequency.shape[0]
+    matrix = eqx.filter_jit(lambda q, O: cs.complex_model(_undamped(eqx.tree_at(lambda x: x.nominal_spin, q, O)), O,
+                                                          (NS, NF), rigid=True).state_matrix())
     for O in ((TOY_SPIN,) if reduced else (TOY_SPIN, 1.0)):
-        pO = cs.ComplexStationParams(p.station, p.appendages, p.axis, jnp.asarray(O))
-        ours = _elastic_roots(cs.complex_model(_undamped(pO), O, (NS, NF), rigid=True).state_matrix(), 1.5 * O)
+        ours = _elastic_roots(matrix(p, jnp.asarray(O)), 1.5 * O)
         fe = fe_free_spin(combined, O)
         fe = fe[fe > 1.5 * O]
         for k in (0, 1, 2, len(fe) - 1):
