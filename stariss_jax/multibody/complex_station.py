@@ -485,7 +485,8 @@ def modal_data_from_structures(station_struct, station_modes, appendages=(), axi
     """
     from stariss_jax.structures import assembly as asm
 
-    m, J = asm.node_lumped_masses(station_struct)
+    lumped = eqx.filter_jit(asm.node_lumped_masses)
+    m, J = lumped(station_struct)
     w = np.sqrt(np.maximum(np.asarray(station_modes.omega2), 0.0))
     keep = np.nonzero(w > 2 * np.pi * rigid_below_hz)[0]
     n = station_struct.n_nodes
@@ -493,7 +494,7 @@ def modal_data_from_structures(station_struct, station_modes, appendages=(), axi
     st = station_modal(np.asarray(station_struct.nodes), m, J, S, w[keep], station_damping)
     apps = []
     for s, modes, node, frame, root, zeta in appendages:
-        ma, _ = asm.node_lumped_masses(s)
+        ma, _ = lumped(s)
         na = s.n_nodes
         Sa = np.asarray(modes.full_shapes).reshape(na, 6, -1)[:, :3]
         apps.append(appendage_modal(np.asarray(s.nodes) - np.asarray(root)[None], ma, Sa,

@@ -144,6 +144,7 @@ def convergence_table(mode_counts, t_end=8.0, n_t=161):
     of ``q(t)`` from the full second-order model (NumPy twin, all modes, exact ``expm``) over ``[0, t_end]``
     relative to the largest mass norm of the full response; ``n_all = (N_S, N_F)`` all modes.
     """
+    import equinox as eqx
     import jax.numpy as jnp
 
     from stariss_jax.multibody import complex_station as cs
@@ -155,24 +156,29 @@ def convergence_table(mode_counts, t_end=8.0, n_t=161):
     M, G, C, K, sizes = ref.second_order(st, [ap], [0, 0, 1.0], TOY_SPIN, rigid=False)
     n_q = M.shape[0]
     tip = len(p.station.node_mass) + p.appendages[0].mass.shape[0] - 1
-    f = np.asarray(cs.node_force(p, tip, jnp.array([0.3, 1.0, 0.5]), rigid=False)
-                   + cs.node_force(p, 5, jnp.array([0.4, 0.0, -0.6]), rigid=False))
+    f = np.asarray(eqx.filter_jit(lambda q: cs.node_force(q, tip, jnp.array([0.3, 1.0, 0.5]), rigid=False)
+                                  + cs.node_force(q, 5, jnp.array([0.4, 0.0, -0.6]), rigid=False))(p))
     ts = np.linspace(0.0, t_end, n_t)
     A_full = ref.full_first_order(M, G, C, K)
     b_full = np.r_[np.zeros(n_q), np.linalg.solve(M, f)]
     x_full = _step_response(A_full, b_full, ts)[:, :n_q]
     nrm = lambda q: np.sqrt(np.einsum("ti,ij,tj->t", q, M, q))  # noqa: E731
     scale = nrm(x_full).max()
-    forms = cs.component_forms(p)
+    forms = eqx.filter_jit(cs.component_forms)(p)
     w_s, w_f = (np.asarray(f.omega) for f in forms)
+
+    @eqx.filter_jit
+    def build(q, fm, n):  # one program per mode count (eager JAX would compile every primitive per shape)
+        m = cs.complex_model(q, jnp.asarray(TOY_SPIN), n, rigid=False, damping="physical", forms=fm)
+        return m.state_matrix(), m.input_matrix(), m.Pq
+
     rows = []
     for ns, nf in mode_counts:
         ns = cluster_safe_count(w_s, min(ns, len(w_s)))
         nf = cluster_safe_count(w_f, min(nf, len(w_f)))
-        mdl = cs.complex_model(p, TOY_SPIN, (ns, nf), rigid=False, damping="physical", forms=forms)
-        S, Bf = np.asarray(mdl.state_matrix()), np.asarray(mdl.input_matrix())
+        S, Bf, Pq = (np.asarray(a) for a in build(p, forms, (ns, nf)))
         X = _step_response(S, Bf @ f, ts)
-        q = X @ np.asarray(mdl.Pq).T
+        q = X @ Pq.T
         rows.append((ns, nf, float(nrm(q - x_full).max() / scale)))
     return rows, (len(w_s), len(w_f))
 
@@ -192,7 +198,7 @@ def _twin_components(p):
 
 @register("phase3-complex-convergence", "Complex-mode Phase III form vs the full second-order model as modes are "
           "added (step response, constant spin); all modes vs the spinning FE of the assembled structure",
-          expected_s=75)
+          expected_s=60)
 def case_phase3_complex_convergence(reduced: bool = False) -> list[Row]:
     """Convergence of the complex-mode model (``multibody/complex_station.py``) on :func:`toy_structures`.
 
@@ -251,15 +257,17 @@ def _undamped(p):
 
 # ------------------------------------------------------------------------------------------- spin-frequencies
 def _rebuilt(folder: str):
+    import equinox as eqx
+
     from stariss_jax.paths import data_dir
     from stariss_jax.structures import io, modal
 
     s, _ = io.load_structure(data_dir() / "structures" / folder / "model.toml")
-    return s, modal.modal_analysis(s)
+    return s, eqx.filter_jit(modal.modal_analysis)(s)
 
 
 @register("spin-frequencies", "Linearised spinning system (complex-mode form) of the rebuilt artificial-G station "
-          "and array vs Table 5-17/5-22 trends and the FE gyroscopic analysis", expected_s=55)
+          "and array vs Table 5-17/5-22 trends and the FE gyroscopic analysis", expected_s=65)
 def case_spin_frequencies(reduced: bool = False) -> list[Row]:
     """Frequencies of the linearised spinning system ``C_m^-1 A`` of ``multibody/complex_station.py``.
 
@@ -285,6 +293,7 @@ def case_spin_frequencies(reduced: bool = False) -> list[Row]:
     import jax.numpy as jnp
 
     from stariss_jax.multibody import complex_station as cs
+    from stariss_jax.structures import assembly as asm
     from stariss_jax.structures import gyroscopic as gy
     from stariss_jax.structures.complex_modes import cluster_safe_count
 
@@ -303,7 +312,9 @@ def case_spin_frequencies(reduced: bool = False) -> list[Row]:
 
     S_all = np.asarray(eqx.filter_jit(jax.vmap(lambda O: station_matrix(O, NS)))(jnp.asarray(spins)))
     f = np.array([_elastic_roots(S, 2 * np.pi * 0.5)[:4] for S in S_all]) / (2 * np.pi)
-    fe = gy.free_spin_frequencies(s, rpm, 4)
+    # the FE gyroscopic analysis of free_spin_frequencies (structures G, K_c, general eig), its FE set-up jitted
+    fe = [fe_free_spin(s, O) for O in spins]
+    fe = np.array([w[w > 2 * np.pi * 0.5][:4] for w in fe]) / (2 * np.pi)
     for k in range(4):
         for i in (0, i12):
             rows.append(Row(cid, f"station elastic mode {k + 1} at {rpm[i]:g} rpm vs FE gyroscopic analysis [Hz]",
@@ -324,8 +335,8 @@ def case_spin_frequencies(reduced: bool = False) -> list[Row]:
     sa, resa = _rebuilt("artificial-g-array")
     root = int(np.nonzero(np.array(sa.node_ids) == 26)[0][0])
     st0 = cs.station_modal(np.zeros((1, 3)), np.ones(1), np.zeros((1, 3, 3)), np.zeros((1, 6, 0)), np.zeros(0))
-    pa = cs.modal_data_from_structures(sa, resa)  # for the appendage data only
-    ap = cs.appendage_modal(np.asarray(sa.nodes) - np.asarray(sa.nodes)[root][None], pa.station.node_mass,
+    ma = eqx.filter_jit(asm.node_lumped_masses)(sa)[0]
+    ap = cs.appendage_modal(np.asarray(sa.nodes) - np.asarray(sa.nodes)[root][None], ma,
                             np.asarray(resa.full_shapes).reshape(sa.n_nodes, 6, -1)[:, :3],
                             np.asarray(resa.omega), 0)
     NF = ap.frequency.shape[0]
