@@ -274,7 +274,8 @@ def case_spin_frequencies(reduced: bool = False) -> list[Row]:
     Station (rebuilt ``artificial-g-station``, free-free, every elastic mode, rigid rows on, spin about structure Z,
     no pre-stress, no rotational centrifugal terms: the report's convention, line 4714): (a) the first four elastic
     frequencies against the FE gyroscopic analysis of the same model
-    (:func:`.gyroscopic.free_spin_frequencies`, SciPy eig of the assembled G, K_c); 1e-8 (exact component-mode
+    (:func:`fe_free_spin`: the computation of :func:`.gyroscopic.free_spin_frequencies`, SciPy eig of the assembled
+    G, K_c); 1e-8 (exact component-mode
     synthesis, round-off). (b) Trends against Table 5-17 (Gupta's 0/4/12 RPM): elastic mode 2 (out of the spin
     plane) invariant to 1e-4; mode 1 (in the plane) 4/0 and 12/0 RPM ratios 2.2929/2.2948 and 2.2851/2.2948,
     tolerance 1e-3 (ours -0.05 % and -0.44 % against -0.08 % and -0.42 %). Only ratios are compared: the rebuilt
