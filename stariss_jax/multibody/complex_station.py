@@ -74,7 +74,8 @@ from stariss_jax.structures import complex_modes as cm
 __all__ = [
     "StationModal", "AppendageModal", "ComplexStationParams", "SecondOrderModel", "ComplexModel",
     "station_modal", "appendage_modal", "second_order_model", "complex_model", "component_frequencies",
-    "truncate_form", "component_forms", "derivative", "simulate", "linear_frequencies", "first_order_full", "node_force", "point_displacement",
+    "truncate_form", "component_forms", "derivative", "simulate", "linear_frequencies", "first_order_full",
+    "node_force", "point_displacement",
     "modal_data_from_structures",
 ]
 
