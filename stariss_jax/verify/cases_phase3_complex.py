@@ -22,8 +22,6 @@ from stariss_jax.verify.registry import Row, register
 TOY_SPIN = 0.6
 #: Station node carrying the appendage root
 TOY_NODE = 4
-#: Truncation errors of :func:`convergence_table` observed when the case was written (docs/phase3-complex.md)
-OBSERVED_ERRORS = {(2, 1): 0.8234, (4, 2): 0.7097, (8, 4): 0.4170, (16, 8): 0.0195}
 #: Appendage frame (appendage x along station y: a 90 degree turn about z)
 TOY_FRAME = ((0.0, -1.0, 0.0), (1.0, 0.0, 0.0), (0.0, 0.0, 1.0))
 
@@ -208,9 +206,8 @@ def case_phase3_complex_convergence(reduced: bool = False) -> list[Row]:
     mass, round-off ~1e-10 observed). (b) The truncated model at constant spin against the full second-order
     model (NumPy twin, all modes, exact matrix exponential), step loads at the appendage tip and a station arm tip,
     1 % physical damping, 8 s: the relative error must fall as modes are added (each row below the previous one)
-    and reach round-off (1e-9) with every mode. The truncation errors themselves (the table in
-    docs/phase3-complex.md) are rows against the values observed when the case was written (``OBSERVED_ERRORS``,
-    tolerance 50 %: a regression guard, not an independent reference).
+    and reach round-off (1e-9) with every mode. The truncation errors themselves are tabulated in
+    docs/phase3-complex.md; they are not compared with stored values (those would be this code's own output).
     Reduced: (a) at one spin rate instead of two and two truncations instead of four (same tolerances).
     """
     import jax.numpy as jnp
@@ -240,10 +237,6 @@ def case_phase3_complex_convergence(reduced: bool = False) -> list[Row]:
                             float(table[i + 1][2] < err), 1.0, 0.0))
     rows.append(Row(cid, f"all modes (N_S={table[-1][0]}, N_F={table[-1][1]}): step-response error vs full "
                          "model [-]", table[-1][2], 0.0, 1e-9, scale=1.0))
-    for ns, nf, err in table[:-1]:
-        if (ns, nf) in OBSERVED_ERRORS:  # regression of the tabulated truncation error (docs/phase3-complex.md)
-            rows.append(Row(cid, f"N_S={ns}, N_F={nf}: step-response error vs observed table value [-]", err,
-                            OBSERVED_ERRORS[ns, nf], 0.5))
     return rows
 
 
