@@ -47,7 +47,7 @@ import dataclasses
 
 import numpy as np
 
-from stariss_jax.reference.phase1 import MIRROR, Phase1Data, Phase1Reference, data_from_params, driver_C, tilde
+from stariss_jax.reference.phase1 import MIRROR, Phase1Data, Phase1Reference, cross, data_from_params, driver_C, tilde
 
 _RIGID_FIELDS = (("R0", 3), ("R0d", 3), ("C0", 9), ("w0", 3), ("theta", 4), ("what", 4), ("acs", 3), ("oe", 4), ("orr", 4), ("ot", 4))
 N_RIGID_STATE = sum(n for _, n in _RIGID_FIELDS)
@@ -57,7 +57,14 @@ def _cross(a, b):
     """Cross product along the last axis (broadcasting), without numpy.cross's overhead."""
     a, b = np.asarray(a), np.asarray(b)
     if a.ndim == 1 and b.ndim == 1:
-        return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+        return cross(a, b)
+    if a.ndim == 1 and a.shape == (3,) and b.shape[-1] == 3:  # one vector times a stack: no broadcast copies
+        a0, a1, a2 = a.astype(float).tolist()
+        out = np.empty(b.shape)
+        out[..., 0] = a1 * b[..., 2] - a2 * b[..., 1]
+        out[..., 1] = a2 * b[..., 0] - a0 * b[..., 2]
+        out[..., 2] = a0 * b[..., 1] - a1 * b[..., 0]
+        return out
     a, b = np.broadcast_arrays(a, b)
     out = np.empty(a.shape)
     out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
@@ -361,7 +368,7 @@ class FlexPointsReference(Phase1Reference):
 def quat_rate(q, w):
     """``q' = q (0, w) / 2`` for a scalar-first quaternion (body -> reference) and body rate ``w``."""
     q0, v = q[0], q[1:]
-    return 0.5 * np.concatenate([[-v @ w], q0 * w + np.cross(v, w)])
+    return 0.5 * np.concatenate([[-v @ w], q0 * w + cross(v, w)])
 
 
 def dcm_from_quat(q):

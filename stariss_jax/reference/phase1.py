@@ -36,21 +36,33 @@ MIRROR = [np.eye(3), np.diag([-1.0, 1.0, -1.0])]
 
 
 def tilde(a):
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    a = np.asarray(a, dtype=float)
+    if a.shape != (3,):  # a stack of vectors along the trailing axes: (3, 3, ...)
+        return np.array([[np.zeros_like(a[0]), -a[2], a[1]], [a[2], np.zeros_like(a[0]), -a[0]], [-a[1], a[0], np.zeros_like(a[0])]])
+    x, y, z = a.tolist()  # one vector: np.array builds from Python floats ~2x faster than from NumPy scalars
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def cross(a, b):
+    """``a x b`` of two 3-vectors: numpy.cross's products and differences in its order (the same bits), without its
+    per-call overhead (~10-20x the arithmetic for one pair; the references call it ~10 times per evaluation)."""
+    a0, a1, a2 = np.asarray(a, dtype=float).tolist()
+    b0, b1, b2 = np.asarray(b, dtype=float).tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def R1(t):
-    c, s = np.cos(t), np.sin(t)
+    c, s = float(np.cos(t)), float(np.sin(t))
     return np.array([[1, 0, 0], [0, c, s], [0, -s, c]])
 
 
 def R2(t):
-    c, s = np.cos(t), np.sin(t)
+    c, s = float(np.cos(t)), float(np.sin(t))
     return np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
 
 
 def R3(t):
-    c, s = np.cos(t), np.sin(t)
+    c, s = float(np.cos(t)), float(np.sin(t))
     return np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
 
 
@@ -172,8 +184,8 @@ class Phase1Reference:
         g = d.guidance
         C_c = C_A_matrix(g["alpha_c"], g["beta_c"], g["gamma_c"]) @ C_s  # 4.1.5.1
         Cst = C0.T  # ECI -> station
-        E1 = np.cross(Cst[0], C_c[0])
-        E2 = np.cross(Cst[1], C_c[1])
+        E1 = cross(Cst[0], C_c[0])
+        E2 = cross(Cst[1], C_c[1])
         e1, e2 = Cst @ E1, Cst @ E2
         phi_eps = np.array([e2[0], e1[1], e2[2]])
         rate_err = w0 - Cst @ (C_s.T @ w_o)
@@ -194,7 +206,7 @@ class Phase1Reference:
         for J in range(2):
             C = driver_C(s["theta"][J], J)
             Y = C[:, 1]
-            E = np.cross(Y, S)
+            E = cross(Y, S)
             axes = [np.array([1.0, 0, 0]), C @ (MIRROR[J] @ np.array([0, 0, 1.0]))]
             m, r, I = self.comp[J]
             rho = C @ r
@@ -243,11 +255,11 @@ class Phase1Reference:
             row1 = C.T @ np.array([1.0, 0, 0])
             row2 = MIRROR[J] @ np.array([0, 0, 1.0])
             Cstar = np.stack([row1, row2])  # (2,3)
-            u = np.cross(row1, row2)
+            u = cross(row1, row2)
             Css = C @ np.outer(u, u)  # C_J**
             wh = s["what"][J]
             wJ = Cstar.T @ G @ wh
-            beta = -np.cross(wJ, row1) * wh[0] / KG
+            beta = -cross(wJ, row1) * wh[0] / KG
             Om_d = C.T @ w0 + wJ
             Om_s = C @ Om_d
             rho = C @ r
@@ -352,12 +364,12 @@ class Phase1Reference:
             a_a = a_h - tilde(rho_a) @ alpha_s + tilde(Om_s) @ tilde(Om_s) @ rho_a
             Fa = d.m_a[J] * (C.T @ a_a)
             root_F[J] = Fa
-            root_M[J] = d.I_a[J] @ alpha_d + np.cross(Om_d, d.I_a[J] @ Om_d) + np.cross(d.c_a[J], Fa)
+            root_M[J] = d.I_a[J] @ alpha_d + cross(Om_d, d.I_a[J] @ Om_d) + cross(d.c_a[J], Fa)
             # kinetic energy and momentum of the two physical bodies of this driver
             wJ = Om_d - C.T @ s["w0"]
             for mb, Ib, rb in ((d.m_d[J], d.I_d[J], d.r_d[J]), (d.m_a[J], d.I_a[J], d.r_d[J] + d.l[J] + d.c_a[J])):
                 p = h + C @ rb
-                v = v_O + W @ p + C @ np.cross(wJ, rb)
+                v = v_O + W @ p + C @ cross(wJ, rb)
                 mbodies.append((mb, p, v, C @ Ib @ Om_d))
                 E += 0.5 * mb * v @ v + 0.5 * Om_d @ Ib @ Om_d
         p0 = d.r0
@@ -368,7 +380,7 @@ class Phase1Reference:
         pc = sum(b[0] * b[1] for b in mbodies) / mt
         vc = sum(b[0] * b[2] for b in mbodies) / mt
         for mb, p, v, Hs in mbodies:
-            H += mb * np.cross(p - pc, v - vc) + Hs
+            H += mb * cross(p - pc, v - vc) + Hs
         return dict(
             attitude_error=c["phi_eps"], rate_error=c["rate_err"], array_error=c["err"], drive_torque=c["tau"],
             control_torque=c["T"], root_force=root_F, root_moment=root_M, constraint_torque=Tc,
