@@ -50,8 +50,9 @@ ax[1].set_xlabel("t [s]")
 fig.tight_layout()
 
 # %% [markdown]
-# A vectorised sweep of the station rate gain (one batched simulation) and the gradient of the RMS pointing
-# error with respect to two gains (reverse-mode AD through the whole run):
+# A vectorised sweep of the station rate gain (one batched simulation), then the gradient of the RMS array
+# root moment with respect to two controller gains and the arrays' stiffness scale (reverse-mode AD through a
+# 10-s run with the smooth torque limiter, whose derivative exists everywhere):
 
 # %%
 values = np.array([1.0, 2.0, 4.0])
@@ -59,6 +60,9 @@ res = sweep(case.params, config, "acs.k_rate", values)
 for v, e in zip(values, np.asarray(res["rms_pointing_error_deg"])):
     print(f"acs.k_rate = {v:4.1f} 1/s  ->  RMS pointing error {e:.5f} deg")
 
-smooth = config.replace(limiter_sharpness=4.0)  # gradients through the smooth torque limiter
-value, grads = sensitivity(case.params, smooth, "rms_pointing_error_deg", ["acs.k_rate", "ocs.tau_error"])
+# 10 s, outputs every 50 steps, smooth limiter: the run of the test suite's gradient checks
+# (tests/phase1_helpers.gradient_case), so the suite compiles this gradient once for both
+smooth = case.config.replace(t_end=10.0, save_every=50, limiter_sharpness=4.0)
+wrt = ["acs.k_rate", "ocs.tau_error", "arrays.stiffness_scale"]
+value, grads = sensitivity(case.params, smooth, "rms_root_moment_Nm", wrt)
 print("objective", float(value), {k: float(g) for k, g in grads.items()})

@@ -70,8 +70,12 @@ def ref_trajectory(ref, y0, ts, rtol=1e-12, atol=1e-14):
 #: ``test_flexible_sim``'s root-moment gradients): phase1-baseline as loaded (Brouwer orbit), 10 s (2000 RK4
 #: steps), outputs every 50 steps, smooth torque limiter. One static configuration and one set of paths, so that
 #: the two tests (one xdist group, one worker) compile the linearised run and the RMS objective's reverse pass
-#: once (~135 CPU s). 10 s, not less: over 2 s the peak root moment hardly depends on ocs.tau_error (relative
-#: sensitivity 2e-4) and its difference quotient is then half round-off (4.4e-5 against the 1e-4 bound).
+#: once (~135 CPU s). The quickstart notebook's ``sensitivity`` cell uses the same run, objective
+#: (``rms_root_moment_Nm``) and path list, and its kernel runs after this group in the same worker (the group is
+#: second in collection order, the notebook file third), so it loads those programs from the persistent cache
+#: (docs/testing.md, "CI time"): keep the three in step. 10 s, not less: over 2 s the peak root moment hardly
+#: depends on ocs.tau_error (relative sensitivity 2e-4) and its difference quotient is then half round-off
+#: (4.4e-5 against the 1e-4 bound).
 GRADIENT_SETS = ("config.t_end=10 s", "config.save_every=50", "config.limiter_sharpness=4.0")
 GRADIENT_PATHS = ("acs.k_rate", "ocs.tau_error", "arrays.stiffness_scale")
 GRADIENT_GROUP = "flexible-baseline-gradient"

@@ -38,7 +38,8 @@ MIRROR = [np.eye(3), np.diag([-1.0, 1.0, -1.0])]
 def tilde(a):
     a = np.asarray(a, dtype=float)
     if a.shape != (3,):  # a stack of vectors along the trailing axes: (3, 3, ...)
-        return np.array([[np.zeros_like(a[0]), -a[2], a[1]], [a[2], np.zeros_like(a[0]), -a[0]], [-a[1], a[0], np.zeros_like(a[0])]])
+        z = np.zeros_like(a[0])
+        return np.array([[z, -a[2], a[1]], [a[2], z, -a[0]], [-a[1], a[0], z]])
     x, y, z = a.tolist()  # one vector: np.array builds from Python floats ~2x faster than from NumPy scalars
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
