@@ -85,6 +85,9 @@ def _release_compiled_code_under_memory_pressure():
 #: (test_sim_actuators.py, 295 CPU s, and test_phase1_physics.py, 151, used to be collected last).
 HEAVY_FIRST = (
     "test_flexible_sim.py",  # with the gradient group (test_cli's sensitivity test joins it)
+    # third group in collection order: xdist hands it to the worker of the 2-test gradient group at the start (a
+    # worker with <= 2 pending tests gets the next group), so the quickstart kernel runs after that group and
+    # loads its gradient programs from the persistent cache (the notebook's sensitivity cell is gradient_case's)
     "test_notebook_and_study.py",
     "test_sim_actuators.py",
     "test_solvers.py",
