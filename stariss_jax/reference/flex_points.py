@@ -58,8 +58,8 @@ def _cross(a, b):
     a, b = np.asarray(a), np.asarray(b)
     if a.ndim == 1 and b.ndim == 1:
         return cross(a, b)
-    if a.ndim == 1 and a.shape == (3,) and b.shape[-1] == 3:  # one vector times a stack: no broadcast copies
-        a0, a1, a2 = a.astype(float).tolist()
+    if a.shape == (3,) and b.shape[-1] == 3 and a.dtype == b.dtype == np.float64:  # real vector x stack: no copies
+        a0, a1, a2 = a.tolist()
         out = np.empty(b.shape)
         out[..., 0] = a1 * b[..., 2] - a2 * b[..., 1]
         out[..., 1] = a2 * b[..., 0] - a0 * b[..., 2]

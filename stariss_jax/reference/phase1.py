@@ -36,34 +36,42 @@ MIRROR = [np.eye(3), np.diag([-1.0, 1.0, -1.0])]
 
 
 def tilde(a):
-    a = np.asarray(a, dtype=float)
-    if a.shape != (3,):  # a stack of vectors along the trailing axes: (3, 3, ...)
-        z = np.zeros_like(a[0])
-        return np.array([[z, -a[2], a[1]], [a[2], z, -a[0]], [-a[1], a[0], z]])
-    x, y, z = a.tolist()  # one vector: np.array builds from Python floats ~2x faster than from NumPy scalars
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    a = np.asarray(a)
+    if a.shape == (3,) and a.dtype == np.float64:  # one real vector: built from Python floats (~2x faster)
+        x, y, z = a.tolist()
+        return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])  # complex steps
 
 
 def cross(a, b):
-    """``a x b`` of two 3-vectors: numpy.cross's products and differences in its order (the same bits), without its
-    per-call overhead (~10-20x the arithmetic for one pair; the references call it ~10 times per evaluation)."""
-    a0, a1, a2 = np.asarray(a, dtype=float).tolist()
-    b0, b1, b2 = np.asarray(b, dtype=float).tolist()
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+    """``a x b`` of two 3-vectors. Real vectors: numpy.cross's products and differences in its order (the same
+    bits) without its per-call overhead (~10-20x the arithmetic for one pair; the references call it ~10 times
+    per evaluation); anything else (complex steps): numpy.cross."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.shape == b.shape == (3,) and a.dtype == b.dtype == np.float64:
+        a0, a1, a2 = a.tolist()
+        b0, b1, b2 = b.tolist()
+        return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+    return np.cross(a, b)
+
+
+def _real_or_as_is(x):
+    """A NumPy real scalar as a Python float (np.array builds faster from those); anything else unchanged."""
+    return float(x) if isinstance(x, np.floating) else x
 
 
 def R1(t):
-    c, s = float(np.cos(t)), float(np.sin(t))
+    c, s = _real_or_as_is(np.cos(t)), _real_or_as_is(np.sin(t))
     return np.array([[1, 0, 0], [0, c, s], [0, -s, c]])
 
 
 def R2(t):
-    c, s = float(np.cos(t)), float(np.sin(t))
+    c, s = _real_or_as_is(np.cos(t)), _real_or_as_is(np.sin(t))
     return np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
 
 
 def R3(t):
-    c, s = float(np.cos(t)), float(np.sin(t))
+    c, s = _real_or_as_is(np.cos(t)), _real_or_as_is(np.sin(t))
     return np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
 
 
