@@ -52,7 +52,7 @@ def joint_dcms(theta, system: System):
         ],
         -2,
     )
-    d = jnp.asarray(np.array(system.joint_mirror, dtype=float))  # (n_joints, 3)
+    d = jnp.asarray(np.array(system.joint_mirror, dtype=float).reshape(-1, 3))  # (n_joints, 3); 0 joints: (0, 3)
     return d[:, :, None] * R
 
 

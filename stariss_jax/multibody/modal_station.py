@@ -506,7 +506,7 @@ def _block_diag(mats):
 
 def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStack, flex: FlexStack | None, theta,
                     nu, eta, eta_dot, q_app, node_wrench=None, ffx: FlexStack | None = None, eta_f=None,
-                    eta_f_dot=None) -> dict:
+                    eta_f_dot=None, q_fixed_flex=None) -> dict:
     """Accelerations and outputs of a modal-station system at one instant.
 
     Args:
@@ -520,6 +520,8 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
             couple, both in that frame's axes [N, N m]; adds ``(C JV_o)^T f + JO^T T`` to the generalised forces.
         ffx, eta_f, eta_f_dot: flexible fixed appendages (:func:`fixed_flex_stack`) and their modal coordinates
             and rates (F, N_f) (``system.fixed_flex_frames``; ``None`` when there are none).
+        q_fixed_flex: ``None`` or applied generalised forces on the flexible fixed appendages' modal coordinates
+            (F, N_f) (e.g. Phase III's geometric stiffness of the spin pre-load, ``-K_g(w) eta_f``).
 
     Returns:
         dict: ``nu_dot`` (10 + N,) (the station modal accelerations last), ``eta_ddot`` (A, N_a),
@@ -559,6 +561,9 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
                                 for t, r in zip(tms, rows)], axis=1)
         rhs_e = jnp.concatenate([-(jnp.einsum("aik,ai->ak", t.coupling, pm.a0[r]) + t.bias_modal + t.elastic)
                                  .reshape(-1) for t, r in zip(tms, rows)])
+        if q_fixed_flex is not None and system.fixed_flex_frames:  # the fixed appendages' block is the last
+            nf = q_fixed_flex.size
+            rhs_e = rhs_e.at[rhs_e.shape[0] - nf:].add(q_fixed_flex.reshape(-1))
         Minv = _block_diag([stk.integrals.modal_mass_inv for stk, _ in leaves])
         nu_dot, ee, lam = kane.solve_hybrid(M, M_re[None], Minv[None], rhs, rhs_e[None], free, locked, 2 * nJ)
         acc = jnp.einsum("bin,n->bi", pm.T, nu_dot) + pm.a0

@@ -1,0 +1,421 @@
+"""The Phase III adapter: a flexible spinning (artificial-G) station in hybrid coordinates (report 4.3).
+
+The mechanics are the multibody core with the modal station of :mod:`stariss_jax.multibody.modal_station`, as in
+Phase II (:mod:`stariss_jax.sim.phase2`), with no drivers: Phase III carries only non-controllable appendages
+(report line 487). The system is
+
+* the station: free-free elastic modes of a station of node masses, rigid-body modes removed
+  (:class:`~stariss_jax.multibody.modal_station.StationModesParams`), its frame ``S`` with ``X`` = the spin axis;
+* flexible appendages fixed at station nodes (cantilever modes, e.g. the artificial-G array,
+  :class:`~stariss_jax.multibody.modal_station.FixedFlexParams`) and rigid ones
+  (:class:`~stariss_jax.multibody.fixed.FixedAppendageParams`, ``root`` from the node, node frame);
+* the wobble damper (report 3.1.1, Fig 3-3, lines 266-276; :mod:`stariss_jax.control.wobble`) at a station node:
+  its torque on the station (station axes) is applied as a couple at the node's frame (the actuator protocol's
+  wrench at a node, as Phase II applies its station actuator), and its stored momentum is added to the system's;
+* no orbit, no gravity gradient (free space).
+
+Every Coriolis and centrifugal term of the spinning base is in the kinematics (exact hybrid coordinates, 4.3.3);
+what a linear modal model misses is the geometric stiffness of the centrifugal pre-load (Kane, Ryan and Banerjee
+1987). With ``config.geometric_stiffness`` (default) the appendages get the modal generalised force
+``-K_g(w) eta_f``, ``K_g(w) = sum_b c_b(w) B_b`` the modal geometric stiffness of the steady pre-stress of their FE
+model (:mod:`stariss_jax.structures.spin_stiffening`), evaluated with the CURRENT angular velocity ``w`` of the
+appendage's node frame (quasi-static pre-stress). The station's own pre-stress is not included (a free-free
+structure; see docs/phase3.md). Off, the model is the report's mass-only one.
+
+Conserved quantities: the pre-stress force acts on modal coordinates only, so linear and angular momentum are
+conserved exactly with or without it; the energy ``T + U`` (kinetic + modal strain) is conserved with the
+geometric stiffness off (with it on, ``eta^T K_g(w) eta / 2`` depends on ``w``, and is not a potential).
+
+Initial state: the steady-spin equilibrium. ``w = Omega e_x`` (``params.initial.spin_rate``, traced), the mass
+centre at rest, and the modal coordinates at the static centrifugal deflection: one Newton step ``eta = -J^-1 R(0)``
+on the modal accelerations ``R`` of the vector field at zero modal rates (a linear solve, differentiable in
+``Omega``; exact for the linear part, the residual is second order in the deflection). With the wobble damper the
+steady state is the tilted spin ``w_T = -h_T / (I_T - I_x)`` per transverse axis (:mod:`stariss_jax.control.wobble`),
+used as the base state; then the disturbance ``params.initial.transverse_rate`` (3,) is added.
+
+Channels (per saved instant; station axes unless said):
+* ``spin_rate`` [rad/s]: ``w_x``;
+* ``coning_angle`` [rad]: the angle between the total angular momentum ``H`` (about the mass centre, wheel
+  included) and the station spin axis ``X``: ``atan2(|H_T|, H_x)``;
+* ``nutation_angle`` [rad]: the angle between ``w`` and ``H`` (zero in steady spin, also in the damper's tilted
+  steady spin);
+* ``g_level`` (n_crew,) [g]: ``|w x (w x (q_k - c))| / 9.80665`` at the crew nodes ``q_k`` (undeformed), ``c`` the
+  undeformed system mass centre;
+* ``fixed_flex_root_force``/``_moment`` (F, 3): carrier -> appendage at its root, node frame [N, N m];
+  ``fixed_root_force``/``_moment`` for the rigid ones;
+* ``angular_momentum`` (3,) inertial components [N m s], ``linear_momentum`` (3,) station axes [N s];
+  ``energy`` [J] (mechanical + the damper's ``w . h + J alpha'^2 / 2``, its wheel spin energy left out);
+* ``wobble_angle``, ``wobble_rate``, ``wobble_momentum`` (3,), ``wobble_torque`` (3,) (with the damper);
+* ``station_modal_coordinate``, ``fixed_flex_modal_coordinate``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import tomllib
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from stariss_jax.control import wobble as W
+from stariss_jax.frames.rotations import dcm_from_quat, quat_derivative
+from stariss_jax.integrate.rk4 import rk4_solve
+from stariss_jax.multibody import modal_station as ms
+from stariss_jax.multibody.fixed import FixedAppendageParams, no_fixed_appendages
+from stariss_jax.multibody.mechanics import FlexStack, RigidStack, rigid_stack
+from stariss_jax.multibody.system import System
+
+G0 = 9.80665
+#: structure axes -> station axes of the artificial-G data: structure Z (the spin axis of the data) -> station X
+#: (the wobble damper's spin axis, line 266), a cyclic permutation: station (X, Y, Z) = structure (Z, X, Y) [C3].
+Z_TO_X = ((0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+
+
+class Phase3Initial(eqx.Module):
+    """spin_rate () [rad/s] steady spin about station X; transverse_rate (3,) [rad/s] disturbance on top of the
+    steady spin (station axes)."""
+
+    spin_rate: jax.Array
+    transverse_rate: jax.Array
+
+
+class Phase3Params(eqx.Module):
+    """Parameters of a Phase III case (every leaf traced: vmap/grad friendly).
+
+    Attributes:
+        station: modal data of the station (station axes, X = spin axis).
+        fixed_flex: flexible appendages fixed at nodes, or ``None``.
+        fixed: rigid appendages fixed at nodes (``root`` from the node, node frame; ``cg`` from the root).
+        wobble: the wobble damper's parameters.
+        initial: spin rate and disturbance.
+        geometric: (F, 6, N_f, N_f) modal geometric stiffness of each flexible appendage's spin pre-load per unit
+            spin tensor (node-frame coefficients ``spin_tensor_coefficients(w_node)``), or ``None``.
+    """
+
+    station: ms.StationModesParams
+    fixed_flex: ms.FixedFlexParams | None
+    fixed: FixedAppendageParams
+    wobble: W.WobbleParams
+    initial: Phase3Initial
+    geometric: jax.Array | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Phase3Config:
+    """Static choices of a Phase III case (hashable).
+
+    Attributes:
+        dt [s]; n_steps; save_every: RK4 step, steps, saved every so many steps.
+        fixed_nodes, fixed_flex_nodes: node row of each rigid / flexible fixed appendage.
+        inertia_nodes: node rows whose inertia is carried (rigid rows on their node frames).
+        crew_nodes: node rows of the g-level channel. wobble_node: node row of the wobble damper.
+        wobble: the damper is in the loop. geometric_stiffness: add the spin pre-load stiffness.
+        smooth: smooth form of the damper's rate limiter (differentiable).
+        node_ids: the data's node labels.
+    """
+
+    dt: float = 0.005
+    n_steps: int = 1000
+    save_every: int = 20
+    fixed_nodes: tuple = ()
+    fixed_flex_nodes: tuple = ()
+    inertia_nodes: tuple = ()
+    crew_nodes: tuple = ()
+    wobble_node: int = 0
+    wobble: bool = False
+    geometric_stiffness: bool = True
+    smooth: bool = True
+    node_ids: tuple = ()
+
+    @property
+    def node_frames(self) -> tuple:
+        used = set(self.fixed_nodes) | set(self.fixed_flex_nodes) | set(self.inertia_nodes) | {self.wobble_node}
+        return tuple(sorted(used))
+
+    def slot(self, node: int) -> int:
+        return 1 + self.node_frames.index(node)
+
+    def replace(self, **kw) -> "Phase3Config":
+        return dataclasses.replace(self, **kw)
+
+
+class Phase3State(eqx.Module):
+    """q_is (4,) scalar-first quaternion (station -> inertial); r_i (3,) reference point, inertial [m];
+    v_s, w_s (3,) station axes [m/s, rad/s]; eta_s, eta_s_dot (N,); eta_f, eta_f_dot (F, N_f) or ``None``;
+    wobble: :class:`~stariss_jax.control.wobble.WobbleState` or ``None``."""
+
+    q_is: jax.Array
+    r_i: jax.Array
+    v_s: jax.Array
+    w_s: jax.Array
+    eta_s: jax.Array
+    eta_s_dot: jax.Array
+    eta_f: jax.Array | None = None
+    eta_f_dot: jax.Array | None = None
+    wobble: W.WobbleState | None = None
+
+
+class Prepared3(eqx.Module):
+    """Parameter-only quantities (computed once per simulation)."""
+
+    system: System = eqx.field(static=True)
+    body: ms.StationBody
+    rigid: RigidStack
+    fixed_flex: FlexStack | None
+    mass: jax.Array
+    centre: jax.Array
+    inertia: jax.Array
+
+
+def system_of(params: Phase3Params, config: Phase3Config) -> System:
+    """The Phase III topology: the modal station's node frames, no joints, rigid rows (fixed appendages, node
+    inertias) and the flexible fixed appendages."""
+    slot = {k: 1 + i for i, k in enumerate(config.node_frames)}
+    rigid_frames = tuple(slot[k] for k in config.fixed_nodes) + tuple(slot[k] for k in config.inertia_nodes)
+    kinds = ("fixed",) * len(config.fixed_nodes) + ("node",) * len(config.inertia_nodes)
+    return System(joint_mirror=(), locked=(), rigid_frames=rigid_frames, rigid_kinds=kinds, flex_frames=(),
+                  appendage_model="rigid", n_modes=0, n_station_modes=int(params.station.frequency.shape[0]),
+                  node_frames=config.node_frames, joint_parent=(),
+                  fixed_flex_frames=tuple(slot[k] for k in config.fixed_flex_nodes))
+
+
+def rigid_totals(params: Phase3Params, config: Phase3Config):
+    """Mass [kg], mass centre from the reference point [m] (3,) and inertia about it [kg m^2] (3, 3) of the
+    undeformed system (station, rigid and flexible appendages), station axes."""
+    st = params.station
+    mk, qk = [st.node_mass], [st.node_position]
+    J = jnp.sum(st.node_inertia, axis=0)
+    fx = params.fixed
+    nf = np.asarray(config.fixed_nodes, dtype=int)
+    if nf.size:
+        mk.append(fx.mass)
+        qk.append(st.node_position[nf] + fx.root + fx.cg)
+        J = J + jnp.sum(fx.inertia, axis=0)
+    if params.fixed_flex is not None and config.fixed_flex_nodes:
+        ff = params.fixed_flex
+        nff = np.asarray(config.fixed_flex_nodes, dtype=int)
+        pos = st.node_position[nff][:, None, :] + ff.root[:, None, :] + ff.point_position
+        mk.append(ff.point_mass.reshape(-1))
+        qk.append(pos.reshape(-1, 3))
+    m, q = jnp.concatenate(mk), jnp.concatenate(qk)
+    mass = jnp.sum(m)
+    c = jnp.einsum("k,ka->a", m, q) / mass
+    d = q - c
+    I = jnp.einsum("k,ka,kb->ab", m, d, d)
+    return mass, c, jnp.trace(I) * jnp.eye(3) - I + J
+
+
+def prepare(params: Phase3Params, config: Phase3Config) -> Prepared3:
+    system = system_of(params, config)
+    st, fx = params.station, params.fixed
+    nf = np.asarray(config.fixed_nodes, dtype=int)
+    ni = np.asarray(config.inertia_nodes, dtype=int)
+    if fx.mass.shape[0] != nf.size:
+        raise ValueError(f"Phase3Config.fixed_nodes: {nf.size} nodes for {fx.mass.shape[0]} rigid fixed appendages")
+    nff = 0 if params.fixed_flex is None else params.fixed_flex.root.shape[0]
+    if len(config.fixed_flex_nodes) != nff:
+        raise ValueError("Phase3Config.fixed_flex_nodes: one node per row of Phase3Params.fixed_flex")
+    rig = rigid_stack(jnp.concatenate([fx.root, jnp.zeros((ni.size, 3))]),
+                      jnp.concatenate([fx.mass, jnp.zeros(ni.size)]),
+                      jnp.concatenate([fx.cg, jnp.zeros((ni.size, 3))]),
+                      jnp.concatenate([fx.inertia, st.node_inertia[ni]]))
+    ffx = ms.fixed_flex_stack(params.fixed_flex) if nff else None
+    mass, c, inertia = rigid_totals(params, config)
+    return Prepared3(system=system, body=ms.station_body(st), rigid=rig, fixed_flex=ffx, mass=mass, centre=c,
+                     inertia=inertia)
+
+
+def _geometric_force(params, config, frames, eta_f):
+    """``-K_g(w_node) eta_f`` (F, N_f) with ``w_node`` each appendage's node-frame angular velocity."""
+    from stariss_jax.structures.spin_stiffening import spin_tensor_coefficients
+
+    slots = np.asarray([config.slot(k) for k in config.fixed_flex_nodes], dtype=int)
+    Om = frames.Om[slots]  # (F, 3) node-frame components
+    c = jax.vmap(spin_tensor_coefficients)(Om)  # (F, 6)
+    Kg = jnp.einsum("fb,fbnm->fnm", c, params.geometric)
+    return -jnp.einsum("fnm,fm->fn", Kg, eta_f), Kg
+
+
+def evaluate(t, state: Phase3State, params: Phase3Params, config: Phase3Config, prep: Prepared3 | None = None):
+    """The model at one instant: ``(state_dot, channels)`` (see the module docstring)."""
+    prep = prepare(params, config) if prep is None else prep
+    system, body = prep.system, prep.body
+    N = system.n_station_modes
+    nu = jnp.concatenate([state.v_s, state.w_s, state.eta_s_dot])
+    has_ff = bool(config.fixed_flex_nodes)
+    # the wobble damper at its node (sensed rate: the node's, to first order in the deflection)
+    k_w = config.wobble_node
+    G2w = body.G2[k_w]
+    w_node = state.w_s + G2w @ state.eta_s_dot
+    torque = jnp.zeros(3)
+    h_dev = jnp.zeros(3)
+    wob_dot, wo = None, None
+    if config.wobble:
+        wob_dot, wo = W.wobble_derivative(t, state.wobble, params.wobble, W.WobbleInputs(w_node, prep.inertia),
+                                          config.smooth)
+        torque, h_dev = wo["torque_on_station_s"], wo["momentum_s"]
+    q_app = jnp.zeros(system.n_speeds)
+    node_wrench = (config.slot(k_w), jnp.zeros(3), torque)
+
+    q_ff, Kg = None, None
+    if has_ff and config.geometric_stiffness and params.geometric is not None:
+        # node frames' angular velocities do not depend on the accelerations: take them from the kinematics
+        fr0 = ms.modal_frames(system, body, jnp.zeros((0, 3)), jnp.zeros((0, 2)), nu, state.eta_s)
+        q_ff, Kg = _geometric_force(params, config, fr0, state.eta_f)
+    mech = ms.modal_mechanics(system, body, jnp.zeros((0, 3)), prep.rigid, None, jnp.zeros((0, 2)), nu,
+                              (state.eta_s, jnp.zeros((0, 0))), (state.eta_s_dot, jnp.zeros((0, 0))), q_app,
+                              node_wrench=node_wrench, ffx=prep.fixed_flex, eta_f=state.eta_f,
+                              eta_f_dot=state.eta_f_dot, q_fixed_flex=q_ff)
+    nu_dot = mech["nu_dot"]
+    C_si = dcm_from_quat(state.q_is)  # station -> inertial
+    state_dot = Phase3State(
+        q_is=quat_derivative(state.q_is, state.w_s), r_i=C_si @ state.v_s,
+        v_s=nu_dot[0:3], w_s=nu_dot[3:6], eta_s=state.eta_s_dot, eta_s_dot=nu_dot[6:6 + N],
+        eta_f=state.eta_f_dot, eta_f_dot=mech.get("eta_f_ddot"), wobble=wob_dot)
+
+    H_s = mech["momentum_s"] + h_dev
+    w = state.w_s
+    H_T = jnp.sqrt(H_s[1] ** 2 + H_s[2] ** 2 + 1e-300)
+    cosn = jnp.dot(w, H_s) / (jnp.linalg.norm(w) * jnp.linalg.norm(H_s) + 1e-300)
+    sinn = jnp.linalg.norm(jnp.cross(w, H_s)) / (jnp.linalg.norm(w) * jnp.linalg.norm(H_s) + 1e-300)
+    crew = np.asarray(config.crew_nodes, dtype=int)
+    d = body.node_position[crew] - prep.centre[None]
+    acc = jnp.cross(w[None], jnp.cross(w[None], d))
+    # linear momentum: the generalised momentum conjugate to v_s (station axes)
+    energy = mech["energy"]
+    if config.wobble:
+        energy = energy + jnp.dot(w_node, h_dev) + 0.5 * params.wobble.j_gimbal * state.wobble.alpha_dot**2
+    ch = {
+        "spin_rate": w[0],
+        "station_rate": w,
+        "coning_angle": jnp.arctan2(H_T, H_s[0]),
+        "nutation_angle": jnp.arctan2(sinn, cosn),
+        "g_level": jnp.sqrt(jnp.sum(acc**2, axis=1) + 1e-300) / G0,
+        "angular_momentum": C_si @ H_s,
+        "angular_momentum_s": H_s,
+        "energy": energy,
+        "station_modal_coordinate": state.eta_s,
+    }
+    fixed = [i for i, k in enumerate(system.rigid_kinds) if k == "fixed"]
+    if fixed:
+        ch["fixed_root_force"] = mech["rigid_loads"][np.asarray(fixed), :3]
+        ch["fixed_root_moment"] = mech["rigid_loads"][np.asarray(fixed), 3:]
+    if has_ff:
+        ch["fixed_flex_root_force"] = mech["fixed_flex_loads"][:, :3]
+        ch["fixed_flex_root_moment"] = mech["fixed_flex_loads"][:, 3:]
+        ch["fixed_flex_modal_coordinate"] = state.eta_f
+    if config.wobble:
+        ch.update(wobble_angle=state.wobble.alpha, wobble_rate=state.wobble.alpha_dot, wobble_momentum=h_dev,
+                  wobble_torque=torque)
+    return state_dot, ch
+
+
+def derivative(t, state, params, config, prep=None) -> Phase3State:
+    return evaluate(t, state, params, config, prep)[0]
+
+
+def generalised_mass(state: Phase3State, params: Phase3Params, config: Phase3Config, prep=None):
+    """Generalised mass matrix ``(v_s, w_s, eta_s', eta_f')`` at ``state`` and the speeds in that order."""
+    prep = prepare(params, config) if prep is None else prep
+    M = ms.modal_generalised_mass(prep.system, prep.body, jnp.zeros((0, 3)), prep.rigid, None, jnp.zeros((0, 2)),
+                                  state.eta_s, None, prep.fixed_flex, state.eta_f)
+    nu = jnp.concatenate([state.v_s, state.w_s, state.eta_s_dot])
+    if config.fixed_flex_nodes:
+        nu = jnp.concatenate([nu, state.eta_f_dot.reshape(-1)])
+    return M, nu
+
+
+def linear_momentum(state, params, config, prep=None):
+    """Linear momentum (3,) [N s], station axes: the rows of ``v_s`` of ``M nu``."""
+    M, nu = generalised_mass(state, params, config, prep)
+    return (M @ nu)[0:3]
+
+
+def _with_eta(state: Phase3State, x, N):
+    eta_f = None if state.eta_f is None else x[N:].reshape(state.eta_f.shape)
+    return eqx.tree_at(lambda s: (s.eta_s, s.eta_f), state, (x[:N], eta_f), is_leaf=lambda v: v is None)
+
+
+def _at_rest_centre(state, params, config, prep):
+    """``state`` with ``v_s`` set so that the mass centre is at rest (the linear momentum is affine in ``v_s``
+    with slope ``m E``: one exact correction)."""
+    P = linear_momentum(state, params, config, prep)
+    return eqx.tree_at(lambda s: s.v_s, state, state.v_s - P / prep.mass)
+
+
+def initial_state(params: Phase3Params, config: Phase3Config, prep: Prepared3 | None = None) -> Phase3State:
+    """The steady-spin equilibrium with the disturbance on top (module docstring)."""
+    prep = prepare(params, config) if prep is None else prep
+    N = params.station.frequency.shape[0]
+    Om = params.initial.spin_rate
+    z = jnp.zeros(N)
+    zf = None if params.fixed_flex is None else jnp.zeros(params.fixed_flex.frequency.shape)
+    wob = None
+    w0 = jnp.stack([Om, 0.0 * Om, 0.0 * Om])
+    if config.wobble:
+        wob = W.wobble_initial_state(-np.pi / 2)
+        hw = W.wobble_momentum_s(wob, params.wobble)
+        di = jnp.diag(prep.inertia)
+        # tilted steady spin with the wheel (control/wobble.py): w_T = -h_T / (I_T - I_x)
+        w0 = w0 + jnp.stack([0.0 * Om, -hw[1] / (di[1] - di[0]), -hw[2] / (di[2] - di[0])])
+    y = Phase3State(q_is=jnp.array([1.0, 0.0, 0.0, 0.0]), r_i=jnp.zeros(3), v_s=jnp.zeros(3), w_s=w0, eta_s=z,
+                    eta_s_dot=z, eta_f=zf, eta_f_dot=zf, wobble=wob)
+    n_eta = N + (0 if zf is None else zf.size)
+    if n_eta:
+        def resid(x):
+            s = _at_rest_centre(_with_eta(y, x, N), params, config, prep)
+            d = derivative(0.0, s, params, config, prep)
+            r = d.eta_s_dot
+            if zf is not None:
+                r = jnp.concatenate([r, d.eta_f_dot.reshape(-1)])
+            return r
+
+        x0 = jnp.zeros(n_eta)
+        J = jax.jacfwd(resid)(x0)
+        y = _with_eta(y, x0 - jnp.linalg.solve(J, resid(x0)), N)
+    y = eqx.tree_at(lambda s: s.w_s, y, y.w_s + params.initial.transverse_rate)
+    return _at_rest_centre(y, params, config, prep)
+
+
+def simulate(params: Phase3Params, config: Phase3Config, y0: Phase3State | None = None, n_steps: int | None = None,
+             save_every: int | None = None, with_channels: bool = True):
+    """Fixed-step RK4 (``config.dt``, ``n_steps`` steps, saved every ``save_every``): ``(ts, ys, channels)``.
+    Pure in ``params`` (jit, grad, vmap over e.g. ``params.initial.spin_rate``)."""
+    prep = prepare(params, config)
+    y0 = initial_state(params, config, prep) if y0 is None else y0
+    n = config.n_steps if n_steps is None else n_steps
+    se = config.save_every if save_every is None else save_every
+    n_save = max(1, n // se)
+    ts, ys, _ = rk4_solve(lambda t, y: derivative(t, y, params, config, prep), y0, config.dt, n_save, se)
+    ch = None
+    if with_channels:
+        ch = jax.vmap(lambda t, y: evaluate(t, y, params, config, prep)[1])(ts, ys)
+    return ts, ys, ch
+
+
+def summary(ts, ch) -> dict:
+    """Scalars of a run: peak appendage root moment [N m], max/final coning and nutation angles [rad], spin rate
+    range [rad/s], g-level range at the crew nodes [g], relative momentum drift."""
+    out = {
+        "max_coning_angle": float(np.max(ch["coning_angle"])),
+        "final_coning_angle": float(np.asarray(ch["coning_angle"])[-1]),
+        "max_nutation_angle": float(np.max(ch["nutation_angle"])),
+        "final_nutation_angle": float(np.asarray(ch["nutation_angle"])[-1]),
+        "spin_rate_min": float(np.min(ch["spin_rate"])),
+        "spin_rate_max": float(np.max(ch["spin_rate"])),
+    }
+    H = np.asarray(ch["angular_momentum"])
+    out["momentum_drift"] = float(np.max(np.linalg.norm(H - H[0], axis=1)) / max(np.linalg.norm(H[0]), 1e-300))
+    if np.asarray(ch["g_level"]).size:
+        out["g_level_min"] = float(np.min(ch["g_level"]))
+        out["g_level_max"] = float(np.max(ch["g_level"]))
+    if "fixed_flex_root_moment" in ch:
+        out["peak_root_moment"] = float(np.max(np.linalg.norm(np.asarray(ch["fixed_flex_root_moment"]), axis=-1)))
+        out["peak_root_force"] = float(np.max(np.linalg.norm(np.asarray(ch["fixed_flex_root_force"]), axis=-1)))
+    if "fixed_root_moment" in ch:
+        out["peak_rigid_root_moment"] = float(np.max(np.linalg.norm(np.asarray(ch["fixed_root_moment"]), axis=-1)))
+    return out
