@@ -28,8 +28,8 @@ geometric stiffness off (with it on, ``eta^T K_g(w) eta / 2`` depends on ``w``, 
 
 Initial state: the steady-spin equilibrium. ``w = Omega e_x`` (``params.initial.spin_rate``, traced), the mass
 centre at rest, and the modal coordinates at the static centrifugal deflection: one Newton step ``eta = -J^-1 R(0)``
-on the modal accelerations ``R`` of the vector field at zero modal rates (a linear solve, differentiable in
-``Omega``; exact for the linear part, the residual is second order in the deflection). With the wobble damper the
+on the modal accelerations ``R`` of the vector field at zero modal rates, repeated ``NEWTON_STEPS`` times (linear
+solves, differentiable in ``Omega``; the residual converges quadratically: the inertia follows the deflection). With the wobble damper the
 steady state is the tilted spin ``w_T = -h_T / (I_T - I_x)`` per transverse axis (:mod:`stariss_jax.control.wobble`),
 used as the base state; then the disturbance ``params.initial.transverse_rate`` (3,) is added.
 
@@ -70,6 +70,8 @@ from stariss_jax.multibody.mechanics import FlexStack, RigidStack, rigid_stack
 from stariss_jax.multibody.system import System
 
 G0 = 9.80665
+#: Newton steps of the steady-spin equilibrium solve (:func:`initial_state`).
+NEWTON_STEPS = 3
 #: structure axes -> station axes of the artificial-G data: structure Z (the spin axis of the data) -> station X
 #: (the wobble damper's spin axis, line 266), a cyclic permutation: station (X, Y, Z) = structure (Z, X, Y) [C3].
 Z_TO_X = ((0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
@@ -374,9 +376,12 @@ def initial_state(params: Phase3Params, config: Phase3Config, prep: Prepared3 | 
                 r = jnp.concatenate([r, d.eta_f_dot.reshape(-1)])
             return r
 
-        x0 = jnp.zeros(n_eta)
-        J = jax.jacfwd(resid)(x0)
-        y = _with_eta(y, x0 - jnp.linalg.solve(J, resid(x0)), N)
+        def newton(_, x):
+            return x - jnp.linalg.solve(jax.jacfwd(resid)(x), resid(x))
+
+        # the deflection-dependent inertia makes R mildly nonlinear: three Newton steps (quadratic convergence,
+        # residual ~1e-14 for phase3-free), each a linear solve, so the start is differentiable in Omega
+        y = _with_eta(y, jax.lax.fori_loop(0, NEWTON_STEPS, newton, jnp.zeros(n_eta)), N)
     y = eqx.tree_at(lambda s: s.w_s, y, y.w_s + params.initial.transverse_rate)
     return _at_rest_centre(y, params, config, prep)
 
@@ -419,3 +424,218 @@ def summary(ts, ch) -> dict:
     if "fixed_root_moment" in ch:
         out["peak_rigid_root_moment"] = float(np.max(np.linalg.norm(np.asarray(ch["fixed_root_moment"]), axis=-1)))
     return out
+
+
+# ------------------------------------------------------------------------------------------------ case files
+def _rotate_station(st: ms.StationModesParams, P) -> ms.StationModesParams:
+    """Station modal data in axes rotated by ``P`` (old -> new components)."""
+    P = jnp.asarray(P)
+    shapes = jnp.concatenate([jnp.einsum("ab,kbn->kan", P, st.shapes[:, :3]),
+                              jnp.einsum("ab,kbn->kan", P, st.shapes[:, 3:])], axis=1)
+    return eqx.tree_at(lambda s: (s.node_position, s.node_inertia, s.shapes), st,
+                       (st.node_position @ P.T, jnp.einsum("ab,kbc,dc->kad", P, st.node_inertia, P), shapes))
+
+
+def _q(value, field, unit):
+    from stariss_jax.sim.case import CaseError
+    from stariss_jax.units import UnitError, quantity_to_si
+
+    try:
+        return np.asarray(quantity_to_si(value, field, unit), dtype=float)
+    except UnitError as exc:
+        raise CaseError(str(exc)) from exc
+
+
+def _check_keys(table, known, field):
+    from stariss_jax.sim.case import CaseError
+
+    for k in table:
+        if k not in known:
+            raise CaseError(f"field '{field}.{k}': unknown key (known: {sorted(known)})")
+
+
+def appendage_from_structure(path, n_modes, frame, damping=0.0):
+    """Cantilever modal data of an appendage FE model (a structure TOML, its root fixed) and the structure:
+    ``(AppendageModes rotated by frame (3, 3) appendage structure -> node axes, ModalResult, Structure)``."""
+    from stariss_jax.structures import export, io, modal
+
+    s, _ = io.load_structure(path)
+    res = eqx.filter_jit(modal.modal_analysis)(s, n_modes=n_modes)
+    app = export.appendage_modal_data(s, res, damping=damping)
+    return app, res, s
+
+
+def geometric_basis_node(s, res, frame, point):
+    """(6, N, N) modal geometric stiffness per unit spin tensor in NODE-frame coefficients, for an appendage whose
+    structure axes map to the node frame by ``frame`` (3, 3), spinning about an axis through ``point`` (3,)
+    (appendage structure coordinates)."""
+    from stariss_jax.structures import spin_stiffening as sp
+
+    g = eqx.filter_jit(sp.modal_geometric_stiffness)(s, res.full_shapes, jnp.asarray(point))
+    R = jnp.asarray(frame)
+    e = jnp.eye(3)
+    at = lambda w: g.at(R.T @ w)  # noqa: E731  (node-frame w -> structure-axes w)
+    diag = [at(e[i]) for i in range(3)]
+    off = [at(e[i] + e[j]) - diag[i] - diag[j] for i, j in ((0, 1), (0, 2), (1, 2))]
+    return jnp.stack(diag + off)
+
+
+def load_phase3_case(name_or_path):
+    """Load a Phase III case file (``data/cases/phase3/<name>.toml`` or a path): ``(name, params, config, doc)``.
+
+    Sections: ``[case]``; ``[config]`` (``dt``, ``t_end``, ``save_every``, ``wobble``, ``geometric_stiffness``,
+    ``smooth``); ``[station_modes]`` (``modal_data``, ``n_modes``/``max_frequency_hz``, ``damping``,
+    ``stiffness_scale``, ``reference``, ``axes`` = ``"z_to_x"`` or ``"identity"``) with ``[station_modes.nodes]``
+    (``crew``, ``wobble``); ``[[fixed_flex]]`` (``structure`` (an FE model TOML of the cantilevered appendage),
+    ``node``, ``root``, ``frame`` (3x3, appendage structure axes -> station data axes), ``n_modes``, ``damping``,
+    ``stiffness_scale``); ``[[fixed]]`` rigid (``node``, ``root``, ``mass``, ``cg``, ``inertia``); ``[wobble]``
+    overrides; ``[initial]`` (``spin_rate`` e.g. ``"4 rpm"``, ``transverse_rate``). Errors name the field.
+    """
+    from stariss_jax.paths import cases_dir, data_dir
+    from stariss_jax.sim.case import CaseError
+
+    path = Path(name_or_path)
+    if not (path.suffix == ".toml" and path.is_file()):
+        path = cases_dir() / "phase3" / f"{name_or_path}.toml"
+        if not path.is_file():
+            names = sorted(p.stem for p in (cases_dir() / "phase3").glob("*.toml"))
+            raise FileNotFoundError(f"Phase III case '{name_or_path}' is neither a file nor a built-in ({names})")
+    raw = path.read_bytes()
+    doc = tomllib.loads(raw.decode("utf-8"))
+    _check_keys(doc, {"case", "config", "station_modes", "fixed_flex", "fixed", "wobble", "initial"}, str(path.name))
+
+    def data_path(p):
+        f = Path(p)
+        if not f.is_absolute():
+            f = path.parent / f if (path.parent / f).exists() else data_dir() / f
+        return f
+
+    cfg = dict(doc.get("config", {}))
+    _check_keys(cfg, {"dt", "t_end", "save_every", "wobble", "geometric_stiffness", "smooth"}, "config")
+    dt = float(_q(cfg.get("dt", "0.005 s"), "config.dt", "s"))
+    t_end = float(_q(cfg.get("t_end", "10 s"), "config.t_end", "s"))
+    if not dt > 0:
+        raise CaseError(f"field 'config.dt': must be positive, got {dt}")
+    if not t_end > 0:
+        raise CaseError(f"field 'config.t_end': must be positive, got {t_end}")
+    save_every = int(cfg.get("save_every", 20))
+    n_steps = max(save_every, int(round(t_end / dt)) // save_every * save_every)
+
+    sm = dict(doc.get("station_modes") or {})
+    if not sm:
+        raise CaseError(f"{path}: field 'station_modes' is missing")
+    nodes = dict(sm.pop("nodes", {}))
+    _check_keys(sm, {"modal_data", "max_frequency_hz", "n_modes", "damping", "stiffness_scale", "reference",
+                     "rigid_below_hz", "axes"}, "station_modes")
+    _check_keys(nodes, {"crew", "wobble"}, "station_modes.nodes")
+    if "modal_data" not in sm:
+        raise CaseError("field 'station_modes.modal_data' is missing")
+    f = data_path(sm["modal_data"])
+    with np.load(f) as d:
+        ids = tuple(int(i) for i in d["node_ids"]) if "node_ids" in d.files else tuple(range(d["node_xyz"].shape[0]))
+    st = ms.station_modes_from_file(f, damping=sm.get("damping"), max_frequency_hz=sm.get("max_frequency_hz"),
+                                    n_modes=sm.get("n_modes"), rigid_below_hz=sm.get("rigid_below_hz", 0.01),
+                                    reference=sm.get("reference", "mass_centre"), field="station_modes.modal_data")
+    axes = sm.get("axes", "z_to_x")
+    if axes not in ("z_to_x", "identity"):
+        raise CaseError(f"field 'station_modes.axes': {axes!r}: expected 'z_to_x' or 'identity'")
+    P = np.array(Z_TO_X) if axes == "z_to_x" else np.eye(3)
+    st = _rotate_station(st, P)
+    st = eqx.tree_at(lambda s: s.stiffness_scale, st, jnp.asarray(float(sm.get("stiffness_scale", 1.0))))
+    from stariss_jax.sim.phase2 import _node_row
+
+    crew = tuple(_node_row(ids, k, "station_modes.nodes.crew") for k in nodes.get("crew", []))
+    if "wobble" not in nodes:
+        raise CaseError("field 'station_modes.nodes.wobble' is missing (the wobble damper's node)")
+    wob_node = _node_row(ids, nodes["wobble"], "station_modes.nodes.wobble")
+
+    # rigid fixed appendages
+    rows = []
+    for i, e in enumerate(doc.get("fixed", [])):
+        fld = f"fixed[{i}]"
+        _check_keys(e, {"node", "root", "mass", "cg", "inertia"}, fld)
+        for k in ("node", "mass"):
+            if k not in e:
+                raise CaseError(f"field '{fld}.{k}' is missing")
+        z3 = {"value": [0.0, 0.0, 0.0], "unit": "m"}
+        rows.append((_node_row(ids, e["node"], f"{fld}.node"), P @ _q(e.get("root", z3), f"{fld}.root", "m"),
+                     float(_q(e["mass"], f"{fld}.mass", "kg")), P @ _q(e.get("cg", z3), f"{fld}.cg", "m"),
+                     P @ _q(e.get("inertia", {"value": np.zeros((3, 3)).tolist(), "unit": "kg*m^2"}),
+                            f"{fld}.inertia", "kg*m^2").reshape(3, 3) @ P.T))
+    fixed = no_fixed_appendages() if not rows else FixedAppendageParams(
+        root=jnp.asarray(np.stack([r[1] for r in rows])), mass=jnp.asarray([r[2] for r in rows]),
+        cg=jnp.asarray(np.stack([r[3] for r in rows])), inertia=jnp.asarray(np.stack([r[4] for r in rows])))
+    fixed_nodes = tuple(r[0] for r in rows)
+
+    # flexible fixed appendages (FE models)
+    ff_rows = []
+    for i, e in enumerate(doc.get("fixed_flex", [])):
+        fld = f"fixed_flex[{i}]"
+        _check_keys(e, {"structure", "node", "root", "frame", "n_modes", "damping", "stiffness_scale"}, fld)
+        for k in ("structure", "node", "n_modes"):
+            if k not in e:
+                raise CaseError(f"field '{fld}.{k}' is missing")
+        frame = np.asarray(e.get("frame", np.eye(3).tolist()), dtype=float)
+        if frame.shape != (3, 3) or not np.allclose(frame @ frame.T, np.eye(3), atol=1e-9):
+            raise CaseError(f"field '{fld}.frame': expected a 3x3 rotation matrix")
+        R = P @ frame
+        app, res, s = appendage_from_structure(data_path(e["structure"]), int(e["n_modes"]), R,
+                                               float(e.get("damping", 0.0)))
+        root = P @ _q(e.get("root", {"value": [0.0, 0.0, 0.0], "unit": "m"}), f"{fld}.root", "m")
+        ff_rows.append(dict(node=_node_row(ids, e["node"], f"{fld}.node"), root=root, R=R, s=s, res=res,
+                            pos=np.asarray(app.positions) @ R.T, mass=np.asarray(app.masses),
+                            shapes=np.einsum("ab,kbn->kan", R, np.asarray(app.shapes)),
+                            omega=np.asarray(app.omega), zeta=np.asarray(app.damping),
+                            scale=float(e.get("stiffness_scale", 1.0))))
+    ff = None
+    if ff_rows:
+        if len({r["omega"].shape[0] for r in ff_rows}) != 1 or len({r["mass"].shape[0] for r in ff_rows}) != 1:
+            raise CaseError("field 'fixed_flex': every flexible fixed appendage must have the same mode and point "
+                            "counts")
+        ff = ms.FixedFlexParams(root=jnp.asarray(np.stack([r["root"] for r in ff_rows])),
+                                point_position=jnp.asarray(np.stack([r["pos"] for r in ff_rows])),
+                                point_mass=jnp.asarray(np.stack([r["mass"] for r in ff_rows])),
+                                shapes=jnp.asarray(np.stack([r["shapes"] for r in ff_rows])),
+                                frequency=jnp.asarray(np.stack([r["omega"] for r in ff_rows])),
+                                damping=jnp.asarray(np.stack([r["zeta"] for r in ff_rows])),
+                                stiffness_scale=jnp.asarray(ff_rows[0]["scale"]))
+    ff_nodes = tuple(r["node"] for r in ff_rows)
+
+    wob = dict(doc.get("wobble", {}))
+    units = {"h": "N*m*s", "j_gimbal": "kg*m^2", "k_motor": "N*m*s/rad", "k_lag": "1/s", "rate_max": "rad/s",
+             "eps_rate": "rad/s", "sharpness_rate": "s/rad"}
+    _check_keys(wob, set(units), "wobble")
+    wp = W.WobbleParams(**{k: float(_q(v, f"wobble.{k}", units[k])) for k, v in wob.items()})
+
+    ini = dict(doc.get("initial", {}))
+    _check_keys(ini, {"spin_rate", "transverse_rate"}, "initial")
+    if "spin_rate" not in ini:
+        raise CaseError("field 'initial.spin_rate' is missing (e.g. \"4 rpm\")")
+    spin = float(_q(ini["spin_rate"], "initial.spin_rate", "rad/s"))
+    if spin < 0:
+        raise CaseError(f"field 'initial.spin_rate': must be >= 0 (spin about +X), got {spin} rad/s")
+    tr = _q(ini.get("transverse_rate", {"value": [0.0, 0.0, 0.0], "unit": "rad/s"}), "initial.transverse_rate",
+            "rad/s").reshape(-1)
+    if tr.shape != (3,):
+        raise CaseError(f"field 'initial.transverse_rate': expected 3 components, got {tr.shape[0]}")
+
+    J = np.asarray(st.node_inertia)
+    inertia_nodes = tuple(int(k) for k in np.nonzero(np.abs(J).reshape(J.shape[0], -1).max(1) > 0)[0])
+    config = Phase3Config(dt=dt, n_steps=n_steps, save_every=save_every, fixed_nodes=fixed_nodes,
+                          fixed_flex_nodes=ff_nodes, inertia_nodes=inertia_nodes, crew_nodes=crew,
+                          wobble_node=wob_node, wobble=bool(cfg.get("wobble", False)),
+                          geometric_stiffness=bool(cfg.get("geometric_stiffness", True)),
+                          smooth=bool(cfg.get("smooth", True)), node_ids=ids)
+    params = Phase3Params(station=st, fixed_flex=ff, fixed=fixed, wobble=wp,
+                          initial=Phase3Initial(jnp.asarray(spin), jnp.asarray(tr)))
+    if ff_rows and config.geometric_stiffness:  # the pre-stress: spin about the undeformed system mass centre [C1]
+        _, c, _ = rigid_totals(params, config)
+        basis = []
+        for r in ff_rows:
+            r_root = np.asarray(st.node_position)[r["node"]] + r["root"]
+            point = r["R"].T @ (np.asarray(c) - r_root)
+            basis.append(geometric_basis_node(r["s"], r["res"], r["R"], point))
+        params = eqx.tree_at(lambda p: p.geometric, params, jnp.stack(basis), is_leaf=lambda v: v is None)
+    name = doc.get("case", {}).get("name", path.stem)
+    doc["sha256"] = hashlib.sha256(raw).hexdigest()
+    return name, params, config, doc
