@@ -206,7 +206,7 @@ def rigid_totals(params: Phase3Params, config: Phase3Config):
     m, q = jnp.concatenate(mk), jnp.concatenate(qk)
     mass = jnp.sum(m)
     c = jnp.einsum("k,ka->a", m, q) / mass
-    d = q - c
+    d = q - c[None, :]
     I = jnp.einsum("k,ka,kb->ab", m, d, d)
     return mass, c, jnp.trace(I) * jnp.eye(3) - I + J
 

@@ -1,0 +1,178 @@
+"""Phase III (spinning artificial-G station, hybrid coordinates; stariss_jax/sim/phase3.py), each check against
+something independent of the code under test: Euler's equations integrated by scipy, conservation laws, the closed
+form m Omega^2 r_perp, central differences, separate runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from stariss_jax.paths import data_dir
+from stariss_jax.sim import phase3 as p3
+from stariss_jax.sim.case import CaseError
+
+RPM = 2 * np.pi / 60
+
+
+@pytest.fixture(scope="module")
+def rigid():
+    return p3.load_phase3_case("phase3-rigid")
+
+
+def _inertia_numpy():
+    """Inertia of the artificial-G node masses about their mass centre, station axes (X = structure Z), from the
+    raw modal data file with NumPy (independent of phase3.rigid_totals)."""
+    with np.load(data_dir() / "stations/artificial-g/modes.npz") as d:
+        m, q, J = d["node_mass"], d["node_xyz"], d["node_inertia"]
+    P = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    q = q @ P.T
+    J = np.einsum("ab,kbc,dc->kad", P, J, P)
+    c = (m[:, None] * q).sum(0) / m.sum()
+    r = q - c
+    return sum(mk * (rk @ rk * np.eye(3) - np.outer(rk, rk)) for mk, rk in zip(m, r)) + J.sum(0)
+
+
+def test_rigid_spinner_against_euler(rigid):
+    """Torque-free rigid spinner (no modes, no appendage; 10 s) against Euler's equations I w' + w x I w = 0 integrated
+    by scipy (DOP853, rtol 1e-12). RK4 at dt = 0.01 s with |w| dt = 4e-3: global error ~1e-11 relative, so 1e-9
+    on w. Angular momentum (inertial) conserved to 1e-10 relative (exact for the scheme up to round-off and the
+    O(dt^4) drift)."""
+    name, params, config, _ = rigid
+    cfg = config.replace(n_steps=1000, save_every=100)
+    ts, ys, ch = jax.jit(lambda p: p3.simulate(p, cfg))(params)
+    I = _inertia_numpy()
+    w0 = np.asarray(ys.w_s[0])
+    assert w0[0] == pytest.approx(4 * RPM, rel=1e-14)
+    sol = solve_ivp(lambda t, w: np.linalg.solve(I, -np.cross(w, I @ w)), (0, float(ts[-1])), w0,
+                    method="DOP853", rtol=1e-12, atol=1e-15, t_eval=np.asarray(ts))
+    np.testing.assert_allclose(np.asarray(ys.w_s), sol.y.T, rtol=0, atol=1e-9 * np.linalg.norm(w0))
+    H = np.asarray(ch["angular_momentum"])
+    assert np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0]) < 1e-10
+    # mass centre at rest: linear momentum zero throughout
+    assert np.max(np.abs(np.asarray(jax.vmap(lambda y: p3.linear_momentum(y, params, cfg))(ys)))) < 1e-6
+
+
+def test_vmap_over_spin_rate_and_gradient(rigid):
+    """vmap over spin rates 0, 2, 4 rpm in one compiled batch equals separate runs (to round-off); d(final coning
+    angle)/d(spin rate) agrees with a central difference (step 1e-4 rad/s; the coning angle is smooth in Omega,
+    truncation ~ h^2 f''' ~ 1e-8 relative, so rtol 1e-5)."""
+    name, params, config, _ = rigid
+    cfg = config.replace(n_steps=100, save_every=50)
+
+    def final(p, spin):
+        p = eqx.tree_at(lambda q: q.initial.spin_rate, p, spin)
+        _, ys, ch = p3.simulate(p, cfg)
+        return ch["coning_angle"][-1], ys.w_s[-1]
+
+    spins = jnp.array([0.0, 2.0, 4.0]) * RPM
+    batch = jax.jit(jax.vmap(final, in_axes=(None, 0)))(params, spins)
+    one = jax.jit(final)
+    for i, s in enumerate(spins):
+        c, w = one(params, s)
+        np.testing.assert_allclose(batch[0][i], c, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(batch[1][i], w, rtol=1e-12, atol=1e-15)
+    f = jax.jit(lambda s: final(params, s)[0])
+    g = jax.jit(jax.grad(lambda s: final(params, s)[0]))(4 * RPM)
+    h = 1e-4
+    fd = (f(4 * RPM + h) - f(4 * RPM - h)) / (2 * h)
+    np.testing.assert_allclose(g, fd, rtol=1e-5)
+
+
+def _free_case(tmp_path, n_station=2, n_array=3, t_end="10 s", geometric=False):
+    src = (data_dir() / "cases/phase3/phase3-free.toml").read_text()
+    src = src.replace("n_modes = 4\ndamping = 0.0\naxes", f"n_modes = {n_station}\ndamping = 0.0\naxes")
+    src = src.replace("n_modes = 4\ndamping = 0.0\n\n[initial]", f"n_modes = {n_array}\ndamping = 0.0\n\n[initial]")
+    src = src.replace('t_end = "40 s"', f't_end = "{t_end}"')
+    src = src.replace("geometric_stiffness = false", f"geometric_stiffness = {str(geometric).lower()}")
+    src = src.replace('"stations/', f'"{data_dir()}/stations/').replace('"structures/', f'"{data_dir()}/structures/')
+    f = tmp_path / "free.toml"
+    f.write_text(src)
+    return p3.load_phase3_case(f)
+
+
+@pytest.fixture(scope="module")
+def free(tmp_path_factory):
+    return _free_case(tmp_path_factory.mktemp("p3"))
+
+
+def test_free_conservation_and_equilibrium(free):
+    """phase3-free (flexible station, 2 modes + flexible array, 3 modes, undamped, no damper, stiffening off), 5 s: angular
+    momentum conserved to 1e-10 relative and T + U to 1e-8 relative (RK4 drift at dt = 0.005 s with the highest
+    kept mode ~0.3 Hz: h w ~ 1e-2, drift ~ (h w)^4 per period). The steady-spin start (zero disturbance) is an
+    equilibrium: every acceleration below 1e-9 of its scale."""
+    name, params, config, _ = free
+    cfg = config.replace(n_steps=1000, save_every=100)
+    ts, ys, ch = jax.jit(lambda p: p3.simulate(p, cfg))(params)
+    H = np.asarray(ch["angular_momentum"])
+    assert np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0]) < 1e-10
+    E = np.asarray(ch["energy"])
+    assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-8
+    p0 = eqx.tree_at(lambda p: p.initial.transverse_rate, params, jnp.zeros(3))
+    y0 = jax.jit(lambda p: p3.initial_state(p, cfg))(p0)
+    d = jax.jit(lambda p, y: p3.derivative(0.0, y, p, cfg))(p0, y0)
+    Om = float(p0.initial.spin_rate)
+    assert np.max(np.abs(np.asarray(d.w_s))) < 1e-9 * Om**2
+    assert np.max(np.abs(np.asarray(d.eta_s_dot))) < 1e-9
+    assert np.max(np.abs(np.asarray(d.eta_f_dot))) < 1e-9
+    assert np.max(np.abs(np.asarray(y0.eta_f))) > 1e-3  # the array is deflected by the spin
+
+
+def test_rigid_appendage_root_load(tmp_path):
+    """A rigid point mass fixed at a station node of the spinning rigid station, at steady spin: the root force is
+    the centripetal m Omega^2 r_perp (r_perp its distance vector from the spin axis through the system mass centre,
+    computed here with NumPy from the file data), directed toward the axis; no moment about the point mass."""
+    src = (data_dir() / "cases/phase3/phase3-rigid.toml").read_text()
+    src = src.replace("transverse_rate = { value = [0.0, 0.3, 0.2], unit = \"deg/s\" }",
+                      "transverse_rate = { value = [0.0, 0.0, 0.0], unit = \"deg/s\" }")
+    src = src.replace('"stations/', f'"{data_dir()}/stations/')
+    src += '\n[[fixed]]\nnode = 17\nroot = { value = [0.0, 0.0, 2.0], unit = "m" }\nmass = "500 kg"\n'
+    f = tmp_path / "rigid_mass.toml"
+    f.write_text(src)
+    name, params, config, _ = p3.load_phase3_case(f)
+    y0 = p3.initial_state(params, config)
+    _, ch = jax.jit(lambda p, y: p3.evaluate(0.0, y, p, config))(params, y0)
+    with np.load(data_dir() / "stations/artificial-g/modes.npz") as d:
+        m, q, ids = d["node_mass"], d["node_xyz"], list(d["node_ids"])
+    P = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    q = q @ P.T
+    xm = q[ids.index(17)] + P @ np.array([0.0, 0.0, 2.0])
+    c = (np.sum(m[:, None] * q, 0) + 500.0 * xm) / (m.sum() + 500.0)
+    r = xm - c
+    r_perp = r - r[0] * np.array([1.0, 0.0, 0.0])
+    Om = 4 * RPM
+    np.testing.assert_allclose(np.asarray(ch["fixed_root_force"][0]), -500.0 * Om**2 * r_perp, rtol=1e-10,
+                               atol=1e-9 * 500 * Om**2 * np.linalg.norm(r_perp))
+    assert np.max(np.abs(np.asarray(ch["fixed_root_moment"][0]))) < 1e-9 * 500 * Om**2 * np.linalg.norm(r)**2
+
+
+@pytest.mark.parametrize("edit, field", [
+    (('spin_rate = "4 rpm"', 'spin_rate = "-4 rpm"'), "initial.spin_rate"),
+    (('spin_rate = "4 rpm"', 'spin_rate = "4 m"'), "initial.spin_rate"),
+    (('spin_rate = "4 rpm"', ''), "initial.spin_rate"),
+    (("wobble = 12", ""), "station_modes.nodes.wobble"),
+    (("wobble = 12", "wobble = 99"), "station_modes.nodes.wobble"),
+    (('dt = "0.01 s"', 'dt = "0.01 kg"'), "config.dt"),
+    (("n_modes = 0", "n_modes = 0\nbogus = 1"), "station_modes.bogus"),
+])
+def test_bad_input_names_field(tmp_path, edit, field):
+    src = (data_dir() / "cases/phase3/phase3-rigid.toml").read_text()
+    assert edit[0] in src
+    src = src.replace(edit[0], edit[1]).replace('"stations/', f'"{data_dir()}/stations/')
+    f = tmp_path / "bad.toml"
+    f.write_text(src)
+    with pytest.raises((CaseError, ValueError), match=field.replace(".", r"\.")):
+        p3.load_phase3_case(f)
+
+
+def test_builtin_cases_listed():
+    names = sorted(p.stem for p in (data_dir() / "cases/phase3").glob("*.toml"))
+    assert names == ["phase3-baseline", "phase3-free", "phase3-rigid"]
+    with pytest.raises(FileNotFoundError, match="phase3-rigid"):
+        p3.load_phase3_case("no-such-case")
+    assert Path(data_dir() / "stations/artificial-g/README.md").is_file()
