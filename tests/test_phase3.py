@@ -56,6 +56,13 @@ def test_rigid_spinner_against_euler(rigid):
     assert np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0]) < 1e-10
     # mass centre at rest: linear momentum zero throughout
     assert np.max(np.abs(np.asarray(jax.vmap(lambda y: p3.linear_momentum(y, params, cfg))(ys)))) < 1e-6
+    # the summary and the coning-angle channel against NumPy on the saved states
+    sm = p3.summary(ts, ch)
+    Hs = np.asarray(ch["angular_momentum_s"])
+    con = np.degrees(np.arctan2(np.hypot(Hs[:, 1], Hs[:, 2]), Hs[:, 0]))
+    assert float(sm["max_coning_angle_deg"]) == pytest.approx(con.max(), rel=1e-12)
+    assert float(sm["final_coning_angle_deg"]) == pytest.approx(con[-1], rel=1e-12)
+    assert float(sm["spin_rate_max_rpm"]) == pytest.approx(np.asarray(ys.w_s)[:, 0].max() * 60 / (2 * np.pi))
 
 
 def test_vmap_over_spin_rate_and_gradient(rigid):

@@ -402,28 +402,44 @@ def simulate(params: Phase3Params, config: Phase3Config, y0: Phase3State | None 
     return ts, ys, ch
 
 
-def summary(ts, ch) -> dict:
-    """Scalars of a run: peak appendage root moment [N m], max/final coning and nutation angles [rad], spin rate
-    range [rad/s], g-level range at the crew nodes [g], relative momentum drift."""
+def summary(ts, ch: dict, t_acquire: float = 0.0) -> dict:
+    """Scalars of a run (jnp, differentiable; the shape of :func:`stariss_jax.sim.phase2.summary`):
+    ``peak_root_moment_Nm`` / ``peak_root_force_N`` (largest over the flexible fixed appendages) and per appendage
+    ``peak_fixed_flex_root_moment_Nm`` (F,), ``peak_fixed_root_moment_Nm`` for rigid ones; ``max_coning_angle_deg``,
+    ``final_coning_angle_deg``, ``max_nutation_angle_deg``, ``final_nutation_angle_deg`` (after ``t_acquire``
+    for the maxima); ``spin_rate_min_rpm``/``_max_rpm``; ``g_level_min``/``_max`` [g]; ``momentum_drift`` (relative)."""
+    deg = 180.0 / np.pi
+    after = ts >= t_acquire
+    norm = lambda a: jnp.sqrt(jnp.sum(a**2, axis=-1) + 1e-300)  # noqa: E731
     out = {
-        "max_coning_angle": float(np.max(ch["coning_angle"])),
-        "final_coning_angle": float(np.asarray(ch["coning_angle"])[-1]),
-        "max_nutation_angle": float(np.max(ch["nutation_angle"])),
-        "final_nutation_angle": float(np.asarray(ch["nutation_angle"])[-1]),
-        "spin_rate_min": float(np.min(ch["spin_rate"])),
-        "spin_rate_max": float(np.max(ch["spin_rate"])),
+        "max_coning_angle_deg": jnp.max(jnp.where(after, ch["coning_angle"], 0.0)) * deg,
+        "final_coning_angle_deg": ch["coning_angle"][-1] * deg,
+        "max_nutation_angle_deg": jnp.max(jnp.where(after, ch["nutation_angle"], 0.0)) * deg,
+        "final_nutation_angle_deg": ch["nutation_angle"][-1] * deg,
+        "spin_rate_min_rpm": jnp.min(ch["spin_rate"]) * 60 / (2 * np.pi),
+        "spin_rate_max_rpm": jnp.max(ch["spin_rate"]) * 60 / (2 * np.pi),
     }
-    H = np.asarray(ch["angular_momentum"])
-    out["momentum_drift"] = float(np.max(np.linalg.norm(H - H[0], axis=1)) / max(np.linalg.norm(H[0]), 1e-300))
-    if np.asarray(ch["g_level"]).size:
-        out["g_level_min"] = float(np.min(ch["g_level"]))
-        out["g_level_max"] = float(np.max(ch["g_level"]))
+    H = ch["angular_momentum"]
+    out["momentum_drift"] = jnp.max(norm(H - H[0][None])) / norm(H[0])
+    if ch["g_level"].shape[-1]:
+        out["g_level_min"] = jnp.min(ch["g_level"])
+        out["g_level_max"] = jnp.max(ch["g_level"])
     if "fixed_flex_root_moment" in ch:
-        out["peak_root_moment"] = float(np.max(np.linalg.norm(np.asarray(ch["fixed_flex_root_moment"]), axis=-1)))
-        out["peak_root_force"] = float(np.max(np.linalg.norm(np.asarray(ch["fixed_flex_root_force"]), axis=-1)))
+        m, f = norm(ch["fixed_flex_root_moment"]), norm(ch["fixed_flex_root_force"])
+        out["peak_fixed_flex_root_moment_Nm"] = jnp.max(m, axis=0)
+        out["peak_fixed_flex_root_force_N"] = jnp.max(f, axis=0)
+        out["peak_root_moment_Nm"] = jnp.max(m)
+        out["peak_root_force_N"] = jnp.max(f)
     if "fixed_root_moment" in ch:
-        out["peak_rigid_root_moment"] = float(np.max(np.linalg.norm(np.asarray(ch["fixed_root_moment"]), axis=-1)))
+        out["peak_fixed_root_moment_Nm"] = jnp.max(norm(ch["fixed_root_moment"]), axis=0)
+        out["peak_fixed_root_force_N"] = jnp.max(norm(ch["fixed_root_force"]), axis=0)
     return out
+
+
+#: Scalar summary keys of Phase III (usable as objectives; the flexible-appendage ones when the case has one).
+SCALAR_KEYS = ("max_coning_angle_deg", "final_coning_angle_deg", "max_nutation_angle_deg",
+               "final_nutation_angle_deg", "spin_rate_min_rpm", "spin_rate_max_rpm", "momentum_drift",
+               "g_level_min", "g_level_max", "peak_root_moment_Nm", "peak_root_force_N")
 
 
 # ------------------------------------------------------------------------------------------------ case files
