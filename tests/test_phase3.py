@@ -131,14 +131,15 @@ def test_free_conservation_and_equilibrium(free):
 
 
 def test_rigid_appendage_root_load(tmp_path):
-    """A rigid point mass fixed at a station node of the spinning rigid station, at steady spin: the root force is
+    """A rigid point mass fixed at a station node of the spinning rigid station (offset in the spin plane, so X stays
+    a principal axis), at steady spin: the root force is
     the centripetal m Omega^2 r_perp (r_perp its distance vector from the spin axis through the system mass centre,
     computed here with NumPy from the file data), directed toward the axis; no moment about the point mass."""
     src = (data_dir() / "cases/phase3/phase3-rigid.toml").read_text()
     src = src.replace("transverse_rate = { value = [0.0, 0.3, 0.2], unit = \"deg/s\" }",
                       "transverse_rate = { value = [0.0, 0.0, 0.0], unit = \"deg/s\" }")
     src = src.replace('"stations/', f'"{data_dir()}/stations/')
-    src += '\n[[fixed]]\nnode = 17\nroot = { value = [0.0, 0.0, 2.0], unit = "m" }\nmass = "500 kg"\n'
+    src += '\n[[fixed]]\nnode = 17\nroot = { value = [0.0, 2.0, 0.0], unit = "m" }\nmass = "500 kg"\n'
     f = tmp_path / "rigid_mass.toml"
     f.write_text(src)
     name, params, config, _ = p3.load_phase3_case(f)
@@ -148,7 +149,7 @@ def test_rigid_appendage_root_load(tmp_path):
         m, q, ids = d["node_mass"], d["node_xyz"], list(d["node_ids"])
     P = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     q = q @ P.T
-    xm = q[ids.index(17)] + P @ np.array([0.0, 0.0, 2.0])
+    xm = q[ids.index(17)] + P @ np.array([0.0, 2.0, 0.0])  # in the spin plane: X stays principal
     c = (np.sum(m[:, None] * q, 0) + 500.0 * xm) / (m.sum() + 500.0)
     r = xm - c
     r_perp = r - r[0] * np.array([1.0, 0.0, 0.0])
