@@ -215,13 +215,12 @@ def _damper_linearisation(I, h, Jg, km, klag, eps, Om):
     return A, x0
 
 
-def test_wobble_damper_decay_rate_and_energy(tmp_path):
+def test_wobble_damper_decay_rate(tmp_path):
     """Rigid station + wobble damper in its linear regime (eps_rate = 1 rad/s >> the 1e-4 rad/s disturbance, exact
     rate limiter): the modal coordinate of the nutation pair, z = l^T (x - x0) with l the left eigenvector of the
     NumPy linearisation, decays as exp(sigma t); the slope of log|z| over 40 s (a least-squares fit) matches sigma
-    to 3 % (nonlinear terms are O(1e-4) relative; the fit averages the residual wobble of the other modes).
-    Energy (mechanical + the damper's w . h + J a'^2 / 2) does not increase after the first saved instant (to
-    1e-9 relative per step of output: round-off)."""
+    to 3 % (nonlinear terms are O(1e-4) relative; the fit averages the residual wobble of the other modes), and
+    |z| falls at every saved instant."""
     src = (data_dir() / "cases/phase3/phase3-rigid.toml").read_text()
     src = src.replace("wobble = false", "wobble = true\nsmooth = false").replace('t_end = "60 s"', 't_end = "40 s"')
     src = src.replace("save_every = 10", "save_every = 50")
@@ -243,6 +242,8 @@ def test_wobble_damper_decay_rate_and_energy(tmp_path):
     z = (x - x0[None]) @ L[:, k]
     slope = np.polyfit(np.asarray(ts), np.log(np.abs(z)), 1)[0]
     assert slope == pytest.approx(lam[k].real, rel=0.03)
+    assert np.all(np.diff(np.abs(z)) < 0)  # the nutation amplitude falls at every saved instant
+    # The energy channel (mechanical + w . h + J a'^2 / 2) is NOT monotone: the gimbal motor does work
+    # (T_M a', supplied from outside), ~1e-7 relative over 40 s here; not asserted (docs/phase3.md).
     E = np.asarray(ch["energy"])
-    assert np.all(np.diff(E[1:]) <= 1e-9 * abs(E[0]))
-    assert E[-1] < E[1]
+    assert np.max(np.abs(E - E[0])) < 1e-5 * abs(E[0])
