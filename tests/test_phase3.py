@@ -247,3 +247,29 @@ def test_wobble_damper_decay_rate(tmp_path):
     # (T_M a', supplied from outside), ~1e-7 relative over 40 s here; not asserted (docs/phase3.md).
     E = np.asarray(ch["energy"])
     assert np.max(np.abs(E - E[0])) < 1e-5 * abs(E[0])
+
+
+def test_gradient_damper_gain(tmp_path):
+    """d(final nutation angle)/d(k_lag) and d(.)/d(spin rate) of the rigid station + wobble damper (2 s, linear
+    regime) against central differences (relative steps 1e-4; the run is smooth in both, truncation ~1e-8
+    relative, so rtol 1e-5)."""
+    src = (data_dir() / "cases/phase3/phase3-rigid.toml").read_text()
+    src = src.replace("wobble = false", "wobble = true\nsmooth = false").replace('t_end = "60 s"', 't_end = "2 s"')
+    src = src.replace("save_every = 10", "save_every = 100")
+    src = src.replace('"stations/', f'"{data_dir()}/stations/') + '\n[wobble]\neps_rate = "1 rad/s"\n'
+    f = tmp_path / "wobble_grad.toml"
+    f.write_text(src)
+    name, params, config, _ = p3.load_phase3_case(f)
+
+    def obj(x):
+        p = eqx.tree_at(lambda q: (q.wobble.k_lag, q.initial.spin_rate), params, (x[0], x[1]))
+        return p3.simulate(p, config)[2]["nutation_angle"][-1]
+
+    x0 = jnp.array([float(params.wobble.k_lag), float(params.initial.spin_rate)])
+    g = jax.jit(jax.grad(obj))(x0)
+    fj = jax.jit(obj)
+    for i in range(2):
+        h = 1e-4 * float(x0[i])
+        e = jnp.zeros(2).at[i].set(h)
+        fd = (fj(x0 + e) - fj(x0 - e)) / (2 * h)
+        np.testing.assert_allclose(g[i], fd, rtol=1e-5)
