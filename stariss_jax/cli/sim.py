@@ -1,4 +1,5 @@
-"""Simulation subcommands of ``stariss-jax``: run, params, sweep, sensitivity, cases."""
+"""Simulation subcommands of ``stariss-jax``: run, params, sweep, sensitivity, cases (every station formulation of
+:mod:`stariss_jax.sim.formulations`: Phase I, Phase II, ...)."""
 
 from __future__ import annotations
 
@@ -16,33 +17,27 @@ def _add_run_options(p) -> None:
 
 
 def _load(args):
-    from stariss_jax.sim.case import apply_overrides, load_case
+    """``(formulation, case, params, config)`` of the case named on the command line, with ``--set``, ``--t-end``
+    and ``--dt`` applied (any registered station formulation: :mod:`stariss_jax.sim.formulations`)."""
+    from stariss_jax.sim import formulations as F
 
-    case = load_case(args.case)
-    params, config = apply_overrides(case.params, case.config, args.sets)
-    kw = {}
-    if args.t_end is not None:
-        kw["t_end"] = float(args.t_end)
-    if args.dt is not None:
-        kw["dt"] = float(args.dt)
-    if kw:
-        from stariss_jax.sim.case import _validate_config
-
-        config = config.replace(**kw)
-        _validate_config(config)
-    return case, params, config
+    form, case = F.load(args.case)
+    params, config = F.apply_overrides(form, case.params, case.config, args.sets)
+    config = F.with_times(form, config, args.t_end, args.dt)
+    return form, case, params, config
 
 
 def cmd_run(args) -> int:
-    from stariss_jax.sim.run import run_case, write_outputs
+    from stariss_jax.sim import formulations as F
 
-    case, params, config = _load(args)
-    ts, ch, summ, ok = run_case(params, config, progress=not args.no_progress)
-    summary = write_outputs(args.out, case.name, config, ts, ch, summ, plots=not args.no_plots,
-                            case_file=case.path, case_sha256=case.sha256, overrides=args.sets)
+    form, case, params, config = _load(args)
+    ts, ch, summ, ok = F.run(form, params, config, progress=not args.no_progress)
+    summary = F.write_outputs(form, args.out, case.name, config, ts, ch, summ, plots=not args.no_plots,
+                              case_file=case.path, case_sha256=case.sha256, overrides=args.sets)
     keys = ("max_pointing_error_deg", "rms_pointing_error_deg", "max_rate_error_deg_s", "peak_root_force_N",
-            "peak_root_moment_Nm", "angular_momentum_drift_rel", "energy_drift_rel", "wall_time_s", "compile_time_s")
-    print(json.dumps({k: summary[k] for k in ("case",) + keys}, indent=2))
+            "peak_root_moment_Nm") + form.headline + (
+            "angular_momentum_drift_rel", "energy_drift_rel", "wall_time_s", "compile_time_s")
+    print(json.dumps({k: summary[k] for k in ("case",) + keys if k in summary}, indent=2))
     print(f"outputs written to {args.out}")
     if not ok:
         print(f"stariss-jax: error: the solver failed or the state became non-finite at t = "
@@ -61,21 +56,23 @@ def _value_text(value) -> str:
 
 
 def cmd_params(args) -> int:
-    from stariss_jax.sim.case import describe_params, load_case
+    from stariss_jax.sim import formulations as F
 
-    case = load_case(args.case)
-    for path, value, spec in describe_params(case.params):
+    form, case = F.load(args.case)
+    for path, value, spec in F.describe_params(form, case.params):
         print(f"{path:<30} {_value_text(value):<60} [{spec.unit}]  {spec.doc}")
+    print(f"# formulation: {form.name} ({form.description})")
     print(f"# config: {case.config}")
     return 0
 
 
 def cmd_cases(args) -> int:
-    from stariss_jax.sim.case import builtin_cases, load_case
+    from stariss_jax.sim import formulations as F
 
-    for name, path in builtin_cases().items():
-        desc = load_case(name).doc.get("case", {}).get("description", "")
-        print(f"{name:<24} {desc}")
+    for name in F.builtin_cases():
+        form, case = F.load(name)
+        desc = case.doc.get("case", {}).get("description", "")
+        print(f"{name:<24} {form.name:<8} {desc}")
     return 0
 
 
@@ -87,20 +84,22 @@ def _parse_values(text: str) -> list[float]:
 
 
 def cmd_sweep(args) -> int:
-    from stariss_jax.analysis.sweep import sweep
     from stariss_jax.outputs import write_json_atomic
-    from stariss_jax.sim.case import spec_of
-    from stariss_jax.sim.model import get_path
-    from stariss_jax.sim.summary import SCALAR_KEYS
+    from stariss_jax.sim import formulations as F
 
-    case, params, config = _load(args)
-    spec = spec_of(params, args.param, "--param")  # against the loaded case's own declarations
-    if args.objective and args.objective not in SCALAR_KEYS:
-        raise KeyError(f"--objective '{args.objective}' is not a scalar summary key ({list(SCALAR_KEYS)})")
+    form, case, params, config = _load(args)
+    spec = F.spec_of(form, params, args.param, "--param")  # against the loaded case's own declarations
+    if args.objective and args.objective not in form.objectives():
+        raise KeyError(f"--objective '{args.objective}' is not a scalar summary key ({list(form.objectives())})")
     values = _parse_values(args.values)
-    leaf_shape = np.shape(get_path(params, args.param))
+    leaf_shape = np.shape(form.get_path(params, args.param))
     batch = np.broadcast_to(np.reshape(values, (-1,) + (1,) * len(leaf_shape)), (len(values),) + leaf_shape)
-    res = sweep(params, config, args.param, batch)
+    if form.name == "phase1":
+        from stariss_jax.analysis.sweep import sweep
+
+        res = sweep(params, config, args.param, batch)
+    else:
+        res = F.sweep(form, params, config, args.param, batch)
     rows = []
     for i, v in enumerate(values):
         row = {"value": v, "ok": bool(res["ok"][i])}
@@ -108,7 +107,7 @@ def cmd_sweep(args) -> int:
             if k != "ok":
                 row[k] = np.asarray(arr[i]).tolist()
         rows.append(row)
-    out = {"case": case.name, "param": args.param, "unit": spec.unit, "values": values,
+    out = {"case": case.name, "formulation": form.name, "param": args.param, "unit": spec.unit, "values": values,
            "objective": args.objective, "runs": rows}
     if args.objective:
         out["objective_values"] = [r[args.objective] for r in rows]
@@ -121,12 +120,16 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_sensitivity(args) -> int:
-    from stariss_jax.analysis.sensitivity import sensitivity
-    from stariss_jax.sim.case import spec_of
+    from stariss_jax.sim import formulations as F
 
-    case, params, config = _load(args)
-    units = {p: spec_of(params, p, "--wrt").unit for p in args.wrt}  # against the loaded case's declarations
-    val, grads = sensitivity(params, config, args.objective, args.wrt)
+    form, case, params, config = _load(args)
+    units = {p: F.spec_of(form, params, p, "--wrt").unit for p in args.wrt}  # against the loaded case's declarations
+    if form.name == "phase1":
+        from stariss_jax.analysis.sensitivity import sensitivity
+
+        val, grads = sensitivity(params, config, args.objective, args.wrt)
+    else:
+        val, grads = F.sensitivity(form, params, config, args.objective, args.wrt)
     print(json.dumps({"objective": args.objective, "value": float(val),
                       "gradient": {k: np.asarray(g).tolist() for k, g in grads.items()},
                       "wrt_unit": units}, indent=2))  # gradient: objective units per SI unit of the path

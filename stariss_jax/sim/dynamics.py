@@ -109,15 +109,23 @@ def system_of(params: Params, config: Config) -> System:
     return phase1_system(config.locks, config.array_model, n_modes, params.fixed.mass.shape[0])
 
 
-def _rigid_stack(params: Params, system: System) -> RigidStack:
-    """The rigid bodies in ``system.rigid_frames`` order: station (root at the reference point), each driver
-    (root at its hinge), rigid arrays (root at ``r_J + l_J``), fixed appendages (root at their node)."""
-    st, d, fx = params.station, params.drivers, params.fixed
+def body_rows(params: Params, system: System, head=None, tail=None) -> RigidStack:
+    """The rigid bodies in ``system.rigid_frames`` order, for Phase I and Phase II alike: ``head`` rows, each
+    driver (root at its hinge), rigid arrays (root at ``r_J + l_J``), fixed appendages (root at their attachment),
+    ``tail`` rows.
+
+    ``head`` / ``tail``: ``(rho (k, 3), mass (k,), cg (k, 3), inertia (k, 3, 3))`` or ``None``. Phase I passes the
+    rigid station as ``head`` (:func:`station_rows`: root at the reference point); Phase II passes no ``head``
+    (its station is the modal body) and the node inertias as ``tail`` (rigid rows on their node frames,
+    :func:`stariss_jax.sim.phase2.prepare`).
+    """
+    d, fx = params.drivers, params.fixed
     nJ = system.n_joints
-    rho = [jnp.zeros((1, 3)), jnp.zeros((nJ, 3))]
-    mass = [st.mass[None], d.mass]
-    cg = [st.cg[None], d.cg]
-    inertia = [st.inertia[None], d.inertia]
+    rho, mass, cg, inertia = ([], [], [], []) if head is None else ([x] for x in head)
+    rho.append(jnp.zeros((nJ, 3)))
+    mass.append(d.mass)
+    cg.append(d.cg)
+    inertia.append(d.inertia)
     if system.appendage_model == "rigid":
         a = params.arrays
         rho.append(d.cg + d.root)
@@ -128,13 +136,22 @@ def _rigid_stack(params: Params, system: System) -> RigidStack:
     mass.append(fx.mass)
     cg.append(fx.cg)
     inertia.append(fx.inertia)
+    if tail is not None:
+        for lst, x in zip((rho, mass, cg, inertia), tail):
+            lst.append(x)
     return rigid_stack(jnp.concatenate(rho), jnp.concatenate(mass), jnp.concatenate(cg), jnp.concatenate(inertia))
+
+
+def station_rows(params: Params):
+    """The rigid station as one :func:`body_rows` row: root at the reference point, its mass, CG and inertia."""
+    st = params.station
+    return jnp.zeros((1, 3)), st.mass[None], st.cg[None], st.inertia[None]
 
 
 def prepare(params: Params, config: Config) -> Prepared:
     """Precompute the parameter-only quantities of :class:`Prepared` (differentiable in ``params``)."""
     system = system_of(params, config)
-    rig = _rigid_stack(params, system)
+    rig = body_rows(params, system, head=station_rows(params))
     if config.array_model == "rigid":
         a = params.arrays
         return Prepared(system=system, rigid=rig, flex=None, integrals=None, arrays_rigid=(a.mass, a.cg, a.inertia),

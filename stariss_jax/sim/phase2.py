@@ -9,9 +9,12 @@ station modal coordinates and rates) and the vector field with its channels (:fu
 
 Sensors and actuators at nodes (4.2, line 264; design notes 1.1)
 -----------------------------------------------------------------
-* The attitude sensor at node ``s`` reads the station attitude and rate plus the elastic rotation there:
-  ``phi_sensed = phi_eps - Gamma''_s eta_s`` (``phi_eps`` commanded - actual) and ``w_sensed = w_s + Gamma''_s
-  eta_s'``, to first order in the deflection.
+* The attitude sensor at node ``s`` reads the attitude and rate of the node frame, in its axes: the station
+  attitude composed with the node's elastic rotation ``C_ns`` (the exact 1-2-3 rotation of ``theta_s = Gamma''_s
+  eta_s`` that the mechanics uses, :func:`~stariss_jax.multibody.modal_station.node_rotation`). The sensed error
+  is the report's cross-product law (4.1.5.3.1) between the node frame ``C_ns C_si`` and the commanded frame,
+  the sensed rate error ``C_ns (w_s - w_c) + W theta_s'``. To first order in the deflection these are
+  ``phi_eps - Gamma''_s eta_s`` and ``rate_err + Gamma''_s eta_s'`` (``phi_eps`` commanded - actual).
 * The station actuators (``stariss_jax.sim.actuators.actuation``: their summed torque and, for jets, force with
   its moment about the reference point) are mounted at node ``c``: its force ``f`` acts at the node and
   its couple about the node is ``T_c = torque_s - q_c x f``; both are taken in the node frame's axes, and the
@@ -38,18 +41,18 @@ import jax.numpy as jnp
 import numpy as np
 
 from stariss_jax.bodies import flexible, rigid
-from stariss_jax.control.guidance import array_errors
+from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
 from stariss_jax.frames.rotations import quat_derivative
 from stariss_jax.fusion import small_dots_fused
 from stariss_jax.integrate.rk4 import rk4_solve
 from stariss_jax.multibody import modal_station as ms
 from stariss_jax.multibody.kinematics import joint_dcms, point_maps
-from stariss_jax.multibody.mechanics import FlexStack, RigidStack, rigid_stack
+from stariss_jax.multibody.mechanics import FlexStack, RigidStack
 from stariss_jax.multibody.system import System
 from stariss_jax.orbit.sampled import sampled_fn
 from stariss_jax.orbit.sun import sun_vector_report
 from stariss_jax.sim import actuators
-from stariss_jax.sim.dynamics import axis_inertia, orbit_frame, station_errors
+from stariss_jax.sim.dynamics import axis_inertia, body_rows, orbit_frame, station_errors
 from stariss_jax.sim.initial import initial_state as phase1_initial_state
 from stariss_jax.sim.model import Config, Params, State
 
@@ -85,6 +88,8 @@ class Phase2Config:
             nodes with a nonzero inertia in the data).
         node_ids: the data's node labels (for outputs).
         fixed_flex_nodes: node row of each flexible fixed appendage (``Phase2Params.fixed_flex`` rows).
+        modal_solver: ``"rk4"`` (every state with RK4) or ``"nastran3"`` (the station modal equations with the
+            report's NASTRAN three-point scheme, 4.2.5.2, partitioned with RK4 for the rest: :func:`simulate`).
     """
 
     base: Config
@@ -95,6 +100,7 @@ class Phase2Config:
     inertia_nodes: tuple = ()
     node_ids: tuple = ()
     fixed_flex_nodes: tuple = ()
+    modal_solver: str = "rk4"
 
     @property
     def node_frames(self) -> tuple:
@@ -144,17 +150,10 @@ def prepare(params: Phase2Params, config: Phase2Config) -> Prepared2:
     """Precompute the parameter-only quantities (differentiable in ``params``)."""
     system = system_of(params, config)
     p = params.base
-    d, fx, st = p.drivers, p.fixed, params.station
-    nJ = system.n_joints
-    rho = [jnp.zeros((nJ, 3))]
-    mass, cg, inertia = [d.mass], [d.cg], [d.inertia]
+    d, st = p.drivers, params.station
     flex = None
     if system.appendage_model == "rigid":
         a = p.arrays
-        rho.append(d.cg + d.root)
-        mass.append(a.mass)
-        cg.append(a.cg)
-        inertia.append(a.inertia)
         arrays_rigid = (a.mass, a.cg, a.inertia)
     else:
         arr = p.arrays
@@ -164,17 +163,12 @@ def prepare(params: Phase2Params, config: Phase2Config) -> Prepared2:
                          synthetic_frequency=arr.synthetic_frequency, synthetic_damping=arr.synthetic_damping,
                          allocated=z6, syn_rows=z6)
         arrays_rigid = flexible.rigid_equivalent(arr)
-    rho.append(fx.root)
-    mass.append(fx.mass)
-    cg.append(fx.cg)
-    inertia.append(fx.inertia)
+    # the rigid rows: drivers, rigid arrays, rigid fixed appendages (the Phase I rows without the station), then
+    # the node inertias on their node frames
     inodes = np.asarray(config.inertia_nodes, dtype=int)
     ni = inodes.size
-    rho.append(jnp.zeros((ni, 3)))
-    mass.append(jnp.zeros(ni))
-    cg.append(jnp.zeros((ni, 3)))
-    inertia.append(st.node_inertia[inodes])
-    rig = rigid_stack(jnp.concatenate(rho), jnp.concatenate(mass), jnp.concatenate(cg), jnp.concatenate(inertia))
+    rig = body_rows(p, system, head=None,
+                    tail=(jnp.zeros((ni, 3)), jnp.zeros(ni), jnp.zeros((ni, 3)), st.node_inertia[inodes]))
     body = ms.station_body(st)
     if len(config.fixed_flex_nodes) != (0 if params.fixed_flex is None else params.fixed_flex.root.shape[0]):
         raise ValueError("Phase2Config.fixed_flex_nodes: one node per row of Phase2Params.fixed_flex")
@@ -217,13 +211,19 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     p, c, b = params.base, config.base, state.base
     system = prep.system
     N = system.n_station_modes
+    frame = orbit_frame(t, p, c) if frame is None else frame
     C_is, phi_eps, rate_err = station_errors(t, b.q_is, b.w_s, p, c, frame)
     C_si = C_is.T
-    # sensor at a node: the elastic rotation and rate there (first order)
+    # sensor at a node, its axes the node frame's: the exact node rotation (1-2-3 sequence of Gamma''_s eta_s, as
+    # in the mechanics) composed with the station attitude; errors by the report's cross-product law
     G2s = prep.body.G2[config.sensor_node]
     th_s, th_s_dot = G2s @ state.eta_s, G2s @ state.eta_s_dot
-    phi_sensed = phi_eps - th_s
-    rate_sensed = rate_err + th_s_dot
+    C_ns, W_s, _ = ms.node_rotation(th_s[None], th_s_dot[None])
+    C_ns, W_s = C_ns[0], W_s[0]
+    g = p.guidance
+    phi_sensed = attitude_error(C_ns @ C_si, commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, frame[0]))
+    w_rel = W_s @ th_s_dot  # node rate relative to the station, node axes
+    rate_sensed = C_ns @ rate_err + w_rel
     # arrays: the sun error with the drivers' node rotation
     theta = b.theta
     th_dot = rigid.theta_rates(b.u)
@@ -238,7 +238,7 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     roll = C_p[:, 0, :]
     arr_err = array_errors(sun_s, normals, jnp.stack([roll, vane], axis=1))
     # every selected actuator (stariss_jax/sim/actuators/), fed with the sensed rate and errors
-    inputs = actuators.Inputs(t, b.w_s + th_s_dot, phi_sensed, rate_sensed, p.station.inertia, arr_err, th_dot,
+    inputs = actuators.Inputs(t, C_ns @ b.w_s + w_rel, phi_sensed, rate_sensed, p.station.inertia, arr_err, th_dot,
                               lambda: axis_inertia(p, theta, prep.arrays_rigid, system))
     st_act = actuators.actuation(b.act, inputs, p, c)
     drive = jnp.where(jnp.asarray(np.array(c.locks, dtype=bool)), 0.0, st_act.joint_torque)
@@ -359,9 +359,13 @@ def initial_state(params: Phase2Params, config: Phase2Config, eta_s=None, eta_s_
                        eta_s_dot=z if eta_s_dot is None else jnp.asarray(eta_s_dot), eta_f=zf, eta_f_dot=zf)
 
 
+MODAL_SOLVERS = ("rk4", "nastran3")
+
+
 def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None = None, n_steps: int | None = None,
              save_every: int | None = None, with_channels: bool = True):
-    """Fixed-step RK4 integration (``config.base.dt``, ``n_steps`` steps, default ``config.base.n_steps``).
+    """Fixed-step integration (``config.base.dt``, ``n_steps`` steps, default ``config.base.n_steps``): RK4, or
+    with ``config.modal_solver = "nastran3"`` the partitioned scheme of :func:`nastran3_step`.
 
     Returns ``(ts, ys, channels)`` (channels at the saved states, or ``None``). Pure in ``params`` (jit, grad,
     vmap); the discrete actuator updates of Phase I are not applied (use smooth or continuous actuators).
@@ -370,6 +374,8 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
     if actuators.needs_discrete(c):
         raise ValueError(f"Phase II: controller {c.controller!r} / ocs {c.ocs!r} need discrete updates, which the "
                          "Phase II adapter does not apply; use smooth actuator forms or continuous ones")
+    if config.modal_solver not in MODAL_SOLVERS:
+        raise ValueError(f"field 'station_modes.modal_solver': {config.modal_solver!r} not one of {MODAL_SOLVERS}")
     prep = prepare(params, config)
     y0 = initial_state(params, config) if y0 is None else y0
     n = c.n_steps if n_steps is None else n_steps
@@ -380,11 +386,141 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
     if c.orbit_sample_steps > 0:
         m = c.orbit_sample_steps
         frame_fn = sampled_fn(frame_fn, 0.0, -(-(n_save * se) // m), m * c.dt)
-    ts, ys, _ = rk4_solve(f, y0, c.dt, n_save, se, env_fn=frame_fn)
+    if config.modal_solver == "rk4":
+        ts, ys, _ = rk4_solve(f, y0, c.dt, n_save, se, env_fn=frame_fn)
+    else:
+        ts, ys = _nastran3_solve(f, y0, params, c.dt, n_save, se, frame_fn)
     ch = None
     if with_channels:
         ch = jax.vmap(lambda t, y: evaluate(t, y, params, config, None, prep)[1])(ts, ys)
     return ts, ys, ch
+
+
+def modal_operators(params: Phase2Params):
+    """The station modes' linear operators per unit modal mass, ``(C, K)`` (N,) each: ``K = s omega^2``,
+    ``C = 2 zeta sqrt(s) omega`` (the stiffness and damping of :mod:`~stariss_jax.multibody.modal_station`,
+    divided by the modal mass ``mu``)."""
+    st = params.station
+    s = st.stiffness_scale
+    return 2.0 * st.damping * jnp.sqrt(s) * st.frequency, s * st.frequency**2
+
+
+def nastran3_step(f, t, y: Phase2State, a, dt, C, K, env):
+    """One step of the partitioned scheme: station modes by the NASTRAN three-point scheme (report 4.2.5.2) in
+    its one-step Newmark form (``beta = 1/3``, ``gamma = 1/2``, which satisfies the report's three-point
+    recurrence exactly, :mod:`stariss_jax.integrate.three_point`), everything else by RK4 at the same step.
+
+    Per step, from ``(y_n, a_n)`` (``a_n`` the station modal accelerations at step n):
+
+    1. RK4 advances every state but ``eta_s, eta_s'`` over ``[t, t + dt]``, the station modes following the
+       Newmark predictor polynomial ``eta(t + tau) = eta_n + tau eta'_n + tau^2/2 a_n`` (and its derivative)
+       inside the step;
+    2. the predictor ``eta~ = eta_n + dt eta'_n + (1/2 - beta) dt^2 a_n``, ``eta~' = eta'_n + dt/2 a_n``;
+    3. the modal equations ``eta'' + C eta' + K eta = P`` with the coupling load ``P`` (every term of the
+       coupled solve but the linear modal ones: ``P = eta''(y) + C eta' + K eta``) taken at
+       ``(y_{n+1}, eta~, eta~')``; implicit in the linear part: ``a_{n+1} = eta''(y_{n+1}, eta~, eta~') /
+       (1 + dt/2 C + beta dt^2 K)``, ``eta_{n+1} = eta~ + beta dt^2 a_{n+1}``, ``eta'_{n+1} = eta~' + dt/2
+       a_{n+1}``.
+
+    Args: ``f(t, y, env) -> Phase2State`` of rates; ``C, K`` (N,) (:func:`modal_operators`); ``env`` the
+    time-only inputs at ``(t, t + dt/2, t + dt)`` (leading axis 3). Returns ``(y_{n+1}, a_{n+1})``.
+    """
+    x, v = y.eta_s, y.eta_s_dot
+
+    def rest(tau, yr, e):
+        h = tau - t
+        yf = eqx.tree_at(lambda s: (s.eta_s, s.eta_s_dot), yr, (x + h * v + 0.5 * h * h * a, v + h * a))
+        dy = f(tau, yf, e)
+        return eqx.tree_at(lambda s: (s.eta_s, s.eta_s_dot), dy, (jnp.zeros_like(x), jnp.zeros_like(v)))
+
+    from stariss_jax.integrate.rk4 import rk4_step
+
+    y1 = rk4_step(rest, t, y, dt, env)
+    b = 1.0 / 3.0
+    xt = x + dt * v + (0.5 - b) * dt * dt * a
+    vt = v + 0.5 * dt * a
+    y_pred = eqx.tree_at(lambda s: (s.eta_s, s.eta_s_dot), y1, (xt, vt))
+    e1 = jax.tree_util.tree_map(lambda q: q[2], env)
+    a1 = f(t + dt, y_pred, e1).eta_s_dot / (1.0 + 0.5 * dt * C + b * dt * dt * K)
+    y_new = eqx.tree_at(lambda s: (s.eta_s, s.eta_s_dot), y1, (xt + b * dt * dt * a1, vt + 0.5 * dt * a1))
+    return y_new, a1
+
+
+def _nastran3_solve(f, y0, params, dt, n_save, save_every, frame_fn):
+    C, K = modal_operators(params)
+    a0 = f(0.0, y0, frame_fn(jnp.asarray(0.0))).eta_s_dot
+    offsets = jnp.asarray([0.0, 0.5, 1.0])
+
+    def one(carry, k):
+        y, a = carry
+        t = k * dt
+        env = jax.vmap(frame_fn)(t + offsets * dt)
+        return nastran3_step(f, t, y, a, dt, C, K, env), None
+
+    @jax.checkpoint
+    def block(carry, i):
+        ks = i * save_every + jnp.arange(save_every, dtype=float)
+        carry, _ = jax.lax.scan(one, carry, ks)
+        return carry, carry[0]
+
+    _, ys = jax.lax.scan(block, (y0, a0), jnp.arange(n_save, dtype=float))
+    ys = jax.tree_util.tree_map(lambda a0_, a: jnp.concatenate([a0_[None], a]), y0, ys)
+    ts = dt * save_every * jnp.arange(n_save + 1, dtype=float)
+    return ts, ys
+
+
+class Phase2Solution(eqx.Module):
+    """Result of :func:`solve` (the fields of :class:`stariss_jax.sim.simulate.Solution` the formulation registry
+    uses): ``ts`` (n,), ``states`` (:class:`Phase2State`, leading time axis), ``channels``, ``summary``
+    (:func:`summary`), ``ok`` (every saved state finite)."""
+
+    ts: jax.Array
+    states: Phase2State
+    channels: dict
+    summary: dict
+    ok: jax.Array
+
+
+def summary(ts, ch: dict, t_acquire: float = 0.0) -> dict:
+    """Phase I's summary (:func:`stariss_jax.sim.summary.summarize`: pointing and rate errors of the station
+    frame, array root loads, drifts) plus the Phase II keys (differentiable):
+
+    * ``max_sensed_pointing_error_deg``, ``rms_sensed_pointing_error_deg``,
+      ``max_sensed_pointing_error_after_acquisition_deg``: magnitude of the sensed attitude error at the sensor
+      node (what the controller sees) [deg];
+    * ``peak_fixed_root_force_N`` / ``peak_fixed_root_moment_Nm`` (one per rigid fixed appendage) and
+      ``peak_fixed_flex_root_force_N`` / ``peak_fixed_flex_root_moment_Nm`` (one per flexible one), when present;
+    * ``max_station_modal_coordinate``: the largest ``|eta_s|`` [sqrt(kg) m].
+    """
+    from stariss_jax.sim.summary import DEG, _norm, summarize
+
+    out = summarize(ts, ch, t_acquire)
+    se = _norm(ch["sensed_attitude_error"]) * DEG
+    after = ts >= t_acquire
+    out["max_sensed_pointing_error_deg"] = jnp.max(se)
+    out["rms_sensed_pointing_error_deg"] = jnp.sqrt(jnp.mean(se**2))
+    out["max_sensed_pointing_error_after_acquisition_deg"] = jnp.max(jnp.where(after, se, 0.0))
+    for key, tag in (("fixed_root", "fixed"), ("fixed_flex_root", "fixed_flex")):
+        if f"{key}_force" in ch:
+            out[f"peak_{tag}_root_force_N"] = jnp.max(_norm(ch[f"{key}_force"]), axis=0)
+            out[f"peak_{tag}_root_moment_Nm"] = jnp.max(_norm(ch[f"{key}_moment"]), axis=0)
+    eta = ch["station_modal_coordinate"]
+    out["max_station_modal_coordinate"] = jnp.max(jnp.abs(eta)) if eta.shape[-1] else jnp.asarray(0.0)
+    return out
+
+
+#: Scalar summary keys of Phase II beyond Phase I's ``SCALAR_KEYS`` (usable as ``--objective``).
+SCALAR_KEYS = ("max_sensed_pointing_error_deg", "rms_sensed_pointing_error_deg",
+               "max_sensed_pointing_error_after_acquisition_deg", "max_station_modal_coordinate")
+
+
+def solve(params: Phase2Params, config: Phase2Config, y0: Phase2State | None = None) -> Phase2Solution:
+    """:func:`simulate` with channels and :func:`summary` as one :class:`Phase2Solution` (pure in ``params``:
+    jit with ``config`` static, vmap, grad)."""
+    ts, ys, ch = simulate(params, config, y0=y0)
+    leaves = jax.tree_util.tree_leaves(ys)
+    ok = jnp.all(jnp.stack([jnp.all(jnp.isfinite(a)) for a in leaves]))
+    return Phase2Solution(ts=ts, states=ys, channels=ch, summary=summary(ts, ch, config.base.t_acquire), ok=ok)
 
 
 # ------------------------------------------------------------------------------------------------ case files
@@ -422,7 +558,7 @@ def load_phase2_case(name_or_path):
         raise case_mod.CaseError(f"{path}: field 'station_modes' is missing")
     nodes = dict(sm.pop("nodes", {}))
     known = {"modal_data", "max_frequency_hz", "n_modes", "damping", "stiffness_scale", "reference",
-             "rigid_below_hz"}
+             "rigid_below_hz", "modal_solver"}
     for k in sm:
         if k not in known:
             raise case_mod.CaseError(f"field 'station_modes.{k}': unknown key (known: {sorted(known)})")
@@ -465,8 +601,12 @@ def load_phase2_case(name_or_path):
                                  "appendages; the report's model carries at most four (4.2)")
     J = np.asarray(st.node_inertia)
     inertia_nodes = tuple(int(k) for k in np.nonzero(np.abs(J).reshape(J.shape[0], -1).max(1) > 0)[0])
+    modal_solver = sm.get("modal_solver", "rk4")
+    if modal_solver not in MODAL_SOLVERS:
+        raise case_mod.CaseError(f"field 'station_modes.modal_solver': {modal_solver!r} not one of {MODAL_SOLVERS}")
     cfg2 = Phase2Config(base=config, driver_nodes=drv, sensor_node=sensor, actuator_node=act, fixed_nodes=fixed,
-                        inertia_nodes=inertia_nodes, node_ids=ids, fixed_flex_nodes=ff_nodes)
+                        inertia_nodes=inertia_nodes, node_ids=ids, fixed_flex_nodes=ff_nodes,
+                        modal_solver=modal_solver)
     name = doc.get("case", {}).get("name", path.stem)
     doc["sha256"] = hashlib.sha256(raw).hexdigest()
     return name, Phase2Params(base=params, station=st, fixed_flex=ff_params), cfg2, doc

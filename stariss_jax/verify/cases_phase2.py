@@ -1,0 +1,255 @@
+"""Verification cases of the Phase II JAX model itself (issue 11; the NumPy twins are in ``cases_phase2_ref``).
+
+- ``phase2-n0``: with no station modes, Phase II (``sim.phase2``) equals Phase I (``sim.dynamics``) with the
+  node composite as the rigid station, to round-off;
+- ``phase2-stiff``: a very stiff station tends to Phase I, first order in 1/s;
+- ``phase2-free-conservation``: ``phase2-free`` conserves angular momentum and energy;
+- ``phase2-cms-jax``: component-mode synthesis from the JAX model's own linearisation (``jax.jacfwd`` of the
+  locked system at rest) against a free-free FE analysis of station + arrays + fixed appendage assembled as one
+  structure (structures API), as ``phase2-cms`` does for the NumPy block twin.
+
+Every case has a reduced size (fewer steps or nodes) that ``tests/test_verify_all.py`` runs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stariss_jax.verify.registry import Row, register
+
+
+def _phase1_twin(p, st, drv):
+    """Phase I params whose rigid station is the node composite of ``st`` (hinges from the reference point), and
+    the Phase II params of the same bodies (hinges from their nodes)."""
+    import equinox as eqx
+
+    from stariss_jax.multibody import modal_station as ms
+    from stariss_jax.sim import phase2
+
+    mass, cg, inertia = ms.rigid_properties(st)
+    p1 = eqx.tree_at(lambda x: (x.station.mass, x.station.cg, x.station.inertia), p, (mass, cg, inertia))
+    p2b = eqx.tree_at(lambda x: x.drivers.hinge, p1, p1.drivers.hinge - st.node_position[np.asarray(drv)])
+    return p1, phase2.Phase2Params(base=p2b, station=st)
+
+
+# ------------------------------------------------------------------------------------------------ phase2-n0
+@register("phase2-n0", "Phase II with no station modes equals Phase I (node composite station) to round-off",
+          expected_s=25.0)
+def case_phase2_n0(reduced: bool = False) -> list[Row]:
+    """``phase2-baseline``'s bodies (flexible arrays on drivers at node 47, simplified CMG with the sensor and the
+    CMG at node 21, continuous OCS) with the station modes removed (N = 0): rates, root loads, control torque,
+    energy and angular momentum against the Phase I core with the node composite as its rigid station, at random
+    states (4; reduced: 2). Tolerance 1e-11 of each quantity's largest magnitude (the two cores sum the same
+    terms in a different order; observed ~1e-14)."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.sim import dynamics, phase2
+
+    _, P, C, _ = phase2.load_phase2_case("phase2-baseline")
+    st = P.station
+    n = st.node_position.shape[0]
+    st0 = eqx.tree_at(lambda s: (s.shapes, s.frequency, s.damping), st,
+                      (jnp.zeros((n, 6, 0)), jnp.zeros(0), jnp.zeros(0)))
+    p1, P0 = _phase1_twin(P.base, st0, C.driver_nodes)
+    P0 = eqx.tree_at(lambda x: x.base.station, P0, p1.station)
+    cfg1 = C.base
+    y = phase2.initial_state(P0, C).base
+    rng = np.random.default_rng(11)
+    k = 2 if reduced else 4
+
+    def rnd(x, s):
+        return x[None] + s * jnp.asarray(rng.normal(size=(k,) + x.shape))
+
+    ys = eqx.tree_at(lambda s: (s.v_s, s.w_s, s.u, s.theta, s.eta, s.eta_dot, s.act),
+                     jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, (k,) + x.shape), y),
+                     (rnd(y.v_s, 0.1), rnd(y.w_s, 0.01), rnd(y.u, 0.01), rnd(y.theta, 0.5), rnd(y.eta, 0.01),
+                      rnd(y.eta_dot, 0.01), rnd(y.act, 0.01)))
+    keys = ("root_force", "root_moment", "energy", "angular_momentum", "control_torque", "attitude_error")
+
+    def both(yb):
+        d1, ch1 = dynamics.evaluate(0.7, yb, p1, cfg1)
+        y2 = phase2.Phase2State(base=yb, eta_s=jnp.zeros(0), eta_s_dot=jnp.zeros(0))
+        d2, ch2 = phase2.evaluate(0.7, y2, P0, C)
+        sub = ("v_s", "w_s", "u", "eta_dot", "act", "q_is")
+        return ({s: getattr(d1, s) for s in sub} | {kk: ch1[kk] for kk in keys},
+                {s: getattr(d2.base, s) for s in sub} | {kk: ch2[kk] for kk in keys})
+
+    a, b = jax.jit(jax.vmap(both))(ys)
+    rows = []
+    for name in a:
+        x, z = np.asarray(a[name]), np.asarray(b[name])
+        scale = float(np.max(np.abs(x))) or 1.0
+        rows.append(Row("phase2-n0", f"N = 0 vs Phase I: max |diff| / max |value| of {name} [-]",
+                        float(np.max(np.abs(x - z)) / scale), 0.0, 1e-11, scale=1.0))
+    return rows
+
+
+# ------------------------------------------------------------------------------------------------ phase2-stiff
+@register("phase2-stiff", "Phase II with a stiff station tends to Phase I, first order in 1/stiffness_scale",
+          expected_s=60.0)
+def case_phase2_stiff(reduced: bool = False) -> list[Row]:
+    """The NAR station's 12 modes with ``station.stiffness_scale`` s = 1e2 and 1e3, rigid arrays (the
+    ``phase1-rigid`` bodies) on drivers at node 47, no control, nonzero rates: the station attitude over 1 s
+    (reduced 0.4 s) against the rigid station of Phase I (node composite). The quasi-static deflection under the
+    centrifugal loads is ~1/s, and so is the attitude difference: the ratio of the differences for s = 1e2 and
+    1e3 must be 10 within a factor 2 (first order in 1/s; the vibration excited at the start adds a part that
+    falls faster)."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.multibody import modal_station as ms
+    from stariss_jax.paths import data_dir
+    from stariss_jax.sim import phase2
+    from stariss_jax.sim.case import load_case
+    from stariss_jax.sim.simulate import simulate
+
+    c = load_case("phase1-free")
+    t_end = 0.4 if reduced else 1.0
+    cfg = c.config.replace(dt=1e-3, t_end=t_end, save_every=100, orbit_model="circular")
+    nar = data_dir() / "stations" / "nar-zero-g" / "modes.npz"
+    st = ms.station_modes_from_file(nar, max_frequency_hz=5.0)
+    with np.load(nar) as d:
+        ids = list(d["node_ids"])
+    k47, k21 = ids.index(47), ids.index(21)
+    p1, P2 = _phase1_twin(c.params, st, (k47, k47))
+    cfg2 = phase2.Phase2Config(base=cfg, driver_nodes=(k47, k47), sensor_node=k21, actuator_node=k21)
+    ref = simulate(p1, cfg)
+
+    def run(s):
+        P = eqx.tree_at(lambda x: x.station.stiffness_scale, P2, s)
+        _, ys, _ = phase2.simulate(P, cfg2, with_channels=False)
+        return jnp.max(jnp.abs(ys.base.q_is - ref.states.q_is))
+
+    dq = np.asarray(jax.jit(jax.vmap(run))(jnp.array([1e2, 1e3])))
+    return [Row("phase2-stiff", "attitude difference ratio, s = 1e2 / s = 1e3 (first order: 10) [-]",
+                float(dq[0] / dq[1]), 10.0, 1.0),
+            Row("phase2-stiff", "attitude difference at s = 1e3 (quaternion, max abs) [-]", float(dq[1]), 0.0,
+                1e-4, scale=1.0)]
+
+
+# ------------------------------------------------------------------------------------------------ conservation
+@register("phase2-free-conservation", "phase2-free conserves angular momentum (1e-10) and energy (1e-8)",
+          expected_s=90.0)
+def case_phase2_free_conservation(reduced: bool = False) -> list[Row]:
+    """``phase2-free`` (undamped NAR station, 12 modes; undamped flexible arrays on drivers at node 47; a flexible
+    appendage fixed at node 3; no control, no external torque, nonzero rates) over 200 s (reduced: 10 s) with
+    RK4 at dt = 5 ms: angular momentum to 1e-10 and energy to 1e-8 relative (the issue's targets; the model
+    conserves both exactly, RK4 leaves round-off on the momentum and ~(omega dt)^6 of the small modal energy)."""
+    import jax
+
+    from stariss_jax.sim import phase2
+
+    _, P, C, _ = phase2.load_phase2_case("phase2-free")
+    t_end = 10.0 if reduced else 200.0
+    C = C.replace(base=C.base.replace(t_end=t_end))
+    se = 200 if reduced else 2000
+    _, _, ch = jax.jit(lambda P: phase2.simulate(P, C, save_every=se))(P)
+    H, E = np.asarray(ch["angular_momentum"]), np.asarray(ch["energy"])
+    return [Row("phase2-free-conservation", f"angular momentum drift over {t_end:g} s, relative [-]",
+                float(np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0])), 0.0, 1e-10, scale=1.0),
+            Row("phase2-free-conservation", f"energy drift over {t_end:g} s, relative [-]",
+                float(np.max(np.abs(E - E[0])) / abs(E[0])), 0.0, 1e-8, scale=1.0)]
+
+
+# ------------------------------------------------------------------------------------------------ phase2-cms-jax
+def cms_jax_model(ex, comps):
+    """The JAX Phase II model (:mod:`stariss_jax.sim.phase2`) of ``cases_phase2_ref.cms_example`` with every
+    component mode (``comps`` from ``cases_phase2_ref.cms_components``): the station's free-free elastic modes,
+    the two arrays' cantilever modes as hybrid flexible arrays on massless, locked drivers at the array node
+    (array 2 through the report's driver mirror ``diag(-1, 1, -1)``), the third appendage as a flexible fixed
+    appendage at its node. Returns ``(params, config)``."""
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from stariss_jax.multibody import modal_station as ms
+    from stariss_jax.multibody.fixed import no_fixed_appendages
+    from stariss_jax.sim import phase2
+    from stariss_jax.sim.case import load_case
+
+    w, shapes, m, J = comps["station"]
+    el = np.arange(6, len(w))
+    st = ms.StationModesParams(node_position=jnp.asarray(ex["Xs"]), node_mass=jnp.asarray(m),
+                               node_inertia=jnp.asarray(J), shapes=jnp.asarray(shapes[:, :, el]),
+                               frequency=jnp.asarray(w[el]), damping=jnp.zeros(len(el)),
+                               stiffness_scale=jnp.asarray(1.0))
+    mirror = [np.eye(3), np.diag([-1.0, 1.0, -1.0])]
+    pos = np.stack([comps["apps"][j][0] @ mirror[j] for j in range(2)])
+    pm = np.stack([comps["apps"][j][1] for j in range(2)])
+    sh = np.stack([np.einsum("ba,kbi->kai", mirror[j], comps["apps"][j][2]) for j in range(2)])
+    fr = np.stack([comps["apps"][j][3] for j in range(2)])
+    base = load_case("phase1-free-flexible")
+    arr = eqx.tree_at(lambda a: (a.point_position, a.point_mass, a.shapes, a.frequency, a.damping), base.params.arrays,
+                      tuple(jnp.asarray(x) for x in (pos, pm, sh, fr, np.zeros(fr.shape))))
+    z = jnp.zeros((2, 3))
+    drv = eqx.tree_at(lambda d: (d.mass, d.inertia, d.hinge, d.cg, d.root), base.params.drivers,
+                      (jnp.zeros(2), jnp.zeros((2, 3, 3)), z, z, z))
+    p = eqx.tree_at(lambda x: (x.arrays, x.drivers, x.fixed), base.params, (arr, drv, no_fixed_appendages()))
+    mass, cg, inertia = ms.rigid_properties(st)
+    p = eqx.tree_at(lambda x: (x.station.mass, x.station.cg, x.station.inertia), p, (mass, cg, inertia))
+    p3, m3, s3, w3 = comps["apps"][2]
+    ff = ms.FixedFlexParams(root=jnp.zeros((1, 3)), point_position=jnp.asarray(p3)[None],
+                            point_mass=jnp.asarray(m3)[None], shapes=jnp.asarray(s3)[None],
+                            frequency=jnp.asarray(w3)[None], damping=jnp.zeros((1, len(w3))),
+                            stiffness_scale=jnp.asarray(1.0))
+    cfg = base.config.replace(locks=((True, True), (True, True)), orbit_model="circular", controller="none",
+                              ocs="none", drivers_start_on_sun=False)
+    a = ex["array_node"]
+    fnode = ex["apps"][2]["node"]
+    C = phase2.Phase2Config(base=cfg, driver_nodes=(a, a), sensor_node=a, actuator_node=a,
+                            inertia_nodes=tuple(range(len(m))), fixed_flex_nodes=(fnode,))
+    return phase2.Phase2Params(base=p, station=st, fixed_flex=ff), C
+
+
+def cms_jax_frequencies(P, C):
+    """Elastic frequencies [rad/s] of the JAX model's locked system at rest: ``omega^2`` = eigenvalues of
+    ``-d(eta'')/d(eta)`` (``jax.jacfwd`` of :func:`stariss_jax.sim.phase2.derivative` with respect to every modal
+    coordinate, station, arrays and fixed appendage, at zero rates and deflections). The rigid speeds carry no
+    stiffness, so these are the free-free elastic frequencies of the assembled system."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.sim import phase2
+
+    y0 = phase2.initial_state(P, C)
+    y0 = eqx.tree_at(lambda s: (s.base.v_s, s.base.w_s, s.base.u), y0,
+                     (jnp.zeros(3), jnp.zeros(3), jnp.zeros((2, 2))))
+    ns, na = y0.eta_s.shape[0], y0.base.eta.shape
+    nf = y0.eta_f.shape
+
+    def acc(q):
+        es, ea, ef = q[:ns], q[ns:ns + na[0] * na[1]].reshape(na), q[ns + na[0] * na[1]:].reshape(nf)
+        y = eqx.tree_at(lambda s: (s.eta_s, s.base.eta, s.eta_f), y0, (es, ea, ef))
+        d = phase2.derivative(0.0, y, P, C)
+        return jnp.concatenate([d.eta_s_dot, d.base.eta_dot.reshape(-1), d.eta_f_dot.reshape(-1)])
+
+    q0 = jnp.zeros(ns + na[0] * na[1] + nf[0] * nf[1])
+    B = np.asarray(jax.jit(jax.jacfwd(acc))(q0))
+    w2 = np.sort(np.linalg.eigvals(-B).real)
+    return np.sqrt(np.clip(w2, 0.0, None))
+
+
+@register("phase2-cms-jax", "Phase II JAX model, locked, linearised by jacfwd vs free-free FE of station + "
+          "appendages as one structure (component-mode synthesis, all modes)", expected_s=30.0)
+def case_phase2_cms_jax(reduced: bool = False) -> list[Row]:
+    """Component-mode synthesis with the JAX model itself (the ``phase2-cms`` structure: a 6-node kinked boom
+    station with node masses and inertias, two 6 m arrays on locked drivers at node 1, a 4 m appendage fixed at
+    the last node). With every component mode kept the locked linear system is the one-piece FE model in other
+    coordinates, so its lowest 8 elastic frequencies equal the FE ones (structures API, free-free) to round-off of
+    two eigen-solutions: tolerance 1e-8 relative (the JAX model's linearisation is a different route from the
+    twin's assembled ``(M, K)``: an eigen-solution of ``-d eta''/d eta``, a non-symmetric product
+    ``M^-1 K``). Reduced: a 4-node station, 3-element appendages."""
+    from stariss_jax.structures import io
+    from stariss_jax.verify.cases_phase2_ref import _modal, cms_components, cms_example
+
+    n_station, n_app = (4, 3) if reduced else (6, 4)
+    ex = cms_example(n_station, n_app)
+    w_fe = np.asarray(_modal(io.structure_from_spec(ex["combined"])).omega)[6:14]
+    P, C = cms_jax_model(ex, cms_components(ex))
+    w = cms_jax_frequencies(P, C)[:len(w_fe)]
+    return [Row("phase2-cms-jax", f"JAX model, all modes (N_s = {6 * n_station - 6}, N_app = {3 * n_app}): "
+                f"elastic mode {k + 1} frequency [rad/s]", float(w[k]), float(w_fe[k]), 1e-8)
+            for k in range(len(w_fe))]
