@@ -203,6 +203,37 @@ def _node_rotation_at(prep: Prepared2, node: int, eta_s):
     return ms.node_rotation(th[None], jnp.zeros((1, 3)))[0][0]
 
 
+def sensed(state: Phase2State, params: Phase2Params, config: Phase2Config, prep: Prepared2, C_si, rate_err, frame):
+    """What the attitude sensor at ``config.sensor_node`` reads, in its axes (the node frame's): ``(phi_sensed
+    (3,) [rad], rate_sensed (3,) [rad/s], w_sensed (3,) [rad/s])``, the attitude error by the report's
+    cross-product law between the node frame ``C_ns C_si`` and the commanded frame, the rate error
+    ``C_ns rate_err + W theta_s'`` and the node's inertial rate ``C_ns w_s + W theta_s'``, with ``C_ns`` the exact
+    1-2-3 rotation of ``theta_s = Gamma''_s eta_s`` (as in the mechanics) and ``W`` its rate matrix."""
+    G2s = prep.body.G2[config.sensor_node]
+    th_s, th_s_dot = G2s @ state.eta_s, G2s @ state.eta_s_dot
+    C_ns, W_s, _ = ms.node_rotation(th_s[None], th_s_dot[None])
+    C_ns, W_s = C_ns[0], W_s[0]
+    g = params.base.guidance
+    phi = attitude_error(C_ns @ C_si, commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, frame[0]))
+    w_rel = W_s @ th_s_dot  # node rate relative to the station, node axes
+    return phi, C_ns @ rate_err + w_rel, C_ns @ state.base.w_s + w_rel
+
+
+def _array_errors(state: Phase2State, params: Phase2Params, config: Phase2Config, prep: Prepared2, C_si):
+    """Sun-tracking errors (2, 2) of the drivers, their orientation including the node rotation."""
+    p, system = params.base, prep.system
+    sun_s = C_si @ sun_vector_report(p.sun.gamma, p.sun.delta)
+    nd = np.asarray(config.driver_nodes, dtype=int)
+    th_n = jnp.einsum("jan,n->ja", prep.body.G2[nd], state.eta_s)
+    C_p = ms.node_rotation(th_n, jnp.zeros_like(th_n))[0]  # station -> driver node
+    C_Jp = joint_dcms(state.base.theta, system)
+    C_Js = jnp.einsum("jab,jbc->jac", C_Jp, C_p)
+    normals = C_Js[:, 1, :]
+    vane = jnp.einsum("jba,jb->ja", C_Js, jnp.asarray(system.mirrors[:, :, 2]))
+    roll = C_p[:, 0, :]
+    return array_errors(sun_s, normals, jnp.stack([roll, vane], axis=1))
+
+
 def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, frame=None,
              prep: Prepared2 | None = None):
     """The model at one instant: ``(state_dot, channels)`` (see the module docstring)."""
@@ -214,31 +245,12 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     frame = orbit_frame(t, p, c) if frame is None else frame
     C_is, phi_eps, rate_err = station_errors(t, b.q_is, b.w_s, p, c, frame)
     C_si = C_is.T
-    # sensor at a node, its axes the node frame's: the exact node rotation (1-2-3 sequence of Gamma''_s eta_s, as
-    # in the mechanics) composed with the station attitude; errors by the report's cross-product law
-    G2s = prep.body.G2[config.sensor_node]
-    th_s, th_s_dot = G2s @ state.eta_s, G2s @ state.eta_s_dot
-    C_ns, W_s, _ = ms.node_rotation(th_s[None], th_s_dot[None])
-    C_ns, W_s = C_ns[0], W_s[0]
-    g = p.guidance
-    phi_sensed = attitude_error(C_ns @ C_si, commanded_dcm(g.alpha_c, g.beta_c, g.gamma_c, frame[0]))
-    w_rel = W_s @ th_s_dot  # node rate relative to the station, node axes
-    rate_sensed = C_ns @ rate_err + w_rel
-    # arrays: the sun error with the drivers' node rotation
+    phi_sensed, rate_sensed, w_sensed = sensed(state, params, config, prep, C_si, rate_err, frame)
     theta = b.theta
     th_dot = rigid.theta_rates(b.u)
-    sun_s = C_si @ sun_vector_report(p.sun.gamma, p.sun.delta)
-    nd = np.asarray(config.driver_nodes, dtype=int)
-    th_n = jnp.einsum("jan,n->ja", prep.body.G2[nd], state.eta_s)
-    C_p = ms.node_rotation(th_n, jnp.zeros_like(th_n))[0]  # station -> driver node
-    C_Jp = joint_dcms(theta, system)
-    C_Js = jnp.einsum("jab,jbc->jac", C_Jp, C_p)
-    normals = C_Js[:, 1, :]
-    vane = jnp.einsum("jba,jb->ja", C_Js, jnp.asarray(system.mirrors[:, :, 2]))
-    roll = C_p[:, 0, :]
-    arr_err = array_errors(sun_s, normals, jnp.stack([roll, vane], axis=1))
+    arr_err = _array_errors(state, params, config, prep, C_si)
     # every selected actuator (stariss_jax/sim/actuators/), fed with the sensed rate and errors
-    inputs = actuators.Inputs(t, C_ns @ b.w_s + w_rel, phi_sensed, rate_sensed, p.station.inertia, arr_err, th_dot,
+    inputs = actuators.Inputs(t, w_sensed, phi_sensed, rate_sensed, p.station.inertia, arr_err, th_dot,
                               lambda: axis_inertia(p, theta, prep.arrays_rigid, system))
     st_act = actuators.actuation(b.act, inputs, p, c)
     drive = jnp.where(jnp.asarray(np.array(c.locks, dtype=bool)), 0.0, st_act.joint_torque)
@@ -362,18 +374,97 @@ def initial_state(params: Phase2Params, config: Phase2Config, eta_s=None, eta_s_
 MODAL_SOLVERS = ("rk4", "nastran3")
 
 
+def lock_drive_rates(state: Phase2State, params: Phase2Params, config: Phase2Config, lock_mask, impulse_s=None,
+                     prep: Prepared2 | None = None) -> Phase2State:
+    """Phase II's momentum-conserving impulsive update (as :func:`stariss_jax.sim.discrete.lock_drive_rates`, on
+    the Phase II speeds): the drive axes in ``lock_mask`` (2, 2) and the statically locked ones get zero rate; the
+    generalised momenta ``M nu`` of every other speed (rigid, station modal, array modal, fixed-appendage modal)
+    are kept, plus ``impulse_s`` (3,) [N m s] on the station rotation speeds (the conjugate of ``w_s`` is the
+    system's angular momentum about the reference point, so the impulse is added to it exactly)."""
+    prep = prepare(params, config) if prep is None else prep
+    M, nu = generalised_mass(state, params, config, prep)
+    n = nu.size
+    static = np.array(config.base.locks, dtype=bool).reshape(-1)
+    mask = jnp.concatenate([jnp.zeros(6, bool), (lock_mask > 0.5).reshape(-1) | jnp.asarray(static),
+                            jnp.zeros(n - 10, bool)])
+    pm = M @ nu
+    if impulse_s is not None:
+        pm = pm.at[3:6].add(impulse_s)
+    new = jnp.linalg.solve(jnp.where(mask[:, None] | mask[None, :], jnp.eye(n), M), jnp.where(mask, 0.0, pm))
+    N = state.eta_s.shape[0]
+    b = eqx.tree_at(lambda s: (s.v_s, s.w_s, s.u), state.base, (new[0:3], new[3:6], new[6:10].reshape(2, 2)))
+    o = 10 + N
+    if config.base.array_model == "hybrid":
+        na = b.eta_dot.size
+        b = eqx.tree_at(lambda s: s.eta_dot, b, new[o:o + na].reshape(b.eta_dot.shape))
+        o += na
+    out = eqx.tree_at(lambda s: (s.base, s.eta_s_dot), state, (b, new[10:10 + N]))
+    if config.fixed_flex_nodes:
+        out = eqx.tree_at(lambda s: s.eta_f_dot, out, new[o:].reshape(state.eta_f_dot.shape))
+    return out
+
+
+def discrete_update(t, state: Phase2State, params: Phase2Params, config: Phase2Config, frame=None,
+                    prep: Prepared2 | None = None) -> Phase2State:
+    """The Phase I actuators' discrete updates (exact-form latches: CMG 3PM, jets, bang-bang OCS;
+    :mod:`stariss_jax.sim.discrete`) on a Phase II state, once per step before the RK4 stages.
+
+    Each actuator's ``discrete(t, base_state, params.base, config.base, env)`` gets a Phase II
+    :class:`~stariss_jax.sim.discrete.Env`: ``station_errors`` are the sensed errors at the sensor node
+    (:func:`sensed`), ``array_inputs`` the drivers' sun errors with the node rotation, and ``lock_drive_rates``
+    the impulsive update on the Phase II speeds (:func:`lock_drive_rates`; it also updates the station's and
+    appendages' modal rates, which the Phase I ``State`` an actuator sees does not carry)."""
+    from stariss_jax.sim.discrete import Env
+
+    prep = prepare(params, config) if prep is None else prep
+    p, c = params.base, config.base
+    updates = actuators.discrete_updates(c)
+    if not updates:
+        return state
+    frame = orbit_frame(t, p, c) if frame is None else frame
+    box = {"state": state}
+
+    def with_base(base):
+        return eqx.tree_at(lambda s: s.base, box["state"], base)
+
+    def errors(base):
+        y = with_base(base)
+        C_is, _, rate_err = station_errors(t, base.q_is, base.w_s, p, c, frame)
+        phi, rate, _ = sensed(y, params, config, prep, C_is.T, rate_err, frame)
+        return phi, rate
+
+    def array_inputs(base):
+        y = with_base(base)
+        C_si = station_errors(t, base.q_is, base.w_s, p, c, frame)[0].T
+        inertia = axis_inertia(p, base.theta, prep.arrays_rigid, prep.system)
+        return _array_errors(y, params, config, prep, C_si), rigid.theta_rates(base.u), inertia
+
+    def lock(base, impulse_s):
+        y = lock_drive_rates(with_base(base), params, config, actuators.drive_locks(base.act, c), impulse_s, prep)
+        box["state"] = y  # the modal rates changed too
+        return y.base
+
+    env = Env(errors, array_inputs, lock)
+    base = state.base
+    for a in updates:
+        base = a.discrete(t, base, p, c, env)
+        box["state"] = with_base(base)
+    return box["state"]
+
+
 def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None = None, n_steps: int | None = None,
              save_every: int | None = None, with_channels: bool = True):
     """Fixed-step integration (``config.base.dt``, ``n_steps`` steps, default ``config.base.n_steps``): RK4, or
     with ``config.modal_solver = "nastran3"`` the partitioned scheme of :func:`nastran3_step`.
 
     Returns ``(ts, ys, channels)`` (channels at the saved states, or ``None``). Pure in ``params`` (jit, grad,
-    vmap); the discrete actuator updates of Phase I are not applied (use smooth or continuous actuators).
+    vmap). The exact-form actuators with latches (CMG 3PM, jets, bang-bang OCS) get their discrete updates once
+    per step before the stages (:func:`discrete_update`), as in Phase I.
     """
     c = config.base
-    if actuators.needs_discrete(c):
-        raise ValueError(f"Phase II: controller {c.controller!r} / ocs {c.ocs!r} need discrete updates, which the "
-                         "Phase II adapter does not apply; use smooth actuator forms or continuous ones")
+    if c.array_model == "synthetic":
+        raise ValueError("Phase II: config.array_model = 'synthetic' is not built on the modal station (use "
+                         "'hybrid' or 'rigid' arrays)")
     if config.modal_solver not in MODAL_SOLVERS:
         raise ValueError(f"field 'station_modes.modal_solver': {config.modal_solver!r} not one of {MODAL_SOLVERS}")
     prep = prepare(params, config)
@@ -386,10 +477,13 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
     if c.orbit_sample_steps > 0:
         m = c.orbit_sample_steps
         frame_fn = sampled_fn(frame_fn, 0.0, -(-(n_save * se) // m), m * c.dt)
+    discrete = None
+    if actuators.needs_discrete(c):
+        discrete = lambda t, y, fr: discrete_update(t, y, params, config, fr, prep)  # noqa: E731
     if config.modal_solver == "rk4":
-        ts, ys, _ = rk4_solve(f, y0, c.dt, n_save, se, env_fn=frame_fn)
+        ts, ys, _ = rk4_solve(f, y0, c.dt, n_save, se, env_fn=frame_fn, discrete=discrete)
     else:
-        ts, ys = _nastran3_solve(f, y0, params, c.dt, n_save, se, frame_fn)
+        ts, ys = _nastran3_solve(f, y0, params, c.dt, n_save, se, frame_fn, discrete)
     ch = None
     if with_channels:
         ch = jax.vmap(lambda t, y: evaluate(t, y, params, config, None, prep)[1])(ts, ys)
@@ -446,7 +540,7 @@ def nastran3_step(f, t, y: Phase2State, a, dt, C, K, env):
     return y_new, a1
 
 
-def _nastran3_solve(f, y0, params, dt, n_save, save_every, frame_fn):
+def _nastran3_solve(f, y0, params, dt, n_save, save_every, frame_fn, discrete=None):
     C, K = modal_operators(params)
     a0 = f(0.0, y0, frame_fn(jnp.asarray(0.0))).eta_s_dot
     offsets = jnp.asarray([0.0, 0.5, 1.0])
@@ -455,6 +549,8 @@ def _nastran3_solve(f, y0, params, dt, n_save, save_every, frame_fn):
         y, a = carry
         t = k * dt
         env = jax.vmap(frame_fn)(t + offsets * dt)
+        if discrete is not None:
+            y = discrete(t, y, jax.tree_util.tree_map(lambda q: q[0], env))
         return nastran3_step(f, t, y, a, dt, C, K, env), None
 
     @jax.checkpoint
