@@ -41,7 +41,7 @@ this module or in the formulation's own module (imported here so that the regist
         folder="phase3",                                   # data/cases/phase3/*.toml are its built-ins
         detect=lambda doc: "spin" in doc,                  # optional: a table only its case files have
         load=nested_loader(phase3.load_phase3_case),       # (name, params, config, doc) -> Case
-        solve=phase3.solve,                                # (params, config) -> .ts .channels .summary .ok
+        solve=solve_from(phase3.simulate, phase3.summary), # (params, config) -> .ts .channels .summary .ok
         scalar_keys=phase3.SCALAR_KEYS,                    # extra scalar summary keys (objectives)
         owned_groups=("station", "spin"),                  # public groups of its own; the rest -> "base.*"
     ))
@@ -60,7 +60,7 @@ import hashlib
 import sys
 import time
 from pathlib import Path
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -262,6 +262,30 @@ def nested_loader(load_fn: Callable) -> Callable[[Path], Case]:
         return Case(name, Path(path), params, config, doc, sha256=sha)
 
     return load_path
+
+
+class Solved(NamedTuple):
+    """What ``Formulation.solve`` returns when built by :func:`solve_from`."""
+
+    ts: jax.Array
+    states: object
+    channels: dict
+    summary: dict
+    ok: jax.Array
+
+
+def solve_from(simulate: Callable, summary: Callable) -> Callable:
+    """A ``Formulation.solve`` from ``simulate(params, config) -> (ts, ys, channels)`` and ``summary(ts,
+    channels, t_acquire) -> dict`` (the form of :func:`stariss_jax.sim.phase2.simulate` and
+    :func:`~stariss_jax.sim.phase2.summary`); ``t_acquire`` from ``config.base``; ``ok`` = every saved state
+    finite."""
+
+    def solve(params, config):
+        ts, ys, ch = simulate(params, config)
+        ok = jnp.all(jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree_util.tree_leaves(ys)]))
+        return Solved(ts, ys, ch, summary(ts, ch, config.base.t_acquire), ok)
+
+    return solve
 
 
 # ------------------------------------------------------------------------------------------------ overrides

@@ -235,8 +235,11 @@ def _array_errors(state: Phase2State, params: Phase2Params, config: Phase2Config
 
 
 def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, frame=None,
-             prep: Prepared2 | None = None):
-    """The model at one instant: ``(state_dot, channels)`` (see the module docstring)."""
+             prep: Prepared2 | None = None, external=None):
+    """The model at one instant: ``(state_dot, channels)`` (see the module docstring).
+
+    ``external``: optional ``(force (3,) [N], couple (3,) [N m])`` applied at the actuator node, node-frame axes,
+    added to the actuators' wrench (verification: the T-beam's step force, ``verify/cases_phase2.py``)."""
     if prep is None:
         prep = prepare(params, config)
     p, c, b = params.base, config.base, state.base
@@ -263,6 +266,8 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     k_act = config.actuator_node
     f_act = st_act.force_s
     T_act = st_act.torque_s - jnp.cross(prep.body.node_position[k_act], f_act)
+    if external is not None:
+        f_act, T_act = f_act + external[0], T_act + external[1]
     mech = ms.modal_mechanics(system, prep.body, prep.hinge_rho, prep.rigid, prep.flex, theta, nu, eta, eta_dot,
                               q_drive, node_wrench=(config.slot(k_act), f_act, T_act), ffx=prep.fixed_flex,
                               eta_f=state.eta_f, eta_f_dot=state.eta_f_dot)
@@ -332,17 +337,17 @@ def channel_nodes(config: Phase2Config) -> tuple:
             + tuple(config.fixed_flex_nodes))
 
 
-def derivative(t, state, params, config, frame=None, prep=None) -> Phase2State:
+def derivative(t, state, params, config, frame=None, prep=None, external=None) -> Phase2State:
     """Time derivative of ``state`` (a :class:`Phase2State` of rates); ``frame``, ``prep`` as in :func:`evaluate`.
 
     Traced with its small matrix products as fusible multiply-sums (:mod:`stariss_jax.fusion`)."""
     if prep is None:
         prep = prepare(params, config)
 
-    def field(t_, state_, frame_, params_, prep_):
-        return evaluate(t_, state_, params_, config, frame_, prep_)[0]
+    def field(t_, state_, frame_, params_, prep_, external_):
+        return evaluate(t_, state_, params_, config, frame_, prep_, external_)[0]
 
-    return small_dots_fused(field)(t, state, frame, params, prep)
+    return small_dots_fused(field)(t, state, frame, params, prep, external)
 
 
 def derivative_and_mass(state: Phase2State, params: Phase2Params, config: Phase2Config, t=0.0):

@@ -65,7 +65,7 @@ def case_phase2_n0(reduced: bool = False) -> list[Row]:
     ys = eqx.tree_at(lambda s: (s.v_s, s.w_s, s.u, s.theta, s.eta, s.eta_dot, s.act),
                      jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, (k,) + x.shape), y),
                      (rnd(y.v_s, 0.1), rnd(y.w_s, 0.01), rnd(y.u, 0.01), rnd(y.theta, 0.5), rnd(y.eta, 0.01),
-                      rnd(y.eta_dot, 0.01), rnd(y.act, 0.01)))
+                      rnd(y.eta_dot, 0.01), jax.tree_util.tree_map(lambda x: rnd(x, 0.01), y.act)))
     keys = ("root_force", "root_moment", "energy", "angular_momentum", "control_torque", "attitude_error")
 
     def both(yb):
@@ -215,8 +215,8 @@ def cms_jax_frequencies(P, C):
     from stariss_jax.sim import phase2
 
     y0 = phase2.initial_state(P, C)
-    y0 = eqx.tree_at(lambda s: (s.base.v_s, s.base.w_s, s.base.u), y0,
-                     (jnp.zeros(3), jnp.zeros(3), jnp.zeros((2, 2))))
+    y0 = eqx.tree_at(lambda s: (s.base.v_s, s.base.w_s, s.base.u, s.base.theta), y0,
+                     (jnp.zeros(3), jnp.zeros(3), jnp.zeros((2, 2)), jnp.zeros((2, 2))))  # drivers at zero angles
     ns, na = y0.eta_s.shape[0], y0.base.eta.shape
     nf = y0.eta_f.shape
 
@@ -239,7 +239,7 @@ def case_phase2_cms_jax(reduced: bool = False) -> list[Row]:
     station with node masses and inertias, two 6 m arrays on locked drivers at node 1, a 4 m appendage fixed at
     the last node). With every component mode kept the locked linear system is the one-piece FE model in other
     coordinates, so its lowest 8 elastic frequencies equal the FE ones (structures API, free-free) to round-off of
-    two eigen-solutions: tolerance 1e-8 relative (the JAX model's linearisation is a different route from the
+    two eigen-solutions: tolerance 1e-10 relative, observed 3e-12 (the JAX model's linearisation is a different route from the
     twin's assembled ``(M, K)``: an eigen-solution of ``-d eta''/d eta``, a non-symmetric product
     ``M^-1 K``). Reduced: a 4-node station, 3-element appendages."""
     from stariss_jax.structures import io
@@ -251,5 +251,139 @@ def case_phase2_cms_jax(reduced: bool = False) -> list[Row]:
     P, C = cms_jax_model(ex, cms_components(ex))
     w = cms_jax_frequencies(P, C)[:len(w_fe)]
     return [Row("phase2-cms-jax", f"JAX model, all modes (N_s = {6 * n_station - 6}, N_app = {3 * n_app}): "
-                f"elastic mode {k + 1} frequency [rad/s]", float(w[k]), float(w_fe[k]), 1e-8)
+                f"elastic mode {k + 1} frequency [rad/s]", float(w[k]), float(w_fe[k]), 1e-10)
             for k in range(len(w_fe))]
+
+
+# ------------------------------------------------------------------------------------------------ tbeam-jax
+def tbeam_jax_model(tw, junction=38):
+    """The JAX Phase II model of the T-beam twin ``tw`` (:func:`stariss_jax.reference.tbeam_phase2.tbeam_twin`):
+    the centre beam's free-free modes as the station (node masses, no node inertia), the two appendages as
+    flexible fixed appendages at the junction node (their junction half-element a zero-shape mass point at the
+    root), massless rigid arrays on locked drivers at node 0, the actuator node at node 0 (where the step force
+    acts). Returns ``(params, config)`` (RK4 at 1 ms, no control)."""
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from stariss_jax.multibody import modal_station as ms
+    from stariss_jax.multibody.fixed import no_fixed_appendages
+    from stariss_jax.sim import phase2
+    from stariss_jax.sim.case import load_case
+
+    s = tw.st
+    st = ms.StationModesParams(node_position=jnp.asarray(s.position), node_mass=jnp.asarray(s.mass),
+                               node_inertia=jnp.zeros((len(s.mass), 3, 3)), shapes=jnp.asarray(s.shapes),
+                               frequency=jnp.asarray(s.frequency), damping=jnp.zeros(len(s.frequency)),
+                               stiffness_scale=jnp.asarray(1.0))
+    fx = tw.fixed
+    n = max(len(f.mass) for f in fx)
+
+    def pad(x):
+        x = np.asarray(x, float)
+        return np.concatenate([x, np.zeros((n - x.shape[0],) + x.shape[1:])])
+
+    ff = ms.FixedFlexParams(root=jnp.asarray(np.stack([f.base - s.position[junction] for f in fx])),
+                            point_position=jnp.asarray(np.stack([pad(f.position) for f in fx])),
+                            point_mass=jnp.asarray(np.stack([pad(f.mass) for f in fx])),
+                            shapes=jnp.asarray(np.stack([pad(f.shapes) for f in fx])),
+                            frequency=jnp.asarray(np.stack([f.frequency for f in fx])),
+                            damping=jnp.zeros((len(fx), len(fx[0].frequency))), stiffness_scale=jnp.asarray(1.0))
+    base = load_case("phase1-free")
+    z3, z33 = jnp.zeros((2, 3)), jnp.zeros((2, 3, 3))
+    drv = eqx.tree_at(lambda d: (d.mass, d.inertia, d.hinge, d.cg, d.root), base.params.drivers,
+                      (jnp.zeros(2), z33, z3, z3, z3))
+    arr = eqx.tree_at(lambda a: (a.mass, a.inertia, a.cg), base.params.arrays, (jnp.zeros(2), z33, z3))
+    p = eqx.tree_at(lambda x: (x.arrays, x.drivers, x.fixed), base.params, (arr, drv, no_fixed_appendages()))
+    mass, cg, inertia = ms.rigid_properties(st)
+    p = eqx.tree_at(lambda x: (x.station.mass, x.station.cg, x.station.inertia), p, (mass, cg, inertia))
+    cfg = base.config.replace(locks=((True, True), (True, True)), orbit_model="circular", controller="none",
+                              ocs="none", drivers_start_on_sun=False, dt=1e-3, save_every=50)
+    C = phase2.Phase2Config(base=cfg, driver_nodes=(0, 0), sensor_node=0, actuator_node=0,
+                            fixed_flex_nodes=(junction,) * len(fx))
+    return phase2.Phase2Params(base=p, station=st, fixed_flex=ff), C
+
+
+def tbeam_jax_loads(tw, info, force, t_end):
+    """Root shear (global X) and Z moment of appendage 0 beyond the junction, from the JAX model under a step
+    ``force`` (3,) [N] at station node 0 from rest: ``(t, shear, moment)``. The model's
+    ``fixed_flex_root_force`` is the load on the whole appendage (the junction half-element included); its
+    junction point sits at the root with zero shape, so the part beyond is the root force minus that point's mass
+    times the node acceleration (``node_acceleration``), and the moment about the root is unchanged."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.integrate.rk4 import rk4_solve
+    from stariss_jax.sim import phase2
+
+    P, C = tbeam_jax_model(tw)
+    C = C.replace(base=C.base.replace(t_end=t_end))
+    y0 = phase2.initial_state(P, C)
+    y0 = eqx.tree_at(lambda s: (s.base.v_s, s.base.w_s, s.base.u, s.base.theta), y0,
+                     (jnp.zeros(3), jnp.zeros(3), jnp.zeros((2, 2)), jnp.zeros((2, 2))))
+    ext = (jnp.asarray(force, dtype=float), jnp.zeros(3))
+    junction_mass = float(tw.fixed[0].mass[~info["beyond"][0]].sum())
+
+    @jax.jit
+    def run(P, y0):
+        prep = phase2.prepare(P, C)
+        f = lambda t, y, fr: phase2.derivative(t, y, P, C, fr, prep, external=ext)  # noqa: E731
+        frame_fn = lambda t: phase2.orbit_frame(t, P.base, C.base)  # noqa: E731
+        n_save = C.base.n_steps // C.base.save_every
+        ts, ys, _ = rk4_solve(f, y0, C.base.dt, n_save, C.base.save_every, env_fn=frame_fn)
+        ch = jax.vmap(lambda t, y: phase2.evaluate(t, y, P, C, None, prep, ext)[1])(ts, ys)
+        return ts, ch["fixed_flex_root_force"][:, 0], ch["fixed_flex_root_moment"][:, 0], ch["node_acceleration"]
+
+    ts, Fr, Mr, acc = (np.asarray(v) for v in run(P, y0))
+    a_node = acc[:, -2, :3]  # rows: sensor, actuator, drivers (2), flexible fixed appendages (2)
+    return ts, Fr[:, 0] - junction_mass * a_node[:, 0], Mr[:, 2]
+
+
+@register("tbeam-jax", "T-beam of 6.1.3 through the JAX Phase II model (fixed flexible appendages, step force at "
+          "a node) vs its exact modal response and the direct FE transient", expected_s=60.0)
+def case_tbeam_jax(reduced: bool = False) -> list[Row]:
+    """The report's T-beam (6.1.3; ``data/structures/tbeam-6-1-3``, assumptions in its README: 10 kg/m beams, 10 m
+    centre, two 5 m appendages at one end, 10 N step along the centre beam's axis at its free end) built as a
+    Phase II model of the JAX code (:func:`tbeam_jax_model`: the centre beam's free-free modes as the station,
+    the appendages' cantilever modes as two flexible fixed appendages) at the report's two sizes (small: rigid
+    centre + 1 mode per appendage; large: 10 axial + 2 cantilever modes), integrated with RK4 at 1 ms over 3 s
+    (reduced: 1.5 s). Root shear and Z moment of the +Y appendage:
+
+    - against the exact modal step response of the same truncated system (closed form per eigenmode,
+      ``reference.tbeam_phase2.step_response`` on the NumPy block twin, independent of the JAX model):
+      1e-5 of the peak (RK4 at 1 ms: ``(omega dt)^4`` ~ 2e-5 per cycle for the 10 Hz axial mode, summed with
+      the other modes' smaller errors; observed values in docs/phase2.md);
+    - against the direct FE transient of the whole T in physical coordinates (SciPy DOP853): the truncation error
+      (the report's point: the small model misses the load history), tabulated; the large size's peak moment
+      within 10 % of the direct transient's over the window.
+    """
+    from stariss_jax.paths import data_dir
+    from stariss_jax.reference import tbeam
+    from stariss_jax.reference import tbeam_phase2 as tp2
+    from stariss_jax.structures import io
+
+    cid = "tbeam-jax"
+    spec = io.load_spec(data_dir() / "structures" / "tbeam-6-1-3" / "model.toml")
+    t_end = 1.5 if reduced else 3.0
+    F = 10.0
+    rows = []
+    cm = None
+    for name, (nc, na) in (("small", (0, 1)), ("large", (10, 2))):
+        tw, info = tp2.tbeam_twin(spec, nc, na, cm=cm)
+        cm = info["cm"]
+        t, shear, moment = tbeam_jax_loads(tw, info, [F, 0.0, 0.0], t_end)
+        exact = tp2.step_response(tw, info, 0, [F, 0.0, 0.0], t)
+        _, ud = tbeam.direct_transient(spec, 0, 0, F, t)
+        shear_d, moment_d = tbeam.root_loads(spec, ud)
+        pm, ps = np.max(np.abs(exact["moment"])), np.max(np.abs(exact["shear"]))
+        rows.append(Row(cid, f"{name} size {(nc, na)}: max |root moment - exact modal| / peak [-]",
+                        float(np.max(np.abs(moment - exact["moment"])) / pm), 0.0, 1e-5, scale=1.0))
+        rows.append(Row(cid, f"{name} size {(nc, na)}: max |root shear - exact modal| / peak [-]",
+                        float(np.max(np.abs(shear - exact["shear"])) / ps), 0.0, 1e-5, scale=1.0))
+        pmd = np.max(np.abs(moment_d))
+        rows.append(Row(cid, f"{name} size: max |root moment - direct FE| / direct peak (truncation, tabulated) [-]",
+                        float(np.max(np.abs(moment - moment_d)) / pmd), 0.0, 10.0, scale=1.0))
+        if name == "large":
+            rows.append(Row(cid, "large size: peak root moment vs direct FE [N m]", float(np.max(np.abs(moment))),
+                            float(pmd), 0.1))
+    return rows
