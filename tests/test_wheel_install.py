@@ -123,7 +123,8 @@ def test_wheel_installs_and_runs_outside_the_repository(tmp_path):
     assert _run([cli, "--version"], work, env).strip() == f"stariss-jax {version}"
 
     listed = [line.split()[0] for line in _run([cli, "cases"], work, env).splitlines() if line.strip()]
-    assert sorted(listed) == sorted(p.stem for p in (ROOT / "data" / "cases").glob("*.toml"))
+    cases = ROOT / "data" / "cases"  # every formulation's built-ins: data/cases/*.toml and data/cases/*/*.toml
+    assert sorted(listed) == sorted(p.stem for p in [*cases.glob("*.toml"), *cases.glob("*/*.toml")])
 
     out = work / "rigid"
     _run([cli, "run", "phase1-rigid", "--t-end", "2", "--out", out, "--no-progress"], work, env)

@@ -79,10 +79,14 @@ def case_phase2_n0(reduced: bool = False) -> list[Row]:
     a, b = jax.jit(jax.vmap(both))(ys)
     rows = []
     for name in a:
-        x, z = np.asarray(a[name]), np.asarray(b[name])
-        scale = float(np.max(np.abs(x))) or 1.0
-        rows.append(Row("phase2-n0", f"N = 0 vs Phase I: max |diff| / max |value| of {name} [-]",
-                        float(np.max(np.abs(x - z)) / scale), 0.0, 1e-11, scale=1.0))
+        la, lb = jax.tree_util.tree_leaves(a[name]), jax.tree_util.tree_leaves(b[name])
+        err = 0.0
+        for x, z in zip(la, lb):
+            x, z = np.asarray(x), np.asarray(z)
+            if x.size:
+                err = max(err, float(np.max(np.abs(x - z))) / (float(np.max(np.abs(x))) or 1.0))
+        rows.append(Row("phase2-n0", f"N = 0 vs Phase I: max |diff| / max |value| of {name} [-]", err, 0.0, 1e-11,
+                        scale=1.0))
     return rows
 
 
@@ -239,9 +243,9 @@ def case_phase2_cms_jax(reduced: bool = False) -> list[Row]:
     station with node masses and inertias, two 6 m arrays on locked drivers at node 1, a 4 m appendage fixed at
     the last node). With every component mode kept the locked linear system is the one-piece FE model in other
     coordinates, so its lowest 8 elastic frequencies equal the FE ones (structures API, free-free) to round-off of
-    two eigen-solutions: tolerance 1e-10 relative, observed 3e-12 (the JAX model's linearisation is a different route from the
-    twin's assembled ``(M, K)``: an eigen-solution of ``-d eta''/d eta``, a non-symmetric product
-    ``M^-1 K``). Reduced: a 4-node station, 3-element appendages."""
+    two eigen-solutions: tolerance 1e-10 relative, observed 3e-12 at the reduced size (the JAX model's
+    linearisation is a different route from the twin's assembled ``(M, K)``: an eigen-solution of
+    ``-d eta''/d eta``, a non-symmetric product ``M^-1 K``). Reduced: a 4-node station, 3-element appendages."""
     from stariss_jax.structures import io
     from stariss_jax.verify.cases_phase2_ref import _modal, cms_components, cms_example
 
