@@ -15,7 +15,7 @@ def test_gradients_wrt_appendage_stiffness_and_gains_match_central_differences()
     bodies: a cheaper compile) and ``phase2-free``'s flexible appendage fixed at node 3, over 1 s. Objectives:
     sum |array root moment|^2, sum |sensed attitude error|^2 and sum |fixed-appendage root moment|^2 over the
     saved samples; parameters x = (``fixed_flex.stiffness_scale``, ``acs.k_attitude``, ``acs.k_rate``).
-    ``jax.jacfwd`` (3 tangents, one program) against Richardson-extrapolated central differences
+    ``jax.jvp`` (3 tangents under ``lax.map``, one program) against Richardson-extrapolated central differences
     ``(4 D(h/2) - D(h)) / 3`` with h = 1e-3 relative per parameter (truncation O(h^4)), evaluated with the primal
     of the same compiled function. Tolerance: 1e-5 relative to each objective's largest gradient entry (the
     differences carry the simulation round-off ~1e-13 f / h ~ 1e-10 f; weakly coupled entries, e.g. the
@@ -37,9 +37,11 @@ def test_gradients_wrt_appendage_stiffness_and_gains_match_central_differences()
         return jnp.stack([jnp.sum(ch["root_moment"] ** 2), jnp.sum(ch["sensed_attitude_error"] ** 2),
                           jnp.sum(ch["fixed_flex_root_moment"] ** 2)])
 
-    fj = jax.jit(lambda x: (objective(x), jax.jacfwd(objective)(x)))
+    # forward mode, one tangent at a time under lax.map (one trace; jacfwd's vmap over tangents would batch the
+    # channels' vmap over time, which trips an XLA layout check of a doubly batched dot on CPU)
+    fj = jax.jit(lambda x: (objective(x), jax.lax.map(lambda e: jax.jvp(objective, (x,), (e,))[1], jnp.eye(3))))
     _, J = fj(x0)
-    J = np.asarray(J)  # (objective, parameter)
+    J = np.asarray(J).T  # (objective, parameter)
     f = lambda x: np.asarray(fj(jnp.asarray(x))[0])  # noqa: E731
     fd = np.zeros_like(J)
     for i in range(3):

@@ -443,12 +443,16 @@ def write_outputs(form: Formulation, out_dir, case_name: str, config, ts, ch: di
 
 
 def sweep(form: Formulation, params, config, path: str, values) -> dict:
-    """One vmapped run over ``values`` of public ``path`` (batched summaries and ``"ok"``), any formulation."""
+    """One compiled run over ``values`` of public ``path`` (batched summaries and ``"ok"``), any formulation."""
     values = jnp.asarray(values, dtype=jnp.float64)
 
     @jax.jit
-    def batch(vals, p):  # vmap of the plain solve (a jitted solve inside vmap trips an XLA layout check)
-        return jax.vmap(lambda v: form.solve(form.set_path(p, path, v), config))(vals)
+    def batch(vals, p):
+        # one compiled program; Phase I's members run vmapped (analysis.sweep does the same), the others in
+        # sequence (lax.map): vmapping Phase II's channels (a vmap over time inside the batch vmap) trips an XLA
+        # layout check of a doubly batched dot (jax 0.4 CPU, "hlo verifier: Expected instruction to have shape")
+        one = lambda v: form.solve(form.set_path(p, path, v), config)  # noqa: E731
+        return jax.vmap(one)(vals) if form.name == "phase1" else jax.lax.map(one, vals)
 
     sols = batch(values, params)
     out = dict(sols.summary)
