@@ -356,10 +356,11 @@ def case_tbeam_jax(reduced: bool = False) -> list[Row]:
     - against the exact modal step response of the same truncated system (closed form per eigenmode,
       ``reference.tbeam_phase2.step_response`` on the NumPy block twin, independent of the JAX model):
       1e-5 of the peak (RK4 at 1 ms: ``(omega dt)^4`` ~ 2e-5 per cycle for the 10 Hz axial mode, summed with
-      the other modes' smaller errors; observed values in docs/phase2.md);
+      the other modes' smaller errors; observed at the reduced size 1.3e-10 small, 4.2e-7 large);
     - against the direct FE transient of the whole T in physical coordinates (SciPy DOP853): the truncation error
-      (the report's point: the small model misses the load history), tabulated; the large size's peak moment
-      within 10 % of the direct transient's over the window.
+      (the report's point: the small model misses the load history; observed over 1.5 s: 96 % of the peak
+      moment small, 8.6 % large), tabulated; the large size's peak moment within 5 % of the direct transient's
+      over the window (observed 2.2 %, as the NumPy twin's ``tbeam-6-1-3``).
     """
     from stariss_jax.paths import data_dir
     from stariss_jax.reference import tbeam
@@ -389,5 +390,5 @@ def case_tbeam_jax(reduced: bool = False) -> list[Row]:
                         float(np.max(np.abs(moment - moment_d)) / pmd), 0.0, 10.0, scale=1.0))
         if name == "large":
             rows.append(Row(cid, "large size: peak root moment vs direct FE [N m]", float(np.max(np.abs(moment))),
-                            float(pmd), 0.1))
+                            float(pmd), 0.05))
     return rows
