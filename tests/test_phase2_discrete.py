@@ -31,7 +31,7 @@ def _n0_twins(case, **cfg):
     k47, k21 = ids.index(47), ids.index(21)
     mass, cg, inertia = ms.rigid_properties(st)
     p1 = eqx.tree_at(lambda x: (x.station.mass, x.station.cg, x.station.inertia), c.params, (mass, cg, inertia))
-    p2b = eqx.tree_at(lambda x: x.drivers.hinge, p1, p1.drivers.hinge - st.node_position[k47])
+    p2b = eqx.tree_at(lambda x: x.drivers.hinge, p1, p1.drivers.hinge - st.node_position[k47][None, :])
     P2 = phase2.Phase2Params(base=p2b, station=st)
     cfg1 = c.config.replace(**cfg)
     C2 = phase2.Phase2Config(base=cfg1, driver_nodes=(k47, k47), sensor_node=k21, actuator_node=k21)
