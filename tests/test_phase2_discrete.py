@@ -45,8 +45,9 @@ def _n0_twins(case, **cfg):
 def test_discrete_actuators_with_no_station_modes_equal_phase1(case, cfg):
     """N = 0: Phase II with jets16 (deadband, minimum on-time latches) and with the CMG 3PM (gimbal stiction
     latches and their momentum-conserving impulsive locks) together with the bang-bang OCS (drive stiction
-    locks) equals Phase I over 4 s (800 steps): every saved state leaf to 1e-9 of its largest magnitude (round-off
-    of two cores summing the same terms in another order, accumulated over 800 steps; a latch decided
+    locks) equals Phase I over 4 s (800 steps): every saved state leaf to 1e-9 of its largest magnitude plus
+    1e-12 SI for the leaves that stay at round-off level (the station's translation under pure couples: ~1e-18)
+    (round-off of two cores summing the same terms in another order, accumulated over 800 steps; a latch decided
     differently would show as an O(1) difference). The latches must have switched (jets fired / something
     stuck), so the comparison exercises the updates."""
     p1, cfg1, P2, C2 = _n0_twins(case, **cfg)
@@ -56,7 +57,7 @@ def test_discrete_actuators_with_no_station_modes_equal_phase1(case, cfg):
     for x, y in zip(a, b):
         x, y = np.asarray(x), np.asarray(y)
         if x.size:
-            assert np.max(np.abs(x - y)) <= 1e-9 * max(np.max(np.abs(x)), 1e-300)
+            assert np.max(np.abs(x - y)) <= 1e-9 * np.max(np.abs(x)) + 1e-12  # leaves that stay ~0: 1e-12 SI
     act = np.concatenate([np.asarray(v).reshape(len(np.asarray(ref.r_i)), -1)
                           for v in jax.tree_util.tree_leaves(ref.act)], axis=1)
     assert np.ptp(act, axis=0).max() > 0  # the actuator states moved
