@@ -12,7 +12,9 @@ from stariss_jax.sim.case import load_case
 
 def test_gradients_wrt_appendage_stiffness_and_gains_match_central_differences():
     """``phase2-noncollocated`` (sensor at the boom tip, CMG at node 21) with rigid arrays (``phase1-rigid``'s
-    bodies: a cheaper compile) and ``phase2-free``'s flexible appendage fixed at node 3, over 1 s. Objectives:
+    bodies: a cheaper compile) and ``phase2-free``'s flexible appendage fixed at node 3, the CMG torque limit
+    lifted (1e8 N m: the acquisition error saturates it, and a saturated loop does not depend on its gains), over
+    1 s. Objectives:
     sum |array root moment|^2, sum |sensed attitude error|^2 and sum |fixed-appendage root moment|^2 over the
     saved samples; parameters x = (``fixed_flex.stiffness_scale``, ``acs.k_attitude``, ``acs.k_rate``).
     ``jax.jvp`` (3 tangents under ``lax.map``, one program) against Richardson-extrapolated central differences
@@ -26,6 +28,8 @@ def test_gradients_wrt_appendage_stiffness_and_gains_match_central_differences()
     rig = load_case("phase1-rigid")
     P = eqx.tree_at(lambda x: x.base.arrays, P, rig.params.arrays)
     P = phase2.Phase2Params(base=P.base, station=P.station, fixed_flex=Pf.fixed_flex)
+    # the acquisition error puts the simplified CMG on its torque limit, where the gains have no effect: lift it
+    P = eqx.tree_at(lambda p: p.base.acs.torque_limit, P, jnp.asarray(1e8))
     base = C.base.replace(t_end=1.0, save_every=20, array_model="rigid")
     C = C.replace(base=base, fixed_flex_nodes=Cf.fixed_flex_nodes)
     x0 = jnp.stack([P.fixed_flex.stiffness_scale, P.base.acs.k_attitude, P.base.acs.k_rate])
