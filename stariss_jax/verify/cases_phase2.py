@@ -8,7 +8,10 @@
   locked system at rest) against a free-free FE analysis of station + arrays + fixed appendage assembled as one
   structure (structures API), as ``phase2-cms`` does for the NumPy block twin.
 
-Every case has a reduced size (fewer steps or nodes) that ``tests/test_verify_all.py`` runs.
+Every case has a reduced size (fewer steps or nodes) that ``tests/test_verify_all.py`` runs. The ``expected_s``
+values are estimates from the CPU time of the reduced sizes on the loaded development machine (phase2-n0 12 s,
+phase2-cms-jax 47 s, tbeam-jax 64 s; phase2-stiff and phase2-free-conservation not measured), not yet from
+``studies/benchmarks/time_verify_cases.py``.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ def _phase1_twin(p, st, drv):
 
 # ------------------------------------------------------------------------------------------------ phase2-n0
 @register("phase2-n0", "Phase II with no station modes equals Phase I (node composite station) to round-off",
-          expected_s=25.0)
+          expected_s=15.0)
 def case_phase2_n0(reduced: bool = False) -> list[Row]:
     """``phase2-baseline``'s bodies (flexible arrays on drivers at node 47, simplified CMG with the sensor and the
     CMG at node 21, continuous OCS) with the station modes removed (N = 0): rates, root loads, control torque,
@@ -237,7 +240,7 @@ def cms_jax_frequencies(P, C):
 
 
 @register("phase2-cms-jax", "Phase II JAX model, locked, linearised by jacfwd vs free-free FE of station + "
-          "appendages as one structure (component-mode synthesis, all modes)", expected_s=30.0)
+          "appendages as one structure (component-mode synthesis, all modes)", expected_s=60.0)
 def case_phase2_cms_jax(reduced: bool = False) -> list[Row]:
     """Component-mode synthesis with the JAX model itself (the ``phase2-cms`` structure: a 6-node kinked boom
     station with node masses and inertias, two 6 m arrays on locked drivers at node 1, a 4 m appendage fixed at
@@ -344,7 +347,7 @@ def tbeam_jax_loads(tw, info, force, t_end):
 
 
 @register("tbeam-jax", "T-beam of 6.1.3 through the JAX Phase II model (fixed flexible appendages, step force at "
-          "a node) vs its exact modal response and the direct FE transient", expected_s=60.0)
+          "a node) vs its exact modal response and the direct FE transient", expected_s=90.0)
 def case_tbeam_jax(reduced: bool = False) -> list[Row]:
     """The report's T-beam (6.1.3; ``data/structures/tbeam-6-1-3``, assumptions in its README: 10 kg/m beams, 10 m
     centre, two 5 m appendages at one end, 10 N step along the centre beam's axis at its free end) built as a
