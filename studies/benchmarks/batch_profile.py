@@ -57,6 +57,8 @@ def main() -> None:
     ap.add_argument("--batches", default="1,16,128,1024")
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--what", choices=["stiffness", "modal"], default="stiffness")
+    ap.add_argument("--cost-only", action="store_true",
+                    help="only XLA's cost model of the vmapped field (deterministic; no timing, for a loaded machine)")
     a = ap.parse_args()
     case = load_case(a.case)
     p0 = case.params
@@ -64,15 +66,17 @@ def main() -> None:
     rows = []
     for B in [int(b) for b in a.batches.split(",")]:
         pb = _params_batch(p0, a.what, B)
-        run = jax.jit(jax.vmap(lambda q: simulate(q, cfg).summary["rms_root_moment_Nm"]))
-        t = time.perf_counter()
-        jax.block_until_ready(run(pb))
-        first = time.perf_counter() - t
-        wall = float("inf")
-        for _ in range(2):
+        wall = first = float("nan")
+        if not a.cost_only:
+            run = jax.jit(jax.vmap(lambda q: simulate(q, cfg).summary["rms_root_moment_Nm"]))
             t = time.perf_counter()
             jax.block_until_ready(run(pb))
-            wall = min(wall, time.perf_counter() - t)
+            first = time.perf_counter() - t
+            wall = float("inf")
+            for _ in range(2):
+                t = time.perf_counter()
+                jax.block_until_ready(run(pb))
+                wall = min(wall, time.perf_counter() - t)
         # the vector field alone, vmapped, with the per-simulation preparation given (as the RK4 stages see it)
         y0 = jax.vmap(lambda q: initial_state(q, cfg))(pb)
         frame = dynamics.orbit_frame(0.0, p0, cfg)
