@@ -1,0 +1,179 @@
+"""Steady-spin root loads of a FLEXIBLE appendage in Phase III (stariss_jax/sim/phase3.py, issue 12 "steady-spin
+root loads of a flexible appendage against an FE static solve with centrifugal stiffening"), against a NumPy
+static solve of the appendage's cantilever FE model.
+
+The model: a rigid station (one node mass with a diagonal inertia, no modes) carrying two identical cantilevered
+beams (5 massless Euler-Bernoulli elements, 10 kg point masses at the 5 free nodes, so the FE model has only
+translational inertia, as the modal export of ``structures.export.appendage_modal_data`` keeps), the second the
+first turned 180 deg about the spin axis X. The pair keeps X a principal axis and the system mass centre on X
+whatever the deflection, so the steady spin about X through the undeformed mass centre is an exact equilibrium
+and the FE problem of one appendage is a clamped beam spinning about a FIXED axis. Each beam leans out of the
+spin plane and off the radius, so the centrifugal load bends it in both planes (all root components non-zero).
+
+The reference (NumPy/SciPy only on matrices the structures API assembles: ``assembly.assemble`` K_e,
+``gyroscopic.structure_spin_matrices`` K_c = m W W, ``gyroscopic.centrifugal_prestress`` B): the linear static
+solve ``(K_e + K_c + B) u = f_c`` (report 4.3.1 Eq 2 with the beam-column term B) over ALL free DOFs (rotations
+included, no condensation), ``f_c = -m W W (x - p)``; the root reaction is the sum of the nodal inertial loads on
+the deflected points, ``F = sum m_k W W (x_k + u_k - p)``, ``M = sum (x_k + u_k) x m_k W W (x_k + u_k - p)``
+about the clamped root (carrier -> appendage, node frame). Off: ``(K_e + K_c) u = f_c``.
+
+The model under test: ``phase3.initial_state`` (Newton on the modal accelerations of the hybrid-coordinate vector
+field) and the ``fixed_flex_root_force``/``_moment`` channels of ``phase3.evaluate`` at t = 0.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from stariss_jax.control import wobble as W
+from stariss_jax.multibody import modal_station as ms
+from stariss_jax.multibody.fixed import no_fixed_appendages
+from stariss_jax.sim import phase3 as p3
+from stariss_jax.structures import assembly as asm
+from stariss_jax.structures import export, gyroscopic, modal
+
+OMEGA = 4 * 2 * np.pi / 60  # 4 rpm [rad/s]
+RADIUS = 5.0  # root of appendage 1 at (0, RADIUS, 0) from the station node [m]
+N_EL, LENGTH, M_PT = 5, 10.0, 10.0
+DIR = np.array([0.3, 1.0, 0.4]) / np.linalg.norm([0.3, 1.0, 0.4])
+R2 = np.diag([1.0, -1.0, -1.0])  # appendage 2 = appendage 1 turned by pi about X
+M_ST, J_ST = 1.0e4, np.diag([4.0e5, 2.0e5, 3.0e5])
+
+
+@pytest.fixture(scope="module")
+def beam():
+    X = np.outer(np.linspace(0.0, LENGTH, N_EL + 1), DIR)
+    # EI ~ 1e4 N m^2: first cantilever frequency 1.24 rad/s, so Omega^2 / w1^2 = 0.11 (stiffening visible);
+    # EA = 1e7 N keeps the axial modes (and the pre-stress' own dynamics) far above the spin rate.
+    return asm.make_structure(
+        X, beams=asm.Beams([(i, i + 1) for i in range(N_EL)], EA=1e7, EIy=9e3, EIz=1.2e4, GJ=1e4, ref=(0.0, 0.0, 1.0)),
+        masses=asm.PointMasses(range(1, N_EL + 1), M_PT), fixed=[(0, "all")])
+
+
+def _mass_centre():
+    """Undeformed system mass centre (NumPy): station node at the origin, the two appendages' point masses."""
+    x1 = RADIUS * np.array([0.0, 1.0, 0.0]) + np.outer(np.linspace(0.0, LENGTH, N_EL + 1)[1:], DIR)
+    pts = np.concatenate([x1, x1 @ R2.T])
+    return pts.sum(0) * M_PT / (M_ST + 2 * N_EL * M_PT)
+
+
+@pytest.fixture(scope="module")
+def modes(beam):
+    """All cantilever modes and the modal geometric stiffness basis of both appendages on them (computed once:
+    a truncated model takes the leading columns, exact for mass-normalised modes)."""
+    res = modal.modal_analysis(beam)
+    c = _mass_centre()
+    roots = (np.array([0.0, RADIUS, 0.0]), R2 @ np.array([0.0, RADIUS, 0.0]))
+    basis = jnp.stack([p3.geometric_basis_node(beam, res, R, R.T @ (c - r)) for R, r in zip((np.eye(3), R2), roots)])
+    return res, basis
+
+
+def _model(s, modes, n_modes):
+    """Phase III params/config of the two-beam spinner with the first ``n_modes`` cantilever modes per beam."""
+    res, basis = modes
+    app = export.appendage_modal_data(s, res, modes=np.arange(n_modes))
+    pos, sh, m = np.asarray(app.positions), np.asarray(app.shapes), np.asarray(app.masses)
+    root1 = np.array([0.0, RADIUS, 0.0])
+    frames, roots = (np.eye(3), R2), (root1, R2 @ root1)
+    ff = ms.FixedFlexParams(
+        root=jnp.asarray(np.stack(roots)), point_position=jnp.asarray(np.stack([pos @ R.T for R in frames])),
+        point_mass=jnp.asarray(np.stack([m, m])),
+        shapes=jnp.asarray(np.stack([np.einsum("ab,kbn->kan", R, sh) for R in frames])),
+        frequency=jnp.asarray(np.stack([np.asarray(app.omega)] * 2)), damping=jnp.zeros((2, n_modes)),
+        stiffness_scale=jnp.asarray(1.0))
+    st = ms.StationModesParams(node_position=jnp.zeros((1, 3)), node_mass=jnp.array([M_ST]),
+                               node_inertia=jnp.asarray(J_ST)[None], shapes=jnp.zeros((1, 6, 0)),
+                               frequency=jnp.zeros(0), damping=jnp.zeros(0), stiffness_scale=jnp.asarray(1.0))
+    params = p3.Phase3Params(station=st, fixed_flex=ff, fixed=no_fixed_appendages(), wobble=W.WobbleParams(),
+                             initial=p3.Phase3Initial(jnp.asarray(OMEGA), jnp.zeros(3)))
+    config = p3.Phase3Config(fixed_flex_nodes=(0, 0), inertia_nodes=(0,), wobble_node=0, geometric_stiffness=True)
+    return eqx.tree_at(lambda p: p.geometric, params, basis[:, :, :n_modes, :n_modes],
+                       is_leaf=lambda v: v is None), config
+
+
+@eqx.filter_jit
+def _start(params, config):
+    y0 = p3.initial_state(params, config)
+    dy, ch = p3.evaluate(0.0, y0, params, config)
+    return dy, ch["fixed_flex_root_force"], ch["fixed_flex_root_moment"]
+
+
+def _fe_root_load(s, geometric, condensed=False):
+    """NumPy static solve of appendage 1 (its structure axes = node axes) spinning at OMEGA about X through the
+    system mass centre; returns the root force and moment (carrier -> appendage) [N, N m]. ``condensed``: solve
+    instead in the structure's reduced coordinates u = T q (massless rotations statically condensed with K_e,
+    ``assembly.reduction``), the space the modal model's full mode set spans."""
+    w = np.array([OMEGA, 0.0, 0.0])
+    p = _mass_centre() - np.array([0.0, RADIUS, 0.0])  # a point of the spin axis, appendage coordinates
+    Wm = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    K = np.asarray(asm.assemble(s, include_preload=False)[0])
+    m = np.asarray(asm.node_lumped_masses(s)[0])
+    Kc = np.asarray(gyroscopic.structure_spin_matrices(s, w)[1])
+    A = K + Kc
+    if geometric:
+        A = A + np.asarray(gyroscopic.centrifugal_prestress(s, w, p)[0])
+    X = np.asarray(s.nodes)
+    f = np.zeros((s.n_nodes, 6))
+    f[:, :3] = -m[:, None] * ((X - p) @ (Wm @ Wm).T)
+    if condensed:
+        T = np.asarray(asm.reduction(s, jnp.asarray(K)).T)
+        u = T @ np.linalg.solve(T.T @ A @ T, T.T @ f.reshape(-1))
+    else:
+        free = np.array([i for i in range(6 * s.n_nodes) if i not in set(s.fixed)])
+        u = np.zeros(6 * s.n_nodes)
+        u[free] = np.linalg.solve(A[np.ix_(free, free)], f.reshape(-1)[free])
+    x = X + u.reshape(-1, 6)[:, :3]
+    load = m[:, None] * ((x - p) @ (Wm @ Wm).T)  # m_k a_k (centripetal)
+    assert np.max(np.abs(u)) > 1e-2  # the beam really bends (~0.1 m tip)
+    return load.sum(0), np.cross(x, load).sum(0)
+
+
+def _rel(a, b):
+    return float(np.linalg.norm(np.asarray(a) - b) / np.linalg.norm(b))
+
+
+def test_flexible_root_load_vs_fe_static(beam, modes):
+    """Root force and moment at the steady-spin start against the FE static solve, stiffening on and off, with 2, 6
+    and all 15 cantilever modes.
+
+    Tolerances: with all 15 modes the modal basis spans the FE model's condensed translational space (massless
+    rotations condensed with K_e) and the two formulations are the same up to that condensation: with the
+    stiffening OFF the condensation is exact (K_c has no rotational terms, rotations are unloaded), so 1e-10
+    (observed 2e-12: round-off of the eigen-solve, the three Newton steps and the 1e4 kg / 50 kg mass ratio);
+    ON, the beam-column matrix B couples the rotations, which the modal model carries only through K_e's
+    condensation, a residual of order |B_rot| / |K_e,rot| ~ N l / EI x (u / l) (observed 1.6e-8): 1e-7; against
+    the same static solve in the condensed coordinates it is round-off again: 1e-10. The geometric stiffness is also only
+    projected on the retained modes, so truncation errors are those of a Galerkin static solve: they must fall as
+    modes are added (2 -> 6 -> 15) and stay below 1e-2 at 2 modes (the statically-complete basis is not used: a
+    modal model with few modes misses the quasi-static response of the higher modes to f_c). The two appendages
+    are mirror images: their loads agree with R2 to 1e-12 relative."""
+    ref = {g: _fe_root_load(beam, g) for g in (True, False)}
+    # stiffening changes the root moment by ~3 %: the comparison can tell the two apart
+    assert _rel(ref[True][1], ref[False][1]) > 1e-2
+    errs = {}
+    for n in (2, 6, 15):
+        params, config = _model(beam, modes, n)
+        for g in (True, False):
+            p = params if g else eqx.tree_at(lambda q: q.geometric, params, jnp.zeros_like(params.geometric))
+            dy, F, M = _start(p, config)
+            # the start is an equilibrium (station rates and modal accelerations ~0)
+            assert float(jnp.max(jnp.abs(dy.w_s))) < 1e-12 * OMEGA**2
+            assert float(jnp.max(jnp.abs(dy.eta_f_dot))) < 1e-9
+            F, M = np.asarray(F), np.asarray(M)
+            np.testing.assert_allclose(F[1], R2 @ F[0], rtol=0, atol=1e-12 * np.linalg.norm(F[0]))
+            np.testing.assert_allclose(M[1], R2 @ M[0], rtol=0, atol=1e-12 * np.linalg.norm(M[0]))
+            errs[n, g] = max(_rel(F[0], ref[g][0]), _rel(M[0], ref[g][1]))
+            if n == 15 and g:
+                Fc, Mc = _fe_root_load(beam, True, condensed=True)
+                errs["condensed"] = max(_rel(F[0], Fc), _rel(M[0], Mc))
+    print({k: f"{v:.2e}" for k, v in errs.items()})
+    for g in (True, False):
+        assert errs[2, g] > errs[6, g] > errs[15, g]
+        assert errs[2, g] < 1e-2
+    assert errs[15, False] < 1e-10
+    assert errs[15, True] < 1e-7
+    assert errs["condensed"] < 1e-10
