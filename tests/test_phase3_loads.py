@@ -177,3 +177,28 @@ def test_flexible_root_load_vs_fe_static(beam, modes):
     assert errs[15, False] < 1e-10
     assert errs[15, True] < 1e-7
     assert errs["condensed"] < 1e-10
+
+
+def test_gradient_peak_root_moment_stiffness(beam, modes):
+    """d(peak root moment)/d(appendage stiffness_scale) and d(.)/d(spin rate) over a short disturbed run (2 modes,
+    transverse rate 0.2 deg/s on the steady spin, 2 s at dt = 0.01 s) against central differences (relative steps
+    1e-4). The run, the equilibrium start (Newton) and the peak are smooth in both (the peak is a max over 21
+    saved instants and two appendages, away from a tie), truncation ~ h^2 ~ 1e-8 relative: rtol 1e-5."""
+    params, config = _model(beam, modes, 2)
+    params = eqx.tree_at(lambda p: p.initial.transverse_rate, params, jnp.array([0.0, 0.2, -0.1]) * np.pi / 180)
+    cfg = config.replace(dt=0.01, n_steps=200, save_every=10)
+
+    def peak(x):
+        p = eqx.tree_at(lambda q: (q.fixed_flex.stiffness_scale, q.initial.spin_rate), params, (x[0], x[1]))
+        ts, _, ch = p3.simulate(p, cfg)
+        return p3.summary(ts, ch)["peak_root_moment_Nm"]
+
+    x0 = jnp.array([1.0, OMEGA])
+    f = jax.jit(peak)
+    g = jax.jit(jax.grad(peak))(x0)
+    assert abs(float(g[0])) > 1e-3 * float(f(x0))  # the stiffness matters (~3 % of the moment per unit scale)
+    for i in range(2):
+        h = 1e-4 * float(x0[i])
+        e = jnp.zeros(2).at[i].set(h)
+        fd = (f(x0 + e) - f(x0 - e)) / (2 * h)
+        np.testing.assert_allclose(g[i], fd, rtol=1e-5)
