@@ -194,11 +194,16 @@ def test_gradient_peak_root_moment_stiffness(beam, modes):
         return p3.summary(ts, ch)["peak_root_moment_Nm"]
 
     x0 = jnp.array([1.0, OMEGA])
+    # forward mode (two inputs): far cheaper to compile than reverse mode through the RK4 scan and the Newton
+    # start (~10x on the shared machine). The difference points reuse one compiled function (not vmapped: a
+    # vmap of this flexible simulate trips an XLA HLO-verifier error in multibody/kinematics.point_maps)
+    h = 1e-4 * x0
+    pts = [x0, x0 + jnp.array([h[0], 0.0]), x0 - jnp.array([h[0], 0.0]),
+           x0 + jnp.array([0.0, h[1]]), x0 - jnp.array([0.0, h[1]])]
     f = jax.jit(peak)
-    g = jax.jit(jax.grad(peak))(x0)
-    assert abs(float(g[0])) > 1e-3 * float(f(x0))  # the stiffness matters (~3 % of the moment per unit scale)
+    vals = [f(x) for x in pts]
+    g = jax.jit(jax.jacfwd(peak))(x0)
+    assert abs(float(g[0])) > 1e-3 * float(vals[0])  # the stiffness matters
     for i in range(2):
-        h = 1e-4 * float(x0[i])
-        e = jnp.zeros(2).at[i].set(h)
-        fd = (f(x0 + e) - f(x0 - e)) / (2 * h)
+        fd = (vals[1 + 2 * i] - vals[2 + 2 * i]) / (2 * h[i])
         np.testing.assert_allclose(g[i], fd, rtol=1e-5)
