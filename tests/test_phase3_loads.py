@@ -143,13 +143,13 @@ def test_flexible_root_load_vs_fe_static(beam, modes):
     Tolerances: with all 15 modes the modal basis spans the FE model's condensed translational space (massless
     rotations condensed with K_e) and the two formulations are the same up to that condensation: with the
     stiffening OFF the condensation is exact (K_c has no rotational terms, rotations are unloaded), so 1e-10
-    (observed 2e-12: round-off of the eigen-solve, the three Newton steps and the 1e4 kg / 50 kg mass ratio);
-    ON, the beam-column matrix B couples the rotations, which the modal model carries only through K_e's
-    condensation, a residual of order |B_rot| / |K_e,rot| ~ N l / EI x (u / l) (observed 1.6e-8): 1e-7; against
-    the same static solve in the condensed coordinates it is round-off again: 1e-10. The geometric stiffness is also only
+    (observed 2e-12: round-off of the eigen-solve and the three Newton steps); ON, the beam-column matrix B
+    couples the rotations, which the modal model carries only through K_e's condensation, a residual of order
+    |B_rot| / |K_e,rot| ~ N l / EI x (u / l) (observed 1.6e-8): 1e-7; against the same static solve in the
+    condensed coordinates it is round-off again (observed 9e-13): 1e-10. The geometric stiffness is also only
     projected on the retained modes, so truncation errors are those of a Galerkin static solve: they must fall as
-    modes are added (2 -> 6 -> 15) and stay below 1e-2 at 2 modes (the statically-complete basis is not used: a
-    modal model with few modes misses the quasi-static response of the higher modes to f_c). The two appendages
+    modes are added (2 -> 6 -> 15; observed 6e-4, 5e-6, 1.6e-8) and stay below 1e-2 at 2 modes (no static
+    correction is used: a modal model with few modes misses the quasi-static response of the higher modes to f_c). The two appendages
     are mirror images: their loads agree with R2 to 1e-12 relative."""
     ref = {g: _fe_root_load(beam, g) for g in (True, False)}
     # stiffening changes the root moment by ~3 %: the comparison can tell the two apart
@@ -196,7 +196,8 @@ def test_gradient_peak_root_moment_stiffness(beam, modes):
     x0 = jnp.array([1.0, OMEGA])
     # forward mode (two inputs): far cheaper to compile than reverse mode through the RK4 scan and the Newton
     # start (~10x on the shared machine). The difference points reuse one compiled function (not vmapped: a
-    # vmap of this flexible simulate trips an XLA HLO-verifier error in multibody/kinematics.point_maps)
+    # vmap over stiffness_scale of this simulate with channels trips an XLA HLO-verifier error in
+    # multibody/kinematics.point_maps, see docs/phase3.md)
     h = 1e-4 * x0
     pts = [x0, x0 + jnp.array([h[0], 0.0]), x0 - jnp.array([h[0], 0.0]),
            x0 + jnp.array([0.0, h[1]]), x0 - jnp.array([0.0, h[1]])]
