@@ -149,8 +149,8 @@ def test_flexible_root_load_vs_fe_static(beam, modes):
     condensed coordinates it is round-off again (observed 9e-13): 1e-10. The geometric stiffness is also only
     projected on the retained modes, so truncation errors are those of a Galerkin static solve: they must fall as
     modes are added (2 -> 6 -> 15; observed 6e-4, 5e-6, 1.6e-8) and stay below 1e-2 at 2 modes (no static
-    correction is used: a modal model with few modes misses the quasi-static response of the higher modes to f_c). The two appendages
-    are mirror images: their loads agree with R2 to 1e-12 relative."""
+    correction is used: a modal model with few modes misses the quasi-static response of the higher modes to f_c).
+    The two appendages are mirror images: their loads agree with R2 to 1e-12 relative."""
     ref = {g: _fe_root_load(beam, g) for g in (True, False)}
     # stiffening changes the root moment by ~3 %: the comparison can tell the two apart
     assert _rel(ref[True][1], ref[False][1]) > 1e-2
