@@ -195,14 +195,15 @@ def test_gradient_peak_root_moment_stiffness(beam, modes):
 
     x0 = jnp.array([1.0, OMEGA])
     # forward mode (two inputs): far cheaper to compile than reverse mode through the RK4 scan and the Newton
-    # start (~10x on the shared machine). The difference points reuse one compiled function (not vmapped: a
-    # vmap over stiffness_scale of this simulate with channels trips an XLA HLO-verifier error in
-    # multibody/kinematics.point_maps, see docs/phase3.md)
+    # start (~10x on the shared machine). The difference points run as one vmapped batch (with channels: this
+    # also covers the XLA HLO-verifier bug that a vmap of this simulate over stiffness_scale hit until the
+    # channel evaluation was traced with fused small products, docs/phase3.md); the batch's first member must
+    # equal the single run to round-off (1e-12 relative)
     h = 1e-4 * x0
-    pts = [x0, x0 + jnp.array([h[0], 0.0]), x0 - jnp.array([h[0], 0.0]),
-           x0 + jnp.array([0.0, h[1]]), x0 - jnp.array([0.0, h[1]])]
-    f = jax.jit(peak)
-    vals = [f(x) for x in pts]
+    pts = jnp.stack([x0, x0 + jnp.array([h[0], 0.0]), x0 - jnp.array([h[0], 0.0]),
+                     x0 + jnp.array([0.0, h[1]]), x0 - jnp.array([0.0, h[1]])])
+    vals = jax.jit(jax.vmap(peak))(pts)
+    np.testing.assert_allclose(vals[0], jax.jit(peak)(x0), rtol=1e-12)
     g = jax.jit(jax.jacfwd(peak))(x0)
     assert abs(float(g[0])) > 1e-3 * float(vals[0])  # the stiffness matters
     for i in range(2):

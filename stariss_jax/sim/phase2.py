@@ -32,13 +32,18 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import tomllib
+import sys
 from pathlib import Path
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
 from stariss_jax.bodies import flexible, rigid
 from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
@@ -491,7 +496,11 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
         ts, ys = _nastran3_solve(f, y0, params, c.dt, n_save, se, frame_fn, discrete)
     ch = None
     if with_channels:
-        ch = jax.vmap(lambda t, y: evaluate(t, y, params, config, None, prep)[1])(ts, ys)
+        # the channel evaluation is traced with its small products as multiply-sums, as the vector field is: an
+        # XLA CPU bug (HLO verifier shape error on a batched dot_general) otherwise breaks a vmap of a vmap of
+        # these channels (a batch of runs); tests/test_phase2_cli.py sweeps
+        fused = small_dots_fused(lambda t, y, p, pr: evaluate(t, y, p, config, None, pr)[1])
+        ch = jax.vmap(fused, in_axes=(0, 0, None, None))(ts, ys, params, prep)
     return ts, ys, ch
 
 

@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import tomllib
+import sys
 from pathlib import Path
 
 import equinox as eqx
@@ -61,7 +61,13 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
 from stariss_jax.control import wobble as W
+from stariss_jax.fusion import small_dots_fused
 from stariss_jax.frames.rotations import dcm_from_quat, quat_derivative
 from stariss_jax.integrate.rk4 import rk4_solve
 from stariss_jax.multibody import modal_station as ms
@@ -398,7 +404,10 @@ def simulate(params: Phase3Params, config: Phase3Config, y0: Phase3State | None 
     ts, ys, _ = rk4_solve(lambda t, y: derivative(t, y, params, config, prep), y0, config.dt, n_save, se)
     ch = None
     if with_channels:
-        ch = jax.vmap(lambda t, y: evaluate(t, y, params, config, prep)[1])(ts, ys)
+        # small products as multiply-sums (stariss_jax.fusion), as in phase2.simulate: a batched dot_general of
+        # these channels under a vmap of runs otherwise hits an XLA CPU HLO-verifier bug
+        fused = small_dots_fused(lambda t, y, p, pr: evaluate(t, y, p, config, pr)[1])
+        ch = jax.vmap(fused, in_axes=(0, 0, None, None))(ts, ys, params, prep)
     return ts, ys, ch
 
 
