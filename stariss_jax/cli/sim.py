@@ -69,10 +69,19 @@ def cmd_params(args) -> int:
 def cmd_cases(args) -> int:
     from stariss_jax.sim import formulations as F
 
-    for name in F.builtin_cases():
-        form, case = F.load(name)
-        desc = case.doc.get("case", {}).get("description", "")
-        print(f"{name:<24} {form.name:<8} {desc}")
+    from stariss_jax.sim.case import CaseError
+
+    for name, path in F.builtin_cases().items():
+        try:
+            form, case = F.load(name)
+            kind, desc = form.name, case.doc.get("case", {}).get("description", "")
+        except CaseError:
+            # a built-in of a formulation that exists in the library but is not registered with the command line
+            # yet (Phase III: stariss_jax.sim.phase3.load_phase3_case): listed, marked, not an error
+            doc = F._read(path).get("case", {})
+            kind = f"{doc.get('formulation', '?')}*"
+            desc = f"{doc.get('description', '')} [* library only: not runnable from the command line yet]"
+        print(f"{name:<24} {kind:<8} {desc}")
     return 0
 
 

@@ -76,10 +76,13 @@ def cmd_batch(args) -> int:
     _init_distributed(args)  # before the case is loaded (which starts JAX's backend)
     from stariss_jax.analysis.batch import grid_inputs, open_results, run_batch, simulation_fn, write_summary
     from stariss_jax.cli.sim import _load
-    from stariss_jax.sim.case import spec_of
+    from stariss_jax.sim.case import CaseError, spec_of
     from stariss_jax.sim.stability import check_step
 
-    case, params, config = _load(args)
+    form, case, params, config = _load(args)
+    if form.name != "phase1":
+        raise CaseError(f"stariss-jax batch: '{args.case}' is a {form.name} case; the batch runner takes Phase I "
+                        "cases (use 'stariss-jax sweep' for the other formulations)")
     axes = _parse_grid(args.grid)
     for path in axes:
         spec_of(params, path, "--grid")  # unknown path -> a clear error naming it
