@@ -86,7 +86,11 @@ def spec_of(params: Params, path: str, use: str) -> ParamSpec:
     Raises:
         CaseError: naming ``path`` when the loaded case has no such leaf or it cannot be used that way.
     """
-    schema = schema_for(params)
+    return spec_in(schema_for(params), path, use)
+
+
+def spec_in(schema: dict, path: str, use: str) -> ParamSpec:
+    """:func:`spec_of` over a given ``schema`` (public path -> declaration), for any station formulation."""
     if path not in schema:
         group = path.split(".", 1)[0]
         near = sorted(p for p in schema if p.startswith(group + "."))

@@ -291,18 +291,7 @@ def solve_from(simulate: Callable, summary: Callable) -> Callable:
 # ------------------------------------------------------------------------------------------------ overrides
 def spec_of(form: Formulation, params, path: str, use: str) -> ParamSpec:
     """The declaration of public ``path`` (as :func:`stariss_jax.sim.case.spec_of`, for any formulation)."""
-    schema = form.param_schema(params)
-    if path not in schema:
-        group = path.split(".", 1)[0]
-        near = sorted(p for p in schema if p.startswith(group + "."))
-        hint = f" (paths of '{group}': {', '.join(near)})" if near else ""
-        raise CaseError(f"{use} '{path}': unknown parameter path for this case{hint}; see 'stariss-jax params CASE'")
-    spec = schema[path]
-    if spec.source == "derived":
-        raise CaseError(f"{use} '{path}': derived at run time, not an input ({spec.doc})")
-    if use == "--set" and spec.source != "case":
-        raise CaseError(f"{use} '{path}': comes from a data file ({spec.doc}); change the file in the case instead")
-    return spec
+    return case_mod.spec_in(form.param_schema(params), path, use)
 
 
 def describe_params(form: Formulation, params) -> list[tuple[str, object, ParamSpec]]:
