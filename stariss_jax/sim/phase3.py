@@ -44,8 +44,13 @@ Channels (per saved instant; station axes unless said):
 * ``fixed_flex_root_force``/``_moment`` (F, 3): carrier -> appendage at its root, node frame [N, N m];
   ``fixed_root_force``/``_moment`` for the rigid ones;
 * ``angular_momentum`` (3,) inertial components [N m s], ``linear_momentum`` (3,) station axes [N s];
-  ``energy`` [J] (mechanical + the damper's ``w . h + J alpha'^2 / 2``, its wheel spin energy left out);
-* ``wobble_angle``, ``wobble_rate``, ``wobble_momentum`` (3,), ``wobble_torque`` (3,) (with the damper);
+  ``energy`` [J]: mechanical, plus with the damper its gimbal's ``J alpha' w_x + J alpha'^2 / 2`` (``w`` the
+  damper node's rate). The wheel's relative spin is held by its own motor, whose work ``d(w . h)/dt`` is left
+  out with the wheel's spin energy, so that the only power into this energy is the gimbal motor's
+  ``wobble_motor_power`` (up to ``J alpha' w_x'``, the gimbal's share of the spin acceleration, which the
+  damper's gimbal equation neglects: docs/phase3.md, "Energy with the wobble damper");
+* ``wobble_angle``, ``wobble_rate``, ``wobble_momentum`` (3,), ``wobble_torque`` (3,), ``wobble_motor_power``
+  [W] (``T_M alpha'``) (with the damper);
 * ``station_modal_coordinate``, ``fixed_flex_modal_coordinate``.
 """
 
@@ -296,7 +301,10 @@ def evaluate(t, state: Phase3State, params: Phase3Params, config: Phase3Config, 
     # linear momentum: the generalised momentum conjugate to v_s (station axes)
     energy = mech["energy"]
     if config.wobble:
-        energy = energy + jnp.dot(w_node, h_dev) + 0.5 * params.wobble.j_gimbal * state.wobble.alpha_dot**2
+        # the gimbal's kinetic energy beyond the rigid share (J alpha' w_x + J alpha'^2 / 2); the wheel motor's
+        # work d(w . h)/dt is outside (module docstring), so d(energy)/dt = T_M alpha' (+ J alpha' w_x')
+        a_dot = state.wobble.alpha_dot
+        energy = energy + params.wobble.j_gimbal * a_dot * (w_node[0] + 0.5 * a_dot)
     ch = {
         "spin_rate": w[0],
         "station_rate": w,
@@ -318,7 +326,7 @@ def evaluate(t, state: Phase3State, params: Phase3Params, config: Phase3Config, 
         ch["fixed_flex_modal_coordinate"] = state.eta_f
     if config.wobble:
         ch.update(wobble_angle=state.wobble.alpha, wobble_rate=state.wobble.alpha_dot, wobble_momentum=h_dev,
-                  wobble_torque=torque)
+                  wobble_torque=torque, wobble_motor_power=wo["motor_torque"] * state.wobble.alpha_dot)
     return state_dot, ch
 
 
