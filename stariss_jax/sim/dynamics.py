@@ -8,6 +8,7 @@ constraint torques, errors, energy, momentum) at one instant. Both share :func:`
 from __future__ import annotations
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -34,6 +35,15 @@ def orbit_elements(params: Params):
     return jnp.stack([a, o.eccentricity, o.inclination, o.raan, o.arg_perigee, o.u0 - o.arg_perigee])
 
 
+@jax.jit
+def _brouwer_frame(elements, t):
+    """``(C_io, w_o)`` of :func:`stariss_jax.orbit.orbit_rtn` at one time: jitted so that its (large) jaxpr is
+    traced once per program and reused by every caller with the same shapes (vector field, initial state,
+    summary) instead of being re-traced at each call site; XLA inlines it, so the compiled code is unchanged."""
+    _, _, C_io, w_o, _ = orbit_rtn(elements, t)
+    return C_io, w_o
+
+
 def orbit_frame(t, params: Params, config: Config):
     """RTN frame at time ``t``: ``(C_oi, w_oi_o)`` (ECI -> RTN, and the RTN rate in RTN axes [rad/s]).
 
@@ -41,7 +51,7 @@ def orbit_frame(t, params: Params, config: Config):
     ``"brouwer"`` (Brouwer-Lyddane J2..J5 generator of 4.1.6, :func:`stariss_jax.orbit.orbit_rtn`).
     """
     if config.orbit_model == "brouwer":
-        _, _, C_io, w_o, _ = orbit_rtn(orbit_elements(params), t)
+        C_io, w_o = _brouwer_frame(orbit_elements(params), jnp.asarray(t, dtype=float))
         return C_io.T, w_o
     o = params.orbit
     r_i, v_i = circular_orbit_state(t, DEFAULT_EARTH.radius + o.altitude, o.inclination, o.raan, o.u0, DEFAULT_EARTH.mu)
