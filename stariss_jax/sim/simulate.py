@@ -8,6 +8,8 @@ cause a retrace, only a different ``config`` does.
 
 from __future__ import annotations
 
+import dataclasses
+
 import diffrax
 import equinox as eqx
 import jax
@@ -140,14 +142,26 @@ def simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) ->
 def compile_simulation(params: Params, config: Config, y0: State, t0=0.0):
     """Compile :func:`simulate` ahead of time for ``(params, config, y0)``; returns ``run(params, y0, t0)``.
 
-    ``run`` takes parameters and a start state of the same structure and shapes (and any traced values of
-    ``config`` were fixed at compile time). Used by the command line to time the compilation separately.
+    ``run`` takes parameters and a start state of the same structure and shapes (the traced values of ``config``
+    are those given here). Used by the command line to time the compilation separately. The lowered program
+    is stored beside the persistent compilation cache (:func:`stariss_jax.compilation_cache.compile_exported`),
+    so that a second run of the same case structure neither traces nor compiles it again.
     """
+    from stariss_jax.compilation_cache import compile_exported
+
     static, traced = config.split()
-    t0 = jnp.asarray(t0, dtype=jnp.float64)
-    compiled = _simulate_static.lower(params, static, traced, y0, t0).compile()
+    state_tree = jax.tree_util.tree_structure(y0)
+
+    def plain(p, tr, y, t):  # the fields as a dict, the states as their leaves: a plain, storable structure
+        sol = _simulate(p, static.merge(tr), y, t)
+        return {f.name: getattr(sol, f.name) for f in dataclasses.fields(sol)} | {
+            "states": jax.tree_util.tree_leaves(sol.states)}
+
+    run_flat, _ = compile_exported("simulate", plain, (params, traced, y0, jnp.asarray(t0, dtype=jnp.float64)),
+                                   static=static)
 
     def run(p: Params, y: State, t) -> Solution:
-        return compiled(p, static, traced, y, jnp.asarray(t, dtype=jnp.float64))
+        out = run_flat(p, traced, y, jnp.asarray(t, dtype=jnp.float64))
+        return Solution(**(out | {"states": jax.tree_util.tree_unflatten(state_tree, out["states"])}))
 
     return run
