@@ -108,19 +108,48 @@ def perturb_arrays(arrays, u, scales):
     return eqx.tree_at(lambda a: (a.frequency, a.damping, a.shapes), arrays, (freq, damp, shapes))
 
 
+def split_load_cases(pb: Params) -> tuple[Params, tuple]:
+    """``(params, axes)``: the load-case batch ``pb`` (every leaf (L, ...)) with each leaf that is the same in every
+    load case replaced by its single copy (``axes[i] = None``, leaf ``i`` of ``jax.tree_util.tree_leaves``) and the
+    others kept batched (``axes[i] = 0``).
+
+    The load cases differ only in their initial conditions, so everything else (the arrays' modal data above all)
+    is then shared: under the ``vmap`` over load cases the per-simulation preparation (modal integrals) is computed
+    once per draw instead of once per load case, and the time step's contractions against those integrals are one
+    matrix product for the three load cases instead of three (the Monte Carlo's cost per configuration-step was
+    about three times the plain batch's, docs/studies.md)."""
+    leaves, treedef = jax.tree_util.tree_flatten(pb)
+    out, axes = [], []
+    for a in leaves:
+        v = np.asarray(a)
+        if all(np.array_equal(v[i], v[0]) for i in range(1, v.shape[0])):
+            out.append(jnp.asarray(v[0]))
+            axes.append(None)
+        else:
+            out.append(a)
+            axes.append(0)
+    return jax.tree_util.tree_unflatten(treedef, out), tuple(axes)
+
+
 class ModalUncertainty(eqx.Module):
     """Peaks of the load cases as a function of the modal perturbation ``u``, with directional derivatives.
 
     ``batched(U, T)`` for ``U``, ``T`` (K, d) returns ``{"peaks": (K, 2), "dpeaks": (K, 2), "ok": (K,)}``:
     peak root moment [N m] and peak pointing error [deg] (over ``t >= pointing_from``, sampled peaks over time,
     both arrays and all load cases) at ``U[k]``, and their derivative along ``T[k]`` (forward mode).
+
+    ``axes`` (static): ``None`` for the layout of every leaf batched over the load cases (``params`` (L, ...), the
+    perturbation applied per load case: the layout before session 7, kept for comparison), else the per-leaf axes
+    of :func:`split_load_cases` (the default of :func:`make_modal_uncertainty`: the perturbed arrays and every
+    other shared leaf computed once per draw). Both give the same values to round-off.
     """
 
-    params: Params  # load-case batched (L, ...)
+    params: Params  # load-case batched (L, ...), or split (axes)
     scales: jax.Array  # (3,) bound_scales(bounds)
     config: Config = eqx.field(static=True)
     names: tuple = eqx.field(static=True)
     pointing_from: float = eqx.field(static=True)
+    axes: tuple | None = eqx.field(static=True, default=None)
 
     def with_bounds(self, bounds: UncertaintyBounds) -> "ModalUncertainty":
         """The same model (same compiled programs) under other bounds."""
@@ -136,6 +165,9 @@ class ModalUncertainty(eqx.Module):
 
     def _one(self, u, p):
         p = eqx.tree_at(lambda q: q.arrays, p, perturb_arrays(p.arrays, u, self.scales))
+        return self._peaks(p)
+
+    def _peaks(self, p):
         sol = simulate(p, self.config)
         m = jnp.sqrt(jnp.sum(sol.channels["root_moment"] ** 2, axis=-1) + 1e-300)  # (n_save, 2) [N m]
         pe = jnp.sqrt(jnp.sum(sol.channels["attitude_error"] ** 2, axis=-1) + 1e-300) / DEG  # [deg]
@@ -148,7 +180,23 @@ class ModalUncertainty(eqx.Module):
         of the two groups (:func:`peaks_of`); they are kept apart because two candidates can tie at the nominal
         data (the two arrays of a symmetric station peak together), where the maximum has a kink and only the
         candidates have derivatives."""
-        cm, cp, ok = jax.vmap(lambda p: self._one(u, p))(self.params)
+        if self.axes is None:
+            cm, cp, ok = jax.vmap(lambda p: self._one(u, p))(self.params)
+        else:
+            # the shared leaves (arrays included) stay unbatched under the vmap over load cases: the perturbed
+            # arrays are built once per draw and every load case runs with them
+            arrays = perturb_arrays(self.params.arrays, u, self.scales)
+            leaves, treedef = jax.tree_util.tree_flatten(self.params)
+            var = [i for i, a in enumerate(self.axes) if a == 0]
+
+            def case(var_leaves):
+                ls = list(leaves)
+                for i, v in zip(var, var_leaves):
+                    ls[i] = v
+                p = jax.tree_util.tree_unflatten(treedef, ls)
+                return self._peaks(eqx.tree_at(lambda q: q.arrays, p, arrays))
+
+            cm, cp, ok = jax.vmap(case)([leaves[i] for i in var])
         return jnp.concatenate([cm.ravel(), cp]), jnp.all(ok)
 
     @property
@@ -196,13 +244,22 @@ class ModalUncertainty(eqx.Module):
 
 
 def make_modal_uncertainty(params: Params, config: Config, *, bounds=UncertaintyBounds(),
-                           settings=LoadCaseSettings(), names=LOAD_CASES, agg=Aggregation()) -> ModalUncertainty:
-    """The :class:`ModalUncertainty` of the case ``params``/``config`` under the load cases ``names``."""
+                           settings=LoadCaseSettings(), names=LOAD_CASES, agg=Aggregation(),
+                           shared: bool = True) -> ModalUncertainty:
+    """The :class:`ModalUncertainty` of the case ``params``/``config`` under the load cases ``names``.
+
+    ``shared``: the leaves common to every load case (the arrays' modal data among them) are kept unbatched
+    (:func:`split_load_cases`); ``False`` gives the former layout (every leaf batched over the load cases), the
+    same values to round-off at about three times the cost per configuration-step."""
     if not hasattr(params.arrays, "shapes"):
         raise ValueError("modal uncertainty needs flexible arrays (config.array_model hybrid or synthetic)")
     pb, cfg, names = load_cases(params, config, settings, names)
+    axes = None
+    # the load cases vary the initial conditions only; should they ever vary the arrays, keep the old layout
+    if shared and all(a is None for a in split_load_cases(pb.arrays)[1]):
+        pb, axes = split_load_cases(pb)
     return ModalUncertainty(params=pb, scales=jnp.asarray(bound_scales(bounds)), config=cfg, names=names,
-                            pointing_from=agg.pointing_from)
+                            pointing_from=agg.pointing_from, axes=axes)
 
 
 def sample_uniform(n: int, d: int, seed: int) -> np.ndarray:

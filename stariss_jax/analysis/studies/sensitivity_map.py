@@ -195,7 +195,7 @@ def is_phase3_case(case: str) -> bool:
         return True
     path = Path(case)
     if path.suffix == ".toml" and path.is_file():
-        import tomllib
+        from stariss_jax.sim.phase3 import tomllib
 
         try:
             doc = tomllib.loads(path.read_text())
@@ -446,7 +446,7 @@ def run_phase3(settings: Phase3Settings, out, progress: bool = True) -> dict:
     ok = ds["ok"].values
 
     flat = np.stack(np.meshgrid(zs, zg, indexing="ij"), axis=-1).reshape(-1, 2)
-    pick = np.unique(np.linspace(0, flat.shape[0] - 1, settings.n_check).round().astype(int))
+    pick = np.unique(np.linspace(0, flat.shape[0] - 1, max(settings.n_check, 0)).round().astype(int))
     rows, errs = [], []
     for j in pick:
         fd, ad, _ = fd_check(ev, flat[j], settings.fd_step, (0, 1))
@@ -457,13 +457,14 @@ def run_phase3(settings: Phase3Settings, out, progress: bool = True) -> dict:
                          oname, f"({ad[m, 0] * refs[m]:.6g}, {ad[m, 1] * refs[m]:.6g})",
                          f"({fd[m, 0] * refs[m]:.6g}, {fd[m, 1] * refs[m]:.6g})", err])
     fd_tol = 1e-4
+    fd_max = max(errs) if errs else float("nan")  # n_check = 0: no check (the tests check independently)
     bound = settings.tol * refs
     smooth_ok = bool(np.all((val >= peak - 1e-9 * np.abs(peak)) & (val <= peak + bound * (1 + 1e-9))))
     checks = [("every simulation finished (state finite)", bool(ok.all())),
               (f"smooth peaks within [sampled peak, sampled peak + tol x ref] ({bound[0]:.3g} N m, "
                f"{bound[1]:.3g} deg)", smooth_ok),
-              (f"AD gradients equal central differences (normwise relative error <= {fd_tol:g})",
-               bool(max(errs) <= fd_tol))]
+              (f"AD gradients equal central differences (normwise relative error <= {fd_tol:g}; "
+               f"{len(pick)} grid points)", bool(not errs or fd_max <= fd_tol))]
     passed = all(c for _, c in checks)
 
     SP, G = np.meshgrid(spin0 * np.exp(zs) / RPM, gain0 * np.exp(zg), indexing="ij")
@@ -488,13 +489,13 @@ def run_phase3(settings: Phase3Settings, out, progress: bool = True) -> dict:
               "spin_rate_rpm": (spin0 * np.exp(zs) / RPM).tolist(), "gain": (gain0 * np.exp(zg)).tolist(),
               "smooth_peak_root_moment_Nm": val[..., 0].tolist(), "smooth_peak_coning_deg": val[..., 1].tolist(),
               "peak_root_moment_Nm": peak[..., 0].tolist(), "peak_coning_deg": peak[..., 1].tolist(),
-              "gradient_ln": jac.tolist(), "fd_max_rel_error": max(errs), "fd_tolerance": fd_tol,
+              "gradient_ln": jac.tolist(), "fd_max_rel_error": fd_max, "fd_tolerance": fd_tol,
               "checks": {n: bool(c) for n, c in checks}, "checks_passed": passed,
               "settings": json_safe(settings.as_dict())}
     result["headline"] = (f"Phase III sensitivity map {settings.n_spin} x {settings.n_gain} (spin rate x "
                           f"{settings.gain_path}): peak root moment {val[..., 0].min():.5g}..{val[..., 0].max():.5g} "
                           f"N m, peak coning {val[..., 1].min():.4g}..{val[..., 1].max():.4g} deg; gradient check "
-                          f"max rel. error {max(errs):.2e}; checks {'passed' if passed else 'FAILED'}")
+                          f"max rel. error {fd_max:.2e}; checks {'passed' if passed else 'FAILED'}")
     o.json("result.json", result)
     o.report(f"Study {NAME}: {name}" + (" (quick)" if settings.quick else ""), [
         ("What", __doc__.strip()),
