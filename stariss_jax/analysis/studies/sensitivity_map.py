@@ -479,10 +479,12 @@ def run_phase3(settings: Phase3Settings, out, progress: bool = True) -> dict:
         if min(val.shape[:2]) >= 2:
             cs = ax.contourf(np.log(SP), np.log(G), val[..., m], levels=12, cmap="viridis")
             fig.colorbar(cs, ax=ax, label=unit)
-        ax.quiver(np.log(SP), np.log(G), jac[..., m, 0], jac[..., m, 1], color="w", edgecolor="k", linewidth=0.4)
+        ax.quiver(np.log(SP), np.log(G), jac[..., m, 0], jac[..., m, 1], color="w", edgecolor="k", linewidth=0.4,
+                  pivot="mid")
         ax.set_xlabel("ln(spin rate [rpm])")
         ax.set_ylabel(f"ln({settings.gain_path}), case {gain0:g}")
         ax.set_title(title, fontsize=9)
+    fig.tight_layout()
     o.figure("sensitivity_map.png", fig)
     result = {"study": NAME, "formulation": "phase3", "case": name, "quick": settings.quick,
               "axes": list(ev.paths), "spin_rate_case_rpm": spin0 / RPM, "gain_case": gain0,
