@@ -27,7 +27,7 @@ import time
 import jax
 import numpy as np
 
-import stariss_jax  # noqa: F401  (float64)
+import stariss_jax  # noqa: F401  (float64, CPU)
 from stariss_jax.analysis.design import Aggregation, LoadCaseSettings
 from stariss_jax.analysis.studies.modal_monte_carlo import Settings
 from stariss_jax.analysis.uncertainty import make_modal_uncertainty, sample_uniform
