@@ -250,7 +250,8 @@ def make_modal_uncertainty(params: Params, config: Config, *, bounds=Uncertainty
 
     ``shared``: the leaves common to every load case (the arrays' modal data among them) are kept unbatched
     (:func:`split_load_cases`); ``False`` gives the former layout (every leaf batched over the load cases), the
-    same values to round-off at about three times the cost per configuration-step."""
+    same values to round-off at 1.7 times the wall time per chunk (measured at full size on a loaded machine,
+    docs/studies.md)."""
     if not hasattr(params.arrays, "shapes"):
         raise ValueError("modal uncertainty needs flexible arrays (config.array_model hybrid or synthetic)")
     pb, cfg, names = load_cases(params, config, settings, names)
