@@ -414,7 +414,8 @@ def modal_system(locks, appendage_model: str, n_modes: int, n_station_modes: int
     array on each), rigid appendages fixed on node frames, and rigid rows for the node inertias.
 
     Args:
-        locks: ``Config.locks``; appendage_model: ``"rigid"`` or ``"hybrid"`` (the arrays' model);
+        locks: ``Config.locks``; appendage_model: ``"rigid"``, ``"hybrid"`` or ``"synthetic"`` (the arrays'
+            model, 4.1.4; a flexible array is a row of the flexible stack on its driver frame either way);
         n_modes: cantilever modes per array; n_station_modes: N;
         node_frames: station node rows (of the modal data) that get a frame (sorted, unique);
         driver_nodes: node row of each joint's hinge; fixed_nodes: node row of each fixed appendage;
@@ -422,9 +423,9 @@ def modal_system(locks, appendage_model: str, n_modes: int, n_station_modes: int
         flexible fixed appendage.
     Rigid stack order: drivers, rigid arrays, fixed appendages, node inertias.
     """
-    if appendage_model not in ("rigid", "hybrid"):
-        raise ValueError(f"config.array_model = {appendage_model!r}: the modal station supports 'rigid' and "
-                         "'hybrid' arrays")
+    if appendage_model not in ("rigid", "hybrid", "synthetic"):
+        raise ValueError(f"config.array_model = {appendage_model!r}: the modal station supports 'rigid', "
+                         "'hybrid' and 'synthetic' arrays")
     node_frames = tuple(int(k) for k in node_frames)
     slot = {k: 1 + i for i, k in enumerate(node_frames)}
     for name, nodes in (("driver", driver_nodes), ("fixed", fixed_nodes), ("inertia", inertia_nodes),
@@ -465,17 +466,35 @@ def _leaf_stacks(system: System, flex, ffx):
     return out
 
 
+def _synthetic_on_carrier(flex: FlexStack, tm, syn, syn_dot):
+    """Elastic and damping forces of synthetic-model arrays on their carriers (A, 6) (root, frame components):
+    ``Delta'^T (K eta + C eta') + Delta''^T (sigma^2 eta_s + 2 zeta sigma eta_s')`` (4.1.4.2; as
+    :func:`stariss_jax.multibody.mechanics.mechanics`), and the synthetic modes' elastic terms (A, 6)."""
+    wsy, zsy = flex.synthetic_frequency, flex.synthetic_damping
+    syn_elastic = wsy**2 * syn + 2.0 * zsy * wsy * syn_dot
+    on_carrier = (jnp.einsum("aki,ak->ai", flex.integrals.delta, tm.elastic)
+                  + jnp.einsum("aki,ak->ai", flex.syn_rows, syn_elastic))
+    return on_carrier, syn_elastic
+
+
 def _assemble(system: System, body: StationBody, hinge_rho, rig: RigidStack, leaves, theta, nu, eta_s, eta_s_dot,
-              etas, eta_dots):
+              etas, eta_dots, syn_leaf=None):
     """Kinematics and Kane sums of the whole system (shared by :func:`modal_mechanics` and
     :func:`modal_generalised_mass`). ``leaves``: :func:`_leaf_stacks`; ``etas``/``eta_dots``: their modal
-    coordinates and rates, one (A_g, N_g) array per leaf stack."""
+    coordinates and rates, one (A_g, N_g) array per leaf stack. ``syn_leaf``: ``None`` or ``(flex, eta,
+    eta_dot, syn, syn_dot)`` of synthetic-model arrays on ``system.flex_frames`` (rows after the leaves'): their
+    allocated residual inertia rides rigidly on the carrier and their modal forces act on it (Phase I's
+    synthetic model, :func:`stariss_jax.multibody.mechanics.mechanics`)."""
     nr, N = system.n_rigid_speeds, system.n_station_modes
     ms = slice(nr, nr + N)
     fr = modal_frames(system, body, hinge_rho, theta, nu, eta_s)
     B = rig.rho.shape[0]
     frames_all = system.rigid_frames + sum((f for _, f in leaves), ())
-    rho_all = jnp.concatenate([rig.rho] + [st_.rho for st_, _ in leaves])
+    rho_all = [rig.rho] + [st_.rho for st_, _ in leaves]
+    if syn_leaf is not None:
+        frames_all = frames_all + system.flex_frames
+        rho_all.append(syn_leaf[0].rho)
+    rho_all = jnp.concatenate(rho_all)
     pm = point_maps(fr, frames_all, rho_all)
     bias_r = kane.rigid_bias6(rig.first, rig.inertia, pm.Om[:B])
     w, v = nu[3:6], nu[0:3]
@@ -487,14 +506,24 @@ def _assemble(system: System, body: StationBody, hinge_rho, rig: RigidStack, lea
                                                   stack.stiffness_scale))
         rows.append(slice(start, start + A))
         start += A
-    M, q_bias = kane.kane_sums(pm.T, jnp.concatenate([rig.inertia6] + [t.inertia6 for t in tms]), pm.a0,
-                               jnp.concatenate([bias_r] + [t.bias6 for t in tms]))
+    inertia6, bias6 = [rig.inertia6] + [t.inertia6 for t in tms], [bias_r] + [t.bias6 for t in tms]
+    syn = None
+    if syn_leaf is not None:
+        flex, e, ed, sy, syd = syn_leaf
+        A = len(system.flex_frames)
+        tm = flexible.appendage_terms_stack(flex.integrals, e, ed, pm.Om[start:start + A], flex.stiffness_scale)
+        on_carrier, syn_elastic = _synthetic_on_carrier(flex, tm, sy, syd)
+        inertia6.append(flex.allocated)
+        bias6.append(-on_carrier)
+        syn = dict(tm=tm, rows=slice(start, start + A), on_carrier=on_carrier, syn_elastic=syn_elastic)
+    M, q_bias = kane.kane_sums(pm.T, jnp.concatenate(inertia6), pm.a0, jnp.concatenate(bias6))
     # the station's node masses: T~ = [T_0; E_s] with T_0 the reference point's map (selection of v, w)
     a0_s = jnp.concatenate([jnp.cross(w, v), jnp.zeros(3)])
     M = M.at[0:6, 0:6].add(st.inertia6).at[0:6, ms].add(st.coupling).at[ms, 0:6].add(st.coupling.T)
     M = M.at[ms, ms].add(body.integrals.modal_mass)
     q_bias = q_bias.at[0:6].add(st.inertia6 @ a0_s + st.bias6).at[ms].add(st.coupling.T @ a0_s + st.bias_modal)
-    return dict(fr=fr, pm=pm, bias_r=bias_r, st=st, B=B, tms=tms, rows=rows, M=M, q_bias=q_bias, a0_s=a0_s)
+    return dict(fr=fr, pm=pm, bias_r=bias_r, st=st, B=B, tms=tms, rows=rows, M=M, q_bias=q_bias, a0_s=a0_s,
+                syn=syn)
 
 
 def _block_diag(mats):
@@ -506,7 +535,7 @@ def _block_diag(mats):
 
 def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStack, flex: FlexStack | None, theta,
                     nu, eta, eta_dot, q_app, node_wrench=None, ffx: FlexStack | None = None, eta_f=None,
-                    eta_f_dot=None, q_fixed_flex=None) -> dict:
+                    eta_f_dot=None, q_fixed_flex=None, syn=None) -> dict:
     """Accelerations and outputs of a modal-station system at one instant.
 
     Args:
@@ -522,13 +551,16 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
             and rates (F, N_f) (``system.fixed_flex_frames``; ``None`` when there are none).
         q_fixed_flex: ``None`` or applied generalised forces on the flexible fixed appendages' modal coordinates
             (F, N_f) (e.g. Phase III's geometric stiffness of the spin pre-load, ``-K_g(w) eta_f``).
+        syn: synthetic-model arrays (``system.appendage_model == "synthetic"``): ``(eta_s_syn, eta_s_syn')`` (A, 6)
+            their synthetic coordinates and rates (4.1.4.2); the arrays' cantilever coordinates are ``eta[1]``.
 
     Returns:
         dict: ``nu_dot`` (10 + N,) (the station modal accelerations last), ``eta_ddot`` (A, N_a),
         ``eta_f_ddot`` (F, N_f), ``loads`` (arrays, 6) carrier -> array at its root (frame components),
         ``fixed_flex_loads`` (F, 6), ``rigid_loads`` (B, 6), ``constraint_torque`` (n_joints, 2),
         ``momentum_s`` (3,) about the system mass centre, ``energy`` [J] (kinetic + strain), ``strain_station``
-        [J], ``base_acceleration`` (A, 6) (hybrid), ``frames`` (the
+        [J], ``base_acceleration`` (A, 6) (hybrid, synthetic), ``syn_rate``/``syn_ddot`` (A, 6) (synthetic:
+        the synthetic modes' rates, continuous), ``frames`` (the
         :class:`~stariss_jax.multibody.kinematics.Frames`, for node outputs).
     """
     eta_s, eta_a = eta
@@ -542,7 +574,9 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
     hybrid = system.appendage_model == "hybrid"
     etas = ([eta_a] if hybrid else []) + ([eta_f] if system.fixed_flex_frames else [])
     eta_dots = ([eta_a_dot] if hybrid else []) + ([eta_f_dot] if system.fixed_flex_frames else [])
-    a = _assemble(system, body, hinge_rho, rig, leaves, theta, nu, eta_s, eta_s_dot, etas, eta_dots)
+    synthetic = system.appendage_model == "synthetic"
+    syn_leaf = (flex, eta_a, eta_a_dot, syn[0], syn[1]) if synthetic else None
+    a = _assemble(system, body, hinge_rho, rig, leaves, theta, nu, eta_s, eta_s_dot, etas, eta_dots, syn_leaf)
     pm, st, bias_r, B, M = a["pm"], a["st"], a["bias_r"], a["B"], a["M"]
     rhs = (q_app - a["q_bias"]).at[ms].add(-st.elastic)
     if node_wrench is not None:
@@ -592,6 +626,22 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
     if hybrid:
         out["eta_ddot"], out["loads"], out["base_acceleration"] = parts[0]
         k = 1
+    elif synthetic:  # the synthetic arrays (4.1.4.2): driven by their base acceleration, acting through forces
+        sy = a["syn"]
+        tm, r, integ = sy["tm"], sy["rows"], flex.integrals
+        base = acc[r]
+        out["loads"] = jnp.einsum("aij,aj->ai", flex.allocated, base) - sy["on_carrier"]
+        modal_rhs = -(jnp.einsum("aik,ai->ak", tm.coupling, base) + tm.bias_modal + tm.elastic)
+        out["eta_ddot"] = jnp.einsum("anm,am->an", integ.modal_mass_inv, modal_rhs)
+        out["base_acceleration"] = base
+        out["syn_rate"] = syn[1]
+        out["syn_ddot"] = -jnp.einsum("aki,ai->ak", flex.syn_rows, base) - sy["syn_elastic"]
+        energy = (energy + flexible.elastic_energy(integ, eta_a, flex.stiffness_scale)
+                  + 0.5 * jnp.einsum("ai,aik,ak->", eta_a_dot, integ.modal_mass, eta_a_dot)
+                  + 0.5 * jnp.sum(syn[1]**2 + flex.synthetic_frequency**2 * syn[0]**2))
+        mass.append(integ.mass)
+        first.append(tm.first)
+        inertia.append(tm.inertia)
     else:
         out["eta_ddot"] = jnp.zeros_like(eta_a)
         out["loads"] = rigid_loads[system.array_rows]
@@ -603,6 +653,10 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
     for (stk, _), t, r, ed in zip(leaves, a["tms"], a["rows"], eta_dots):
         L = L.at[r].add(jnp.einsum("aik,ak->ai", stk.integrals.first[:, :, 1:], ed))
         H = H.at[r].add(t.modal_momentum)
+    if synthetic:
+        r = a["syn"]["rows"]
+        L = L.at[r].add(jnp.einsum("aik,ak->ai", flex.integrals.first[:, :, 1:], eta_a_dot))
+        H = H.at[r].add(a["syn"]["tm"].modal_momentum)
     # the station's node masses, about the reference point (station frame)
     v, w = nu[0:3], nu[3:6]
     L_s = st.inertia6[0:3, 0:3] @ v + jnp.cross(w, st.first) + st.coupling[0:3] @ eta_s_dot
@@ -620,17 +674,28 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
 def modal_generalised_mass(system: System, body: StationBody, hinge_rho, rig: RigidStack, flex: FlexStack | None,
                            theta, eta_s, eta_a, ffx: FlexStack | None = None, eta_f=None):
     """Generalised mass matrix of a modal-station system: core speeds ``(v_s, w_s, u, eta_s')``, then the
-    arrays' modal rates (hybrid arrays), then the flexible fixed appendages' modal rates. Symmetric positive
-    definite."""
+    arrays' modal rates (hybrid or synthetic arrays), then the flexible fixed appendages' modal rates. Symmetric
+    positive definite. Synthetic arrays (as in Phase I, :func:`stariss_jax.multibody.mechanics.generalised_mass`):
+    their allocated inertia in the core block and their modal masses uncoupled (they act through forces)."""
     n = system.n_speeds
     leaves = _leaf_stacks(system, flex, ffx)
     etas = ([eta_a] if system.appendage_model == "hybrid" else []) + ([eta_f] if system.fixed_flex_frames else [])
+    syn_leaf = None
+    if system.appendage_model == "synthetic":
+        z6 = jnp.zeros((eta_a.shape[0], 6))
+        syn_leaf = (flex, eta_a, jnp.zeros_like(eta_a), z6, z6)
     a = _assemble(system, body, hinge_rho, rig, leaves, theta, jnp.zeros(n), eta_s, jnp.zeros_like(eta_s), etas,
-                  [jnp.zeros_like(e) for e in etas])
+                  [jnp.zeros_like(e) for e in etas], syn_leaf)
     M = a["M"]
-    if not leaves:
+    if leaves:
+        M_re = jnp.concatenate([jnp.einsum("ain,aik->nak", a["pm"].T[r], t.coupling).reshape(
+            n, t.coupling.shape[0] * t.coupling.shape[2]) for t, r in zip(a["tms"], a["rows"])], axis=1)
+        Mee = _block_diag([stk.integrals.modal_mass for stk, _ in leaves])
+        M = jnp.block([[M, M_re], [M_re.T, Mee]])
+    if syn_leaf is None:
         return M
-    M_re = jnp.concatenate([jnp.einsum("ain,aik->nak", a["pm"].T[r], t.coupling).reshape(
-        n, t.coupling.shape[0] * t.coupling.shape[2]) for t, r in zip(a["tms"], a["rows"])], axis=1)
-    Mee = _block_diag([stk.integrals.modal_mass for stk, _ in leaves])
-    return jnp.block([[M, M_re], [M_re.T, Mee]])
+    Ma = _block_diag([flex.integrals.modal_mass])  # the arrays' block: after the core, before the fixed ones
+    na = Ma.shape[0]
+    out = jax.scipy.linalg.block_diag(M, Ma)
+    perm = np.concatenate([np.arange(n), M.shape[0] + np.arange(na), np.arange(n, M.shape[0])])
+    return out[perm][:, perm]

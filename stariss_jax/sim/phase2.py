@@ -163,10 +163,14 @@ def prepare(params: Phase2Params, config: Phase2Config) -> Prepared2:
     else:
         arr = p.arrays
         integ = flexible.modal_integrals(arr)
-        z6 = jnp.zeros((2, 6, 6))
+        allocated = syn_rows = jnp.zeros((2, 6, 6))
+        if system.appendage_model == "synthetic":  # Phase I's split of the residual inertia (4.1.4.3, line 1537)
+            from stariss_jax.sim.dynamics import synthetic_split
+
+            allocated, syn_rows = synthetic_split(integ, arr.synthetic_allocation)
         flex = FlexStack(rho=d.cg + d.root, integrals=integ, stiffness_scale=arr.stiffness_scale,
                          synthetic_frequency=arr.synthetic_frequency, synthetic_damping=arr.synthetic_damping,
-                         allocated=z6, syn_rows=z6)
+                         allocated=allocated, syn_rows=syn_rows)
         arrays_rigid = flexible.rigid_equivalent(arr)
     # the rigid rows: drivers, rigid arrays, rigid fixed appendages (the Phase I rows without the station), then
     # the node inertias on their node frames
@@ -186,7 +190,7 @@ def speeds(state: Phase2State, config: Phase2Config):
     """All generalised speeds in the order of :func:`generalised_mass`."""
     b = state.base
     nu = jnp.concatenate([b.v_s, b.w_s, b.u.reshape(-1), state.eta_s_dot])
-    if config.base.array_model == "hybrid":
+    if config.base.array_model != "rigid":
         nu = jnp.concatenate([nu, b.eta_dot.reshape(-1)])
     if config.fixed_flex_nodes:
         nu = jnp.concatenate([nu, state.eta_f_dot.reshape(-1)])
@@ -196,7 +200,7 @@ def speeds(state: Phase2State, config: Phase2Config):
 def generalised_mass(state: Phase2State, params: Phase2Params, config: Phase2Config, prep: Prepared2 | None = None):
     """Generalised mass matrix and speeds ``(M, speeds)`` at ``state``; order: ``(v_s, w_s, u, eta_s', eta')``."""
     prep = prepare(params, config) if prep is None else prep
-    eta_a = state.base.eta if config.base.array_model == "hybrid" else None
+    eta_a = state.base.eta if config.base.array_model != "rigid" else None
     M = ms.modal_generalised_mass(prep.system, prep.body, prep.hinge_rho, prep.rigid, prep.flex, state.base.theta,
                                   state.eta_s, eta_a, prep.fixed_flex, state.eta_f)
     return M, speeds(state, config)
@@ -266,8 +270,10 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     # generalised forces: drive torques on the joint speeds; the actuator's wrench at its node
     nu = jnp.concatenate([b.v_s, b.w_s, b.u.reshape(-1), state.eta_s_dot])
     q_drive = jnp.concatenate([jnp.zeros(6), drive.reshape(-1), jnp.zeros(N)])
-    eta = (state.eta_s, b.eta if c.array_model == "hybrid" else jnp.zeros((2, 0)))
-    eta_dot = (state.eta_s_dot, b.eta_dot if c.array_model == "hybrid" else jnp.zeros((2, 0)))
+    flexible_arrays = c.array_model != "rigid"
+    eta = (state.eta_s, b.eta if flexible_arrays else jnp.zeros((2, 0)))
+    eta_dot = (state.eta_s_dot, b.eta_dot if flexible_arrays else jnp.zeros((2, 0)))
+    synthetic = c.array_model == "synthetic"
     k_act = config.actuator_node
     f_act = st_act.force_s
     T_act = st_act.torque_s - jnp.cross(prep.body.node_position[k_act], f_act)
@@ -275,15 +281,17 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
         f_act, T_act = f_act + external[0], T_act + external[1]
     mech = ms.modal_mechanics(system, prep.body, prep.hinge_rho, prep.rigid, prep.flex, theta, nu, eta, eta_dot,
                               q_drive, node_wrench=(config.slot(k_act), f_act, T_act), ffx=prep.fixed_flex,
-                              eta_f=state.eta_f, eta_f_dot=state.eta_f_dot)
+                              eta_f=state.eta_f, eta_f_dot=state.eta_f_dot,
+                              syn=(b.syn, b.syn_dot) if synthetic else None)
     nu_dot = mech["nu_dot"]
     nr = system.n_rigid_speeds
     eta_s_ddot = nu_dot[nr:]
     new_base = State(
         r_i=C_is @ b.v_s, q_is=quat_derivative(b.q_is, b.w_s), v_s=nu_dot[0:3], w_s=nu_dot[3:6], theta=th_dot,
         u=nu_dot[6:10].reshape(2, 2), eta=b.eta_dot,
-        eta_dot=mech["eta_ddot"] if c.array_model == "hybrid" else jnp.zeros_like(b.eta_dot),
-        syn=jnp.zeros_like(b.syn), syn_dot=jnp.zeros_like(b.syn_dot), act=st_act.act_dot)
+        eta_dot=mech["eta_ddot"] if flexible_arrays else jnp.zeros_like(b.eta_dot),
+        syn=mech["syn_rate"] if synthetic else jnp.zeros_like(b.syn),
+        syn_dot=mech["syn_ddot"] if synthetic else jnp.zeros_like(b.syn_dot), act=st_act.act_dot)
     state_dot = Phase2State(base=new_base, eta_s=state.eta_s_dot, eta_s_dot=eta_s_ddot, eta_f=state.eta_f_dot,
                             eta_f_dot=mech.get("eta_f_ddot"))
 
@@ -329,7 +337,7 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
         channels["fixed_flex_root_force"] = mech["fixed_flex_loads"][:, :3]
         channels["fixed_flex_root_moment"] = mech["fixed_flex_loads"][:, 3:]
         channels["fixed_flex_modal_coordinate"] = state.eta_f
-    if c.array_model == "hybrid":
+    if flexible_arrays:
         channels["modal_coordinate"] = b.eta
         channels["base_acceleration"] = mech["base_acceleration"]
     return state_dot, channels
@@ -404,7 +412,7 @@ def lock_drive_rates(state: Phase2State, params: Phase2Params, config: Phase2Con
     N = state.eta_s.shape[0]
     b = eqx.tree_at(lambda s: (s.v_s, s.w_s, s.u), state.base, (new[0:3], new[3:6], new[6:10].reshape(2, 2)))
     o = 10 + N
-    if config.base.array_model == "hybrid":
+    if config.base.array_model != "rigid":
         na = b.eta_dot.size
         b = eqx.tree_at(lambda s: s.eta_dot, b, new[o:o + na].reshape(b.eta_dot.shape))
         o += na
@@ -472,9 +480,10 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
     per step before the stages (:func:`discrete_update`), as in Phase I.
     """
     c = config.base
-    if c.array_model == "synthetic":
-        raise ValueError("Phase II: config.array_model = 'synthetic' is not built on the modal station (use "
-                         "'hybrid' or 'rigid' arrays)")
+    if c.array_model == "synthetic" and c.synthetic_integration != "continuous":
+        raise ValueError(f"Phase II: config.synthetic_integration = {c.synthetic_integration!r}: the synthetic "
+                         "modes of arrays on a modal station are integrated with the state ('continuous'); the "
+                         "report's difference equations ('zoh', 'steady_state') are Phase I only")
     if config.modal_solver not in MODAL_SOLVERS:
         raise ValueError(f"field 'station_modes.modal_solver': {config.modal_solver!r} not one of {MODAL_SOLVERS}")
     prep = prepare(params, config)

@@ -396,3 +396,120 @@ def case_tbeam_jax(reduced: bool = False) -> list[Row]:
             rows.append(Row(cid, "large size: peak root moment vs direct FE [N m]", float(np.max(np.abs(moment))),
                             float(pmd), 0.05))
     return rows
+
+
+# ------------------------------------------------------------------------------------------------ phase2-gradients
+#: Relative round-off bound of one objective evaluation (a sum of squares of channels over a few hundred RK4 steps
+#: with a linear solve per stage): ``|f~ - f| <= EPS_F |f|``. Generous: the observed spread is ~1e-13.
+EPS_F = 1e-12
+
+
+def gradients_model(reduced: bool = False):
+    """The model of ``phase2-gradients``: ``phase2-noncollocated`` (sensor at the boom tip node 47, simplified CMG
+    at node 21, continuous OCS) with rigid arrays (``phase1-rigid``'s bodies) and ``phase2-free``'s flexible
+    appendage fixed at node 3, the CMG torque limit lifted to 1e8 N m (the acquisition error saturates the 660 ft
+    lb limit, and a saturated loop does not depend on its gains). Full size: the 12 station modes, the
+    appendage's 6 modes, 1 s; reduced: the 4 lowest station modes, 2 appendage modes, 0.25 s (same dt = 5 ms).
+    Returns ``(params, config, x0, set_x)`` with ``x = (station.stiffness_scale, fixed_flex.stiffness_scale,
+    acs.k_attitude [1/s^2], acs.k_rate [1/s])`` and ``set_x(params, x)`` the params at ``x``."""
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from stariss_jax.sim import phase2
+    from stariss_jax.sim.case import load_case
+
+    _, P, C, _ = phase2.load_phase2_case("phase2-noncollocated")
+    _, Pf, Cf, _ = phase2.load_phase2_case("phase2-free")
+    rig = load_case("phase1-rigid")
+    ns, nf, t_end = (4, 2, 0.25) if reduced else (12, 6, 1.0)
+    st = P.station
+    st = eqx.tree_at(lambda s: (s.shapes, s.frequency, s.damping), st,
+                     (st.shapes[:, :, :ns], st.frequency[:ns], st.damping[:ns]))
+    ff = Pf.fixed_flex
+    ff = eqx.tree_at(lambda f: (f.shapes, f.frequency, f.damping), ff,
+                     (ff.shapes[..., :nf], ff.frequency[:, :nf], ff.damping[:, :nf]))
+    base = eqx.tree_at(lambda x: (x.arrays, x.acs.torque_limit), P.base, (rig.params.arrays, jnp.asarray(1e8)))
+    P = phase2.Phase2Params(base=base, station=st, fixed_flex=ff)
+    # a circular orbit (the Brouwer generator's compilation is half the program's; the gradients do not need it)
+    C = C.replace(base=C.base.replace(t_end=t_end, save_every=10, array_model="rigid", orbit_model="circular"),
+                  fixed_flex_nodes=Cf.fixed_flex_nodes)
+
+    def set_x(P, x):
+        return eqx.tree_at(lambda p: (p.station.stiffness_scale, p.fixed_flex.stiffness_scale, p.base.acs.k_attitude,
+                                      p.base.acs.k_rate), P, (x[0], x[1], x[2], x[3]))
+
+    x0 = jnp.stack([P.station.stiffness_scale, P.fixed_flex.stiffness_scale, P.base.acs.k_attitude,
+                    P.base.acs.k_rate])
+    return P, C, x0, set_x
+
+
+GRADIENT_OBJECTIVES = ("sum |array root moment|^2 [N^2 m^2]", "sum |sensed attitude error|^2 [rad^2]",
+                       "sum |fixed-appendage root moment|^2 [N^2 m^2]")
+GRADIENT_PARAMETERS = ("station.stiffness_scale", "fixed_flex.stiffness_scale", "acs.k_attitude", "acs.k_rate")
+
+
+def gradients_and_differences(P, C, x0, set_x, h_rel=1e-3):
+    """Forward-mode Jacobian of the three ``phase2-gradients`` objectives (:data:`GRADIENT_OBJECTIVES`, sums over
+    the saved samples) with respect to ``x`` (:func:`gradients_model`) and the objective at the difference points
+    ``x0 +- h e_i``, ``x0 +- 2 h e_i`` (``h = h_rel x0_i``), all in one compiled call: ``jax.jvp`` vmapped over 20 (point,
+    tangent) pairs (the 4 unit tangents at ``x0``, the 16 difference points with zero tangents). Returns ``(f0 (3,), J (3, 4), F (4, 4, 3), h (4,))``
+    with ``F[i]`` the objective at ``x0 + (-2, -1, 1, 2) h_i e_i``."""
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.sim import phase2
+
+    def objective(x):
+        _, _, ch = phase2.simulate(set_x(P, x), C)
+        return jnp.stack([jnp.sum(ch["root_moment"] ** 2), jnp.sum(ch["sensed_attitude_error"] ** 2),
+                          jnp.sum(ch["fixed_flex_root_moment"] ** 2)])
+
+    h = h_rel * x0
+    offs = jnp.asarray([-2.0, -1.0, 1.0, 2.0])
+    X = x0[None, None, :] + offs[None, :, None] * (h[:, None, None] * jnp.eye(4)[:, None, :])  # (4, 4, 4)
+
+    # one program: the jvp of the objective vmapped over 20 (point, tangent) pairs, the 4 unit tangents at x0 and
+    # the 16 difference points (zero tangents); one batched compilation instead of a jacfwd and a vmap
+    pts = jnp.concatenate([jnp.broadcast_to(x0, (4, 4)), X.reshape(-1, 4)])
+    tan = jnp.concatenate([jnp.eye(4), jnp.zeros((16, 4))])
+    f, df = jax.jit(jax.vmap(lambda x, e: jax.jvp(objective, (x,), (e,))))(pts, tan)
+    f0, J, F = f[0], df[:4].T, f[4:].reshape(4, 4, -1)
+    return np.asarray(f0), np.asarray(J), np.asarray(F), np.asarray(h)
+
+
+@register("phase2-gradients", "Phase II gradients of root moment and sensed pointing error w.r.t. station and "
+          "appendage stiffness and control gains vs central differences", expected_s=120.0)
+def case_phase2_gradients(reduced: bool = False) -> list[Row]:
+    """Forward-mode gradients (``jax.jacfwd`` through :func:`stariss_jax.sim.phase2.simulate`) of the array root
+    moment, the sensed pointing error (sensor at the boom tip, non-collocated with the CMG) and the fixed
+    appendage's root moment (each ``sum |.|^2`` over the saved samples) with respect to the station's
+    ``stiffness_scale``, the fixed flexible appendage's ``stiffness_scale`` and the CMG loop gains ``k_attitude``,
+    ``k_rate``, against central differences ``D = (f(x + h) - f(x - h)) / 2h`` with ``h = 1e-3 x`` per
+    parameter (model: :func:`gradients_model`; evaluation: :func:`gradients_and_differences`, one compiled call).
+
+    Tolerance, from the difference step: ``|J - D| <= 3 (h^2 / 6 |f'''| + EPS_F |f| / h)``, the central
+    difference's truncation with ``f'''`` estimated from the same points (``(f(x + 2h) - 2 f(x + h) + 2 f(x - h)
+    - f(x - 2h)) / 2 h^3``) and its round-off with the evaluation's relative round-off bound ``EPS_F = 1e-12``
+    (factor 3: the third-derivative estimate is itself only first order in its error). Each entry is compared on
+    the scale of its objective's largest gradient entry (weakly coupled entries, e.g. the appendage stiffness on
+    the pointing error, are small against it). Also: the bound itself is below 1e-5 of that scale (the check is
+    sharp) and every entry is nonzero (each parameter reaches each objective)."""
+    P, C, x0, set_x = gradients_model(reduced)
+    f0, J, F, h = gradients_and_differences(P, C, x0, set_x)
+    cid = "phase2-gradients"
+    rows = []
+    D = (F[:, 2] - F[:, 1]) / (2 * h[:, None])  # (param, objective)
+    d3 = (F[:, 3] - 2 * F[:, 2] + 2 * F[:, 1] - F[:, 0]) / (2 * h[:, None] ** 3)
+    bound = 3.0 * (h[:, None] ** 2 / 6.0 * np.abs(d3) + EPS_F * np.abs(f0)[None, :] / h[:, None])
+    D, bound = D.T, bound.T  # (objective, param)
+    scale = np.max(np.abs(D), axis=1)
+    for i, obj in enumerate(GRADIENT_OBJECTIVES):
+        for j, par in enumerate(GRADIENT_PARAMETERS):
+            rows.append(Row(cid, f"d({obj}) / d({par})  (relative to the objective's largest entry)",
+                            float(J[i, j]), float(D[i, j]), float(bound[i, j] / scale[i]), scale=float(scale[i])))
+        rows.append(Row(cid, f"{obj}: largest difference error bound / largest entry (sharp check) [-]",
+                        float(np.max(bound[i]) / scale[i]), 0.0, 1e-5, scale=1.0))
+    rows.append(Row(cid, "gradient entries with |J| <= 1e-12 of their objective's largest (each parameter reaches "
+                    "each objective) [count]", float(np.sum(np.abs(J) <= 1e-12 * scale[:, None])), 0.0, 0.0,
+                    scale=1.0))
+    return rows
