@@ -74,3 +74,55 @@ def test_no_station_modes_synthetic_equals_phase1():
     print("N = 0 synthetic, Phase II vs Phase I:", errs)
     assert max(errs.values()) <= 1e-11, errs
     assert float(np.max(np.abs(np.asarray(a["syn_dot"])))) > 0  # the synthetic modes are driven
+
+
+def test_free_synthetic_case_conserves_momentum_and_energy_in_the_model_limit():
+    """``phase2-free`` (12 undamped station modes, the hybrid flexible appendage fixed at node 3, no control, no
+    external torque) with its arrays in synthetic coordinates (200 rad/s, synthetic damping 0, no structural
+    damping) on locked drivers, RK4 at dt = 1 ms over 0.5 s (sigma_s dt = 0.2; locked because with free drivers
+    the synthetic formulation is stiff, the coupled frequency ~45 sigma_s, see tests/test_flexible_sim.py).
+
+    The synthetic model (4.1.4.2, as in Phase I) is not an exactly conservative mechanical system: its linear
+    loads omit the velocity-product (gyroscopic and centrifugal) loads of the arrays' residual rigid inertia,
+    O(Om^2) (tests/test_flexible_sim.py::test_synthetic_modes_tend_to_hybrid_coordinates). Starting undeformed,
+    every motion of this free case scales with the initial rates (factor r): angular momentum ~ r, energy ~ r^2,
+    the omitted loads ~ r^2, so the relative drifts of momentum and energy are c r with c fixed, and any error of
+    the implementation or the integrator that does not vanish with the rates (RK4 on a conservative system:
+    relative, independent of r; ~1e-15 on the hybrid phase2-free) shows as a departure from that. Checks, at
+    r = 1 and 0.1 (one compiled program, two calls): each relative drift falls by 10 within 1 % (observed
+    10.003 for momentum and 9.996 for energy), i.e. the drift extrapolated to r -> 0 (``(10 d(0.1) - d(1)) / 9``)
+    is below 1e-3 of the drift at r = 1; momentum drift at r = 1 below 1e-4 and energy below 1e-4 relative
+    (observed 1.3e-5 and 4.0e-5: the size of the omitted loads, rates ~1.5e-3 rad/s over 0.5 s)."""
+    _, P, C, _ = phase2.load_phase2_case("phase2-free")
+    C = _synthetic(C)
+    C = C.replace(base=C.base.replace(t_end=0.5, dt=1e-3, orbit_model="circular", locks=((True, True), (True, True))))
+    P = eqx.tree_at(lambda x: x.base.arrays.synthetic_damping, P, jnp.zeros((2, 6)))
+    assert float(jnp.max(P.station.damping)) == 0.0 and float(jnp.max(P.base.arrays.damping)) == 0.0
+    y0 = phase2.initial_state(P, C)
+
+    @jax.jit
+    def run(r):
+        y = eqx.tree_at(lambda t: (t.base.w_s, t.base.v_s), y0, (r * y0.base.w_s, r * y0.base.v_s))
+        _, ys, ch = phase2.simulate(P, C, y0=y, save_every=50)
+        return ch["angular_momentum"], ch["energy"], jnp.max(jnp.abs(ys.base.syn)), jnp.max(jnp.abs(ys.eta_s))
+
+    drift = {}
+    for r in (1.0, 0.1):
+        H, E, syn_max, eta_max = (np.asarray(v) for v in run(jnp.asarray(r)))
+        assert syn_max > 0 and eta_max > 0  # the synthetic and station modes are excited
+        drift[r] = (float(np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0])),
+                    float(np.max(np.abs(E - E[0])) / abs(E[0])))
+    print("relative drifts (momentum, energy) at r = 1, 0.1:", drift)
+    for k in range(2):
+        d1, d01 = drift[1.0][k], drift[0.1][k]
+        assert abs(d1 / d01 - 10.0) <= 0.1, drift
+        assert abs(10 * d01 - d1) / 9 <= 1e-3 * d1, drift
+        assert d1 <= 1e-4, drift
+
+
+def test_discrete_synthetic_integration_is_refused_with_a_clear_error():
+    """The report's difference equations for the synthetic modes ('zoh', 'steady_state') are Phase I only."""
+    _, P, C, _ = phase2.load_phase2_case("phase2-free")
+    C = C.replace(base=C.base.replace(array_model="synthetic", synthetic_integration="zoh"))
+    with pytest.raises(ValueError, match="synthetic_integration"):
+        phase2.simulate(P, C)

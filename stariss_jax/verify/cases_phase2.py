@@ -451,8 +451,8 @@ GRADIENT_PARAMETERS = ("station.stiffness_scale", "fixed_flex.stiffness_scale", 
 def gradients_and_differences(P, C, x0, set_x, h_rel=1e-3):
     """Forward-mode Jacobian of the three ``phase2-gradients`` objectives (:data:`GRADIENT_OBJECTIVES`, sums over
     the saved samples) with respect to ``x`` (:func:`gradients_model`) and the objective at the difference points
-    ``x0 +- h e_i``, ``x0 +- 2 h e_i`` (``h = h_rel x0_i``), all in one compiled call: ``jax.jvp`` vmapped over 20 (point,
-    tangent) pairs (the 4 unit tangents at ``x0``, the 16 difference points with zero tangents). Returns ``(f0 (3,), J (3, 4), F (4, 4, 3), h (4,))``
+    ``x0 +- h e_i``, ``x0 +- 2 h e_i`` (``h = h_rel x0_i``), all in one compiled call: ``jax.jvp`` mapped (``lax.map``) over
+    20 (point, tangent) pairs (the 4 unit tangents at ``x0``, the 16 difference points with zero tangents). Returns ``(f0 (3,), J (3, 4), F (4, 4, 3), h (4,))``
     with ``F[i]`` the objective at ``x0 + (-2, -1, 1, 2) h_i e_i``."""
     import jax
     import jax.numpy as jnp
@@ -468,11 +468,12 @@ def gradients_and_differences(P, C, x0, set_x, h_rel=1e-3):
     offs = jnp.asarray([-2.0, -1.0, 1.0, 2.0])
     X = x0[None, None, :] + offs[None, :, None] * (h[:, None, None] * jnp.eye(4)[:, None, :])  # (4, 4, 4)
 
-    # one program: the jvp of the objective vmapped over 20 (point, tangent) pairs, the 4 unit tangents at x0 and
-    # the 16 difference points (zero tangents); one batched compilation instead of a jacfwd and a vmap
+    # one program and one call: the jvp of the objective mapped over 20 (point, tangent) pairs, the 4 unit tangents
+    # at x0 and the 16 difference points (zero tangents). lax.map rather than vmap: the batched program took 1.3x
+    # the CPU time to trace and compile here (36 s against 28 s at the reduced size), and its run time is < 1 s
     pts = jnp.concatenate([jnp.broadcast_to(x0, (4, 4)), X.reshape(-1, 4)])
     tan = jnp.concatenate([jnp.eye(4), jnp.zeros((16, 4))])
-    f, df = jax.jit(jax.vmap(lambda x, e: jax.jvp(objective, (x,), (e,))))(pts, tan)
+    f, df = jax.jit(lambda p, t: jax.lax.map(lambda xe: jax.jvp(objective, (xe[0],), (xe[1],)), (p, t)))(pts, tan)
     f0, J, F = f[0], df[:4].T, f[4:].reshape(4, 4, -1)
     return np.asarray(f0), np.asarray(J), np.asarray(F), np.asarray(h)
 
