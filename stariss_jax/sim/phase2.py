@@ -23,9 +23,15 @@ Sensors and actuators at nodes (4.2, line 264; design notes 1.1)
 * The array drive torques are internal between a node frame and a driver: they act on the joint speeds only and
   give no generalised force on the station modes (their partial velocities cancel; design notes, P2).
 
+Arrays (``config.base.array_model``): rigid, hybrid or synthetic (4.1.4.2: the allocated residual inertia rides on
+the driver, the arrays act through their modal forces, the synthetic modes ``base.syn`` (2, 6) integrated with the
+state; the report's difference equations are Phase I only), one kind of row of the core's appendage stack
+(:func:`~stariss_jax.multibody.modal_station.modal_mechanics`); docs/phase2.md.
+
 State ordering (for twins): core speeds ``nu = (v_s (3), w_s (3), u (2 x 2, joint-major), eta_s' (N))``, then the
-arrays' modal rates ``eta' (2, N_a)`` (hybrid arrays); :func:`generalised_mass` returns the mass matrix in that
-order and :func:`speeds` the vector.
+arrays' modal rates ``eta' (2, N_a)`` (hybrid or synthetic arrays; synthetic: uncoupled in the mass matrix), then
+the flexible fixed appendages'; :func:`generalised_mass` returns the mass matrix in that order and :func:`speeds`
+the vector.
 """
 
 from __future__ import annotations
