@@ -448,7 +448,7 @@ GRADIENT_OBJECTIVES = ("sum |array root moment|^2 [N^2 m^2]", "sum |sensed attit
 GRADIENT_PARAMETERS = ("station.stiffness_scale", "fixed_flex.stiffness_scale", "acs.k_attitude", "acs.k_rate")
 
 
-def gradients_and_differences(P, C, x0, set_x, h_rel=1e-3):
+def gradients_and_differences(P, C, x0, set_x, h_rel=2e-4):
     """Forward-mode Jacobian of the three ``phase2-gradients`` objectives (:data:`GRADIENT_OBJECTIVES`, sums over
     the saved samples) with respect to ``x`` (:func:`gradients_model`) and the objective at the difference points
     ``x0 +- h e_i``, ``x0 +- 2 h e_i`` (``h = h_rel x0_i``), all in one compiled call: ``jax.jvp`` mapped (``lax.map``) over
@@ -481,17 +481,19 @@ def gradients_and_differences(P, C, x0, set_x, h_rel=1e-3):
 @register("phase2-gradients", "Phase II gradients of root moment and sensed pointing error w.r.t. station and "
           "appendage stiffness and control gains vs central differences", expected_s=120.0)
 def case_phase2_gradients(reduced: bool = False) -> list[Row]:
-    """Forward-mode gradients (``jax.jacfwd`` through :func:`stariss_jax.sim.phase2.simulate`) of the array root
+    """Forward-mode gradients (``jax.jvp`` through :func:`stariss_jax.sim.phase2.simulate`) of the array root
     moment, the sensed pointing error (sensor at the boom tip, non-collocated with the CMG) and the fixed
     appendage's root moment (each ``sum |.|^2`` over the saved samples) with respect to the station's
     ``stiffness_scale``, the fixed flexible appendage's ``stiffness_scale`` and the CMG loop gains ``k_attitude``,
-    ``k_rate``, against central differences ``D = (f(x + h) - f(x - h)) / 2h`` with ``h = 1e-3 x`` per
+    ``k_rate``, against central differences ``D = (f(x + h) - f(x - h)) / 2h`` with ``h = 2e-4 x`` per
     parameter (model: :func:`gradients_model`; evaluation: :func:`gradients_and_differences`, one compiled call).
 
     Tolerance, from the difference step: ``|J - D| <= 3 (h^2 / 6 |f'''| + EPS_F |f| / h)``, the central
     difference's truncation with ``f'''`` estimated from the same points (``(f(x + 2h) - 2 f(x + h) + 2 f(x - h)
     - f(x - 2h)) / 2 h^3``) and its round-off with the evaluation's relative round-off bound ``EPS_F = 1e-12``
-    (factor 3: the third-derivative estimate is itself only first order in its error). Each entry is compared on
+    (factor 3: a margin for the error of the ``f'''`` estimate, O(h^2 f^(5)) plus its round-off). The step
+    h = 2e-4 x balances the two at the full size (at 1e-3 x the station stiffness's truncation on the 1 s run
+    was 7e-5 of the scale; at 2e-4 x the round-off term stays below 1e-8 of it). Each entry is compared on
     the scale of its objective's largest gradient entry (weakly coupled entries, e.g. the appendage stiffness on
     the pointing error, are small against it). Also: the bound itself is below 1e-5 of that scale (the check is
     sharp) and every entry is nonzero (each parameter reaches each objective)."""
