@@ -10,8 +10,8 @@
 
 Every case has a reduced size (fewer steps or nodes) that ``tests/test_verify_all.py`` runs. The ``expected_s``
 values are estimates from the CPU time of the reduced sizes on the loaded development machine (phase2-n0 12 s,
-phase2-cms-jax 47 s, tbeam-jax 64 s, phase2-stiff 39 s, phase2-free-conservation 62 s for 10 s of 200 s), not yet from
-``studies/benchmarks/time_verify_cases.py``.
+phase2-cms-jax 47 s, tbeam-jax 64 s, phase2-stiff 39 s, phase2-free-conservation 62 s for 10 s of 200 s; phase2-gradients 36 s reduced, 44 s at
+full size, load average 18), not yet from ``studies/benchmarks/time_verify_cases.py``.
 """
 
 from __future__ import annotations
@@ -479,7 +479,7 @@ def gradients_and_differences(P, C, x0, set_x, h_rel=2e-4):
 
 
 @register("phase2-gradients", "Phase II gradients of root moment and sensed pointing error w.r.t. station and "
-          "appendage stiffness and control gains vs central differences", expected_s=120.0)
+          "appendage stiffness and control gains vs central differences", expected_s=45.0)
 def case_phase2_gradients(reduced: bool = False) -> list[Row]:
     """Forward-mode gradients (``jax.jvp`` through :func:`stariss_jax.sim.phase2.simulate`) of the array root
     moment, the sensed pointing error (sensor at the boom tip, non-collocated with the CMG) and the fixed
