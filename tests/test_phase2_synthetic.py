@@ -5,7 +5,9 @@ issue 11): the synthetic arrays are one more kind of row of the core's appendage
 * with no station modes, Phase II with synthetic arrays equals Phase I (``sim.dynamics``) with the same synthetic
   arrays and the node composite as its rigid station, to round-off, at random states;
 * a free Phase II case with synthetic arrays (no control, no damping) conserves momentum and energy over a short
-  horizon (see the test for what the synthetic model conserves).
+  horizon (see the test for what the synthetic model conserves);
+* the report's difference equations for the synthetic modes ('zoh', 'steady_state') equal Phase I's with no
+  station modes.
 """
 
 import equinox as eqx
@@ -120,9 +122,46 @@ def test_free_synthetic_case_conserves_momentum_and_energy_in_the_model_limit():
         assert d1 <= 1e-4, drift
 
 
-def test_discrete_synthetic_integration_is_refused_with_a_clear_error():
-    """The report's difference equations for the synthetic modes ('zoh', 'steady_state') are Phase I only."""
-    _, P, C, _ = phase2.load_phase2_case("phase2-free")
-    C = C.replace(base=C.base.replace(array_model="synthetic", synthetic_integration="zoh"))
-    with pytest.raises(ValueError, match="synthetic_integration"):
-        phase2.simulate(P, C)
+def _n0_synthetic(integration, allocation):
+    """Phase I params and the Phase II params/config of ``phase2-baseline``'s bodies with synthetic arrays and no
+    station modes (node composite as Phase I's rigid station)."""
+    _, P, C, _ = phase2.load_phase2_case("phase2-baseline")
+    C = C.replace(base=C.base.replace(array_model="synthetic", synthetic_integration=integration,
+                                      orbit_model="circular"))
+    st = P.station
+    n = st.node_position.shape[0]
+    st0 = eqx.tree_at(lambda s: (s.shapes, s.frequency, s.damping), st,
+                      (jnp.zeros((n, 6, 0)), jnp.zeros(0), jnp.zeros(0)))
+    base = eqx.tree_at(lambda x: x.arrays.synthetic_allocation, P.base, jnp.asarray(allocation))
+    p1, P0 = _phase1_twin(base, st0, C.driver_nodes)
+    return p1, eqx.tree_at(lambda x: x.base.station, P0, p1.station), C
+
+
+@pytest.mark.parametrize("integration", ["zoh", "steady_state"])
+def test_discrete_synthetic_modes_equal_phase1(integration):
+    """The report's difference equations for the synthetic modes on the modal station (``synthetic_integration``
+    'zoh' or 'steady_state', ``phase2.synthetic_update`` once per step) with no station modes: 20 steps of 5 ms
+    (the report's step) of ``phase2-baseline``'s bodies with 90 % of the residual inertia allocated to the free
+    drivers (Phase I's setting for the discrete options) against Phase I's simulation (``sim.synthetic``'s
+    update) from the same state (with a reference-point velocity of ~0.02 m/s, so that ``v_s`` is not round-off): every state within 1e-9 of its largest magnitude (round-off of the two cores'
+    different summation order, ~1e-14 per evaluation, grown over 20 steps; the bound of the exact-latch
+    comparison of tests/test_phase2_discrete.py)."""
+    from stariss_jax.sim.simulate import simulate as simulate1
+
+    p1, P0, C = _n0_synthetic(integration, 0.9)
+    C = C.replace(base=C.base.replace(t_end=0.1, save_every=20))
+    cfg1 = C.base
+    y0 = phase2.initial_state(P0, C).base
+    y0 = eqx.tree_at(lambda s: s.v_s, y0, jnp.asarray([0.01, -0.02, 0.005]))  # a well-scaled v_s [m/s]
+    sol = simulate1(p1, cfg1, y0=y0)
+    y2 = phase2.Phase2State(base=y0, eta_s=jnp.zeros(0), eta_s_dot=jnp.zeros(0))
+    _, ys, _ = jax.jit(lambda P, y: phase2.simulate(P, C, y0=y, with_channels=False))(P0, y2)
+    a = jax.tree_util.tree_map(lambda x: np.asarray(x[-1]), sol.states)
+    b = jax.tree_util.tree_map(lambda x: np.asarray(x[-1]), ys.base)
+    errs = {}
+    for name in ("q_is", "w_s", "v_s", "theta", "u", "eta", "eta_dot", "syn", "syn_dot"):
+        x, z = getattr(a, name), getattr(b, name)
+        errs[name] = float(np.max(np.abs(x - z))) / (float(np.max(np.abs(x))) or 1.0)
+    print(integration, "Phase II (N = 0) vs Phase I after 20 steps:", errs)
+    assert max(errs.values()) <= 1e-9, errs
+    assert float(np.max(np.abs(b.syn))) > 0  # the synthetic modes moved

@@ -535,7 +535,7 @@ def _block_diag(mats):
 
 def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStack, flex: FlexStack | None, theta,
                     nu, eta, eta_dot, q_app, node_wrench=None, ffx: FlexStack | None = None, eta_f=None,
-                    eta_f_dot=None, q_fixed_flex=None, syn=None) -> dict:
+                    eta_f_dot=None, q_fixed_flex=None, syn=None, synthetic_continuous: bool = True) -> dict:
     """Accelerations and outputs of a modal-station system at one instant.
 
     Args:
@@ -553,6 +553,8 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
             (F, N_f) (e.g. Phase III's geometric stiffness of the spin pre-load, ``-K_g(w) eta_f``).
         syn: synthetic-model arrays (``system.appendage_model == "synthetic"``): ``(eta_s_syn, eta_s_syn')`` (A, 6)
             their synthetic coordinates and rates (4.1.4.2); the arrays' cantilever coordinates are ``eta[1]``.
+        synthetic_continuous: the synthetic modes advance with the state (else their rates are zero here and a
+            discrete update advances them once per step, as in Phase I).
 
     Returns:
         dict: ``nu_dot`` (10 + N,) (the station modal accelerations last), ``eta_ddot`` (A, N_a),
@@ -634,8 +636,11 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
         modal_rhs = -(jnp.einsum("aik,ai->ak", tm.coupling, base) + tm.bias_modal + tm.elastic)
         out["eta_ddot"] = jnp.einsum("anm,am->an", integ.modal_mass_inv, modal_rhs)
         out["base_acceleration"] = base
-        out["syn_rate"] = syn[1]
-        out["syn_ddot"] = -jnp.einsum("aki,ai->ak", flex.syn_rows, base) - sy["syn_elastic"]
+        if synthetic_continuous:
+            out["syn_rate"] = syn[1]
+            out["syn_ddot"] = -jnp.einsum("aki,ai->ak", flex.syn_rows, base) - sy["syn_elastic"]
+        else:  # advanced by the discrete update once per step (stariss_jax.sim.phase2.synthetic_update)
+            out["syn_rate"] = out["syn_ddot"] = jnp.zeros_like(syn[0])
         energy = (energy + flexible.elastic_energy(integ, eta_a, flex.stiffness_scale)
                   + 0.5 * jnp.einsum("ai,aik,ak->", eta_a_dot, integ.modal_mass, eta_a_dot)
                   + 0.5 * jnp.sum(syn[1]**2 + flex.synthetic_frequency**2 * syn[0]**2))

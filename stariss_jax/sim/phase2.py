@@ -25,7 +25,8 @@ Sensors and actuators at nodes (4.2, line 264; design notes 1.1)
 
 Arrays (``config.base.array_model``): rigid, hybrid or synthetic (4.1.4.2: the allocated residual inertia rides on
 the driver, the arrays act through their modal forces, the synthetic modes ``base.syn`` (2, 6) integrated with the
-state; the report's difference equations are Phase I only), one kind of row of the core's appendage stack
+state or advanced per step by the report's difference equations, :func:`synthetic_update`), one kind of row of the
+core's appendage stack
 (:func:`~stariss_jax.multibody.modal_station.modal_mechanics`); docs/phase2.md.
 
 State ordering (for twins): core speeds ``nu = (v_s (3), w_s (3), u (2 x 2, joint-major), eta_s' (N))``, then the
@@ -148,6 +149,7 @@ class Prepared2(eqx.Module):
     arrays_rigid: tuple
     hinge_rho: jax.Array
     fixed_flex: FlexStack | None = None
+    zoh: tuple | None = None
 
 
 def system_of(params: Phase2Params, config: Phase2Config) -> System:
@@ -188,8 +190,11 @@ def prepare(params: Phase2Params, config: Phase2Config) -> Prepared2:
     if len(config.fixed_flex_nodes) != (0 if params.fixed_flex is None else params.fixed_flex.root.shape[0]):
         raise ValueError("Phase2Config.fixed_flex_nodes: one node per row of Phase2Params.fixed_flex")
     ffx = ms.fixed_flex_stack(params.fixed_flex) if config.fixed_flex_nodes else None
+    zoh = None
+    if system.appendage_model == "synthetic" and config.base.synthetic_integration == "zoh":
+        zoh = flexible.zoh_coefficients(p.arrays.synthetic_frequency, p.arrays.synthetic_damping, config.base.dt)
     return Prepared2(system=system, body=body, rigid=rig, flex=flex, arrays_rigid=arrays_rigid,
-                     hinge_rho=d.hinge, fixed_flex=ffx)
+                     hinge_rho=d.hinge, fixed_flex=ffx, zoh=zoh)
 
 
 def speeds(state: Phase2State, config: Phase2Config):
@@ -288,7 +293,8 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     mech = ms.modal_mechanics(system, prep.body, prep.hinge_rho, prep.rigid, prep.flex, theta, nu, eta, eta_dot,
                               q_drive, node_wrench=(config.slot(k_act), f_act, T_act), ffx=prep.fixed_flex,
                               eta_f=state.eta_f, eta_f_dot=state.eta_f_dot,
-                              syn=(b.syn, b.syn_dot) if synthetic else None)
+                              syn=(b.syn, b.syn_dot) if synthetic else None,
+                              synthetic_continuous=c.synthetic_integration == "continuous")
     nu_dot = mech["nu_dot"]
     nr = system.n_rigid_speeds
     eta_s_ddot = nu_dot[nr:]
@@ -476,6 +482,30 @@ def discrete_update(t, state: Phase2State, params: Phase2Params, config: Phase2C
     return box["state"]
 
 
+def synthetic_update(t, state: Phase2State, params: Phase2Params, config: Phase2Config, frame=None,
+                     prep: Prepared2 | None = None) -> Phase2State:
+    """Advance the arrays' synthetic modes over the step starting at ``t`` [s] by the report's difference
+    equations (4.1.4.2; :mod:`stariss_jax.sim.synthetic` for Phase I, the same maps): ``"zoh"`` the exact
+    zero-order-hold map of ``eta_syn'' + 2 zeta_s sigma_s eta_syn' + sigma_s^2 eta_syn = -Delta'' a_b`` with the
+    root acceleration ``a_b`` (which includes the station's modal acceleration at the driver node) sampled at the
+    step start, ``"steady_state"`` the quasi-static ``eta_syn = -Delta'' a_b / sigma_s^2``, ``eta_syn' = 0``.
+    A no-op for continuous synthetic modes or other array models."""
+    c = config.base
+    if c.array_model != "synthetic" or c.synthetic_integration == "continuous":
+        return state
+    prep = prepare(params, config) if prep is None else prep
+    _, ch = evaluate(t, state, params, config, frame, prep)
+    u = -jnp.einsum("jsk,jk->js", prep.flex.syn_rows, ch["base_acceleration"])  # (2, 6)
+    b = state.base
+    if c.synthetic_integration == "steady_state":
+        syn = u / params.base.arrays.synthetic_frequency**2
+        return eqx.tree_at(lambda s: (s.base.syn, s.base.syn_dot), state, (syn, jnp.zeros_like(syn)))
+    Ad, Bd = prep.zoh
+    x = jnp.stack([b.syn, b.syn_dot], axis=-1)  # (2, 6, 2)
+    x_new = jnp.einsum("jsab,jsb->jsa", Ad, x) + Bd * u[..., None]
+    return eqx.tree_at(lambda s: (s.base.syn, s.base.syn_dot), state, (x_new[..., 0], x_new[..., 1]))
+
+
 def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None = None, n_steps: int | None = None,
              save_every: int | None = None, with_channels: bool = True):
     """Fixed-step integration (``config.base.dt``, ``n_steps`` steps, default ``config.base.n_steps``): RK4, or
@@ -486,10 +516,6 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
     per step before the stages (:func:`discrete_update`), as in Phase I.
     """
     c = config.base
-    if c.array_model == "synthetic" and c.synthetic_integration != "continuous":
-        raise ValueError(f"Phase II: config.synthetic_integration = {c.synthetic_integration!r}: the synthetic "
-                         "modes of arrays on a modal station are integrated with the state ('continuous'); the "
-                         "report's difference equations ('zoh', 'steady_state') are Phase I only")
     if config.modal_solver not in MODAL_SOLVERS:
         raise ValueError(f"field 'station_modes.modal_solver': {config.modal_solver!r} not one of {MODAL_SOLVERS}")
     prep = prepare(params, config)
@@ -502,9 +528,13 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
     if c.orbit_sample_steps > 0:
         m = c.orbit_sample_steps
         frame_fn = sampled_fn(frame_fn, 0.0, -(-(n_save * se) // m), m * c.dt)
-    discrete = None
-    if actuators.needs_discrete(c):
-        discrete = lambda t, y, fr: discrete_update(t, y, params, config, fr, prep)  # noqa: E731
+    syn_discrete = c.array_model == "synthetic" and c.synthetic_integration != "continuous"
+
+    def both_updates(t, y, fr):  # the actuators' latches, then the synthetic modes (Phase I's order)
+        y = discrete_update(t, y, params, config, fr, prep)
+        return synthetic_update(t, y, params, config, fr, prep) if syn_discrete else y
+
+    discrete = both_updates if (actuators.needs_discrete(c) or syn_discrete) else None
     if config.modal_solver == "rk4":
         ts, ys, _ = rk4_solve(f, y0, c.dt, n_save, se, env_fn=frame_fn, discrete=discrete)
     else:
