@@ -23,9 +23,16 @@ Sensors and actuators at nodes (4.2, line 264; design notes 1.1)
 * The array drive torques are internal between a node frame and a driver: they act on the joint speeds only and
   give no generalised force on the station modes (their partial velocities cancel; design notes, P2).
 
+Arrays (``config.base.array_model``): rigid, hybrid or synthetic (4.1.4.2: the allocated residual inertia rides on
+the driver, the arrays act through their modal forces, the synthetic modes ``base.syn`` (2, 6) integrated with the
+state or advanced per step by the report's difference equations, :func:`synthetic_update`), one kind of row of the
+core's appendage stack
+(:func:`~stariss_jax.multibody.modal_station.modal_mechanics`); docs/phase2.md.
+
 State ordering (for twins): core speeds ``nu = (v_s (3), w_s (3), u (2 x 2, joint-major), eta_s' (N))``, then the
-arrays' modal rates ``eta' (2, N_a)`` (hybrid arrays); :func:`generalised_mass` returns the mass matrix in that
-order and :func:`speeds` the vector.
+arrays' modal rates ``eta' (2, N_a)`` (hybrid or synthetic arrays; synthetic: uncoupled in the mass matrix), then
+the flexible fixed appendages'; :func:`generalised_mass` returns the mass matrix in that order and :func:`speeds`
+the vector.
 """
 
 from __future__ import annotations
@@ -142,6 +149,7 @@ class Prepared2(eqx.Module):
     arrays_rigid: tuple
     hinge_rho: jax.Array
     fixed_flex: FlexStack | None = None
+    zoh: tuple | None = None
 
 
 def system_of(params: Phase2Params, config: Phase2Config) -> System:
@@ -163,10 +171,14 @@ def prepare(params: Phase2Params, config: Phase2Config) -> Prepared2:
     else:
         arr = p.arrays
         integ = flexible.modal_integrals(arr)
-        z6 = jnp.zeros((2, 6, 6))
+        allocated = syn_rows = jnp.zeros((2, 6, 6))
+        if system.appendage_model == "synthetic":  # Phase I's split of the residual inertia (4.1.4.3, line 1537)
+            from stariss_jax.sim.dynamics import synthetic_split
+
+            allocated, syn_rows = synthetic_split(integ, arr.synthetic_allocation)
         flex = FlexStack(rho=d.cg + d.root, integrals=integ, stiffness_scale=arr.stiffness_scale,
                          synthetic_frequency=arr.synthetic_frequency, synthetic_damping=arr.synthetic_damping,
-                         allocated=z6, syn_rows=z6)
+                         allocated=allocated, syn_rows=syn_rows)
         arrays_rigid = flexible.rigid_equivalent(arr)
     # the rigid rows: drivers, rigid arrays, rigid fixed appendages (the Phase I rows without the station), then
     # the node inertias on their node frames
@@ -178,15 +190,18 @@ def prepare(params: Phase2Params, config: Phase2Config) -> Prepared2:
     if len(config.fixed_flex_nodes) != (0 if params.fixed_flex is None else params.fixed_flex.root.shape[0]):
         raise ValueError("Phase2Config.fixed_flex_nodes: one node per row of Phase2Params.fixed_flex")
     ffx = ms.fixed_flex_stack(params.fixed_flex) if config.fixed_flex_nodes else None
+    zoh = None
+    if system.appendage_model == "synthetic" and config.base.synthetic_integration == "zoh":
+        zoh = flexible.zoh_coefficients(p.arrays.synthetic_frequency, p.arrays.synthetic_damping, config.base.dt)
     return Prepared2(system=system, body=body, rigid=rig, flex=flex, arrays_rigid=arrays_rigid,
-                     hinge_rho=d.hinge, fixed_flex=ffx)
+                     hinge_rho=d.hinge, fixed_flex=ffx, zoh=zoh)
 
 
 def speeds(state: Phase2State, config: Phase2Config):
     """All generalised speeds in the order of :func:`generalised_mass`."""
     b = state.base
     nu = jnp.concatenate([b.v_s, b.w_s, b.u.reshape(-1), state.eta_s_dot])
-    if config.base.array_model == "hybrid":
+    if config.base.array_model != "rigid":
         nu = jnp.concatenate([nu, b.eta_dot.reshape(-1)])
     if config.fixed_flex_nodes:
         nu = jnp.concatenate([nu, state.eta_f_dot.reshape(-1)])
@@ -196,7 +211,7 @@ def speeds(state: Phase2State, config: Phase2Config):
 def generalised_mass(state: Phase2State, params: Phase2Params, config: Phase2Config, prep: Prepared2 | None = None):
     """Generalised mass matrix and speeds ``(M, speeds)`` at ``state``; order: ``(v_s, w_s, u, eta_s', eta')``."""
     prep = prepare(params, config) if prep is None else prep
-    eta_a = state.base.eta if config.base.array_model == "hybrid" else None
+    eta_a = state.base.eta if config.base.array_model != "rigid" else None
     M = ms.modal_generalised_mass(prep.system, prep.body, prep.hinge_rho, prep.rigid, prep.flex, state.base.theta,
                                   state.eta_s, eta_a, prep.fixed_flex, state.eta_f)
     return M, speeds(state, config)
@@ -266,8 +281,10 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
     # generalised forces: drive torques on the joint speeds; the actuator's wrench at its node
     nu = jnp.concatenate([b.v_s, b.w_s, b.u.reshape(-1), state.eta_s_dot])
     q_drive = jnp.concatenate([jnp.zeros(6), drive.reshape(-1), jnp.zeros(N)])
-    eta = (state.eta_s, b.eta if c.array_model == "hybrid" else jnp.zeros((2, 0)))
-    eta_dot = (state.eta_s_dot, b.eta_dot if c.array_model == "hybrid" else jnp.zeros((2, 0)))
+    flexible_arrays = c.array_model != "rigid"
+    eta = (state.eta_s, b.eta if flexible_arrays else jnp.zeros((2, 0)))
+    eta_dot = (state.eta_s_dot, b.eta_dot if flexible_arrays else jnp.zeros((2, 0)))
+    synthetic = c.array_model == "synthetic"
     k_act = config.actuator_node
     f_act = st_act.force_s
     T_act = st_act.torque_s - jnp.cross(prep.body.node_position[k_act], f_act)
@@ -275,15 +292,18 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
         f_act, T_act = f_act + external[0], T_act + external[1]
     mech = ms.modal_mechanics(system, prep.body, prep.hinge_rho, prep.rigid, prep.flex, theta, nu, eta, eta_dot,
                               q_drive, node_wrench=(config.slot(k_act), f_act, T_act), ffx=prep.fixed_flex,
-                              eta_f=state.eta_f, eta_f_dot=state.eta_f_dot)
+                              eta_f=state.eta_f, eta_f_dot=state.eta_f_dot,
+                              syn=(b.syn, b.syn_dot) if synthetic else None,
+                              synthetic_continuous=c.synthetic_integration == "continuous")
     nu_dot = mech["nu_dot"]
     nr = system.n_rigid_speeds
     eta_s_ddot = nu_dot[nr:]
     new_base = State(
         r_i=C_is @ b.v_s, q_is=quat_derivative(b.q_is, b.w_s), v_s=nu_dot[0:3], w_s=nu_dot[3:6], theta=th_dot,
         u=nu_dot[6:10].reshape(2, 2), eta=b.eta_dot,
-        eta_dot=mech["eta_ddot"] if c.array_model == "hybrid" else jnp.zeros_like(b.eta_dot),
-        syn=jnp.zeros_like(b.syn), syn_dot=jnp.zeros_like(b.syn_dot), act=st_act.act_dot)
+        eta_dot=mech["eta_ddot"] if flexible_arrays else jnp.zeros_like(b.eta_dot),
+        syn=mech["syn_rate"] if synthetic else jnp.zeros_like(b.syn),
+        syn_dot=mech["syn_ddot"] if synthetic else jnp.zeros_like(b.syn_dot), act=st_act.act_dot)
     state_dot = Phase2State(base=new_base, eta_s=state.eta_s_dot, eta_s_dot=eta_s_ddot, eta_f=state.eta_f_dot,
                             eta_f_dot=mech.get("eta_f_ddot"))
 
@@ -329,7 +349,7 @@ def evaluate(t, state: Phase2State, params: Phase2Params, config: Phase2Config, 
         channels["fixed_flex_root_force"] = mech["fixed_flex_loads"][:, :3]
         channels["fixed_flex_root_moment"] = mech["fixed_flex_loads"][:, 3:]
         channels["fixed_flex_modal_coordinate"] = state.eta_f
-    if c.array_model == "hybrid":
+    if flexible_arrays:
         channels["modal_coordinate"] = b.eta
         channels["base_acceleration"] = mech["base_acceleration"]
     return state_dot, channels
@@ -404,7 +424,7 @@ def lock_drive_rates(state: Phase2State, params: Phase2Params, config: Phase2Con
     N = state.eta_s.shape[0]
     b = eqx.tree_at(lambda s: (s.v_s, s.w_s, s.u), state.base, (new[0:3], new[3:6], new[6:10].reshape(2, 2)))
     o = 10 + N
-    if config.base.array_model == "hybrid":
+    if config.base.array_model != "rigid":
         na = b.eta_dot.size
         b = eqx.tree_at(lambda s: s.eta_dot, b, new[o:o + na].reshape(b.eta_dot.shape))
         o += na
@@ -462,6 +482,30 @@ def discrete_update(t, state: Phase2State, params: Phase2Params, config: Phase2C
     return box["state"]
 
 
+def synthetic_update(t, state: Phase2State, params: Phase2Params, config: Phase2Config, frame=None,
+                     prep: Prepared2 | None = None) -> Phase2State:
+    """Advance the arrays' synthetic modes over the step starting at ``t`` [s] by the report's difference
+    equations (4.1.4.2; :mod:`stariss_jax.sim.synthetic` for Phase I, the same maps): ``"zoh"`` the exact
+    zero-order-hold map of ``eta_syn'' + 2 zeta_s sigma_s eta_syn' + sigma_s^2 eta_syn = -Delta'' a_b`` with the
+    root acceleration ``a_b`` (which includes the station's modal acceleration at the driver node) sampled at the
+    step start, ``"steady_state"`` the quasi-static ``eta_syn = -Delta'' a_b / sigma_s^2``, ``eta_syn' = 0``.
+    A no-op for continuous synthetic modes or other array models."""
+    c = config.base
+    if c.array_model != "synthetic" or c.synthetic_integration == "continuous":
+        return state
+    prep = prepare(params, config) if prep is None else prep
+    _, ch = evaluate(t, state, params, config, frame, prep)
+    u = -jnp.einsum("jsk,jk->js", prep.flex.syn_rows, ch["base_acceleration"])  # (2, 6)
+    b = state.base
+    if c.synthetic_integration == "steady_state":
+        syn = u / params.base.arrays.synthetic_frequency**2
+        return eqx.tree_at(lambda s: (s.base.syn, s.base.syn_dot), state, (syn, jnp.zeros_like(syn)))
+    Ad, Bd = prep.zoh
+    x = jnp.stack([b.syn, b.syn_dot], axis=-1)  # (2, 6, 2)
+    x_new = jnp.einsum("jsab,jsb->jsa", Ad, x) + Bd * u[..., None]
+    return eqx.tree_at(lambda s: (s.base.syn, s.base.syn_dot), state, (x_new[..., 0], x_new[..., 1]))
+
+
 def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None = None, n_steps: int | None = None,
              save_every: int | None = None, with_channels: bool = True):
     """Fixed-step integration (``config.base.dt``, ``n_steps`` steps, default ``config.base.n_steps``): RK4, or
@@ -472,9 +516,6 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
     per step before the stages (:func:`discrete_update`), as in Phase I.
     """
     c = config.base
-    if c.array_model == "synthetic":
-        raise ValueError("Phase II: config.array_model = 'synthetic' is not built on the modal station (use "
-                         "'hybrid' or 'rigid' arrays)")
     if config.modal_solver not in MODAL_SOLVERS:
         raise ValueError(f"field 'station_modes.modal_solver': {config.modal_solver!r} not one of {MODAL_SOLVERS}")
     prep = prepare(params, config)
@@ -487,9 +528,13 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
     if c.orbit_sample_steps > 0:
         m = c.orbit_sample_steps
         frame_fn = sampled_fn(frame_fn, 0.0, -(-(n_save * se) // m), m * c.dt)
-    discrete = None
-    if actuators.needs_discrete(c):
-        discrete = lambda t, y, fr: discrete_update(t, y, params, config, fr, prep)  # noqa: E731
+    syn_discrete = c.array_model == "synthetic" and c.synthetic_integration != "continuous"
+
+    def both_updates(t, y, fr):  # the actuators' latches, then the synthetic modes (Phase I's order)
+        y = discrete_update(t, y, params, config, fr, prep)
+        return synthetic_update(t, y, params, config, fr, prep) if syn_discrete else y
+
+    discrete = both_updates if (actuators.needs_discrete(c) or syn_discrete) else None
     if config.modal_solver == "rk4":
         ts, ys, _ = rk4_solve(f, y0, c.dt, n_save, se, env_fn=frame_fn, discrete=discrete)
     else:
