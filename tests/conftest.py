@@ -135,16 +135,41 @@ def _cpu_seconds() -> tuple[float, float]:
     return me.ru_utime + me.ru_stime, kids.ru_utime + kids.ru_stime
 
 
+#: ``STARISS_TEST_COMPILE_LOG=<file>`` appends one tab-separated line per test phase that compiled: node id,
+#: phase, the number of XLA backend compilations (a persistent-cache hit counts: JAX times the load as the
+#: compilation), their seconds, and the compiled functions' names with their seconds (``name:s,...``). Two
+#: tests that list the same name with similar seconds are candidates for one shared program (docs/testing.md).
+COMPILE_LOG_ENV = "STARISS_TEST_COMPILE_LOG"
+_compiles: list[tuple[str, float]] = []
+
+
+def _on_compile_event(event, duration, **kwargs):
+    if event == "/jax/core/compile/backend_compile_duration":
+        _compiles.append((str(kwargs.get("fun_name", "?")), duration))
+
+
+if os.environ.get(COMPILE_LOG_ENV):
+    jax.monitoring.register_event_duration_secs_listener(_on_compile_event)
+
+
 def _log_cpu(item, phase):
     path = os.environ.get(CPU_LOG_ENV)
-    if not path:
+    compile_path = os.environ.get(COMPILE_LOG_ENV)
+    if not path and not compile_path:
         yield
         return
     self0, kids0 = _cpu_seconds()
+    n0 = len(_compiles)
     yield
     self1, kids1 = _cpu_seconds()
-    with open(path, "a") as f:
-        f.write(f"{item.nodeid}\t{phase}\t{self1 - self0:.2f}\t{kids1 - kids0:.2f}\n")
+    if path:
+        with open(path, "a") as f:
+            f.write(f"{item.nodeid}\t{phase}\t{self1 - self0:.2f}\t{kids1 - kids0:.2f}\n")
+    new = _compiles[n0:]
+    if compile_path and new:
+        names = ",".join(f"{name}:{secs:.1f}" for name, secs in new)
+        with open(compile_path, "a") as f:
+            f.write(f"{item.nodeid}\t{phase}\t{len(new)}\t{sum(s for _, s in new):.1f}\t{names}\n")
 
 
 @pytest.hookimpl(hookwrapper=True)
