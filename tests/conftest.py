@@ -81,26 +81,44 @@ def _release_compiled_code_under_memory_pressure():
 #: (``--dist loadgroup --no-loadscope-reorder``, pyproject addopts) hands whole groups to the two workers in
 #: collection order (two groups each to start, the next one to a worker as it runs out), so the longest start
 #: first and the short ones fill in at the end (longest processing time first): the two workers finish together
-#: instead of one waiting for a long file started last. Order from the per-file CPU table of docs/testing.md
-#: (test_sim_actuators.py, 295 CPU s, and test_phase1_physics.py, 151, used to be collected last).
+#: instead of one waiting for a long file started last. Order from the per-file CPU tables of docs/testing.md;
+#: session 7 added the Phase II / Phase III files (collected in file order before, i.e. in the middle or at the
+#: end: test_phase2.py with its 200-s conservation run, test_phase2_gradients.py, test_phase3.py, ...) and the
+#: new files of that session at an estimated place (a name that does not exist is ignored).
 HEAVY_FIRST = (
     "test_flexible_sim.py",  # with the gradient group (test_cli's sensitivity test joins it)
     # third group in collection order: xdist hands it to the worker of the 2-test gradient group at the start (a
     # worker with <= 2 pending tests gets the next group), so the quickstart kernel runs after that group and
     # loads its gradient programs from the persistent cache (the notebook's sensitivity cell is gradient_case's)
     "test_notebook_and_study.py",
-    "test_sim_actuators.py",
+    "test_sim_actuators.py",  # the verify-closed-loop group (test_verify_all's closed-loop cases join it)
+    "test_phase2.py",  # its 200-s phase2-free conservation run: ~60 CPU s compile + ~200 s of steps
     "test_solvers.py",
-    "test_verify_all.py",  # two groups of ~250 CPU s
-    "test_studies.py",
+    "test_verify_all.py",  # the verify-phase2, verify-phase3 and verify-structures-orbit-data groups
     "test_analysis.py",
     "test_actuators_flexible.py",
-    "test_phase1_physics.py",
+    "test_studies.py",
     "test_cli.py",
+    "test_phase1_physics.py",
+    "test_phase2_gradients.py",
+    "test_analysis_batch.py",  # subprocesses: three batch runs, two under jax.distributed
     "test_flexible_reference.py",
-    "test_analysis_batch.py",
+    "test_structural_design.py",
+    "test_phase3.py",
+    "test_phase2_cli.py",
     "test_phase1_reference.py",
+    "test_phase3_complex.py",
+    "test_phase2_vs_references.py",
+    "test_phase2_references.py",
+    # new in session 7 (other branches), place estimated: CLI runs and sweeps, reference comparisons
+    "test_phase3_cli.py",
+    "test_phase3_hybrid_vs_complex.py",
+    "test_phase3_prestress.py",
+    "test_phase2_synthetic.py",
+    "test_studies_phase3.py",
     "test_flexible_verify.py",
+    "test_phase2_nastran3.py",
+    "test_phase3_loads.py",
     "test_wheel_install.py",
     "test_traced_config.py",
     "test_multibody_extension.py",
