@@ -42,11 +42,13 @@ def test_gradients_wrt_appendage_stiffness_and_gains_match_central_differences()
                           jnp.sum(ch["fixed_flex_root_moment"] ** 2)])
 
     # forward mode, one tangent at a time under lax.map (one trace; jacfwd's vmap over tangents would batch the
-    # channels' vmap over time, which trips an XLA layout check of a doubly batched dot on CPU)
-    fj = jax.jit(lambda x: (objective(x), jax.lax.map(lambda e: jax.jvp(objective, (x,), (e,))[1], jnp.eye(3))))
+    # channels' vmap over time, which trips an XLA layout check of a doubly batched dot on CPU). The primal is the
+    # jvp's own (every tangent carries the same one): no separate primal run in the program (CI time: a smaller
+    # compilation, docs/testing.md)
+    fj = jax.jit(lambda x: jax.lax.map(lambda e: jax.jvp(objective, (x,), (e,)), jnp.eye(3)))
     _, J = fj(x0)
     J = np.asarray(J).T  # (objective, parameter)
-    f = lambda x: np.asarray(fj(jnp.asarray(x))[0])  # noqa: E731
+    f = lambda x: np.asarray(fj(jnp.asarray(x))[0][0])  # noqa: E731
     fd = np.zeros_like(J)
     for i in range(3):
         h = 1e-3 * float(x0[i])
