@@ -170,6 +170,9 @@ def test_no_station_modes_equals_phase1(case):
 
 
 # ------------------------------------------------------------------------------------------------ stiff limit
+# in the xdist group of the verify case ``phase2-stiff`` (one worker), whose reduced size is this run: the same
+# programs (the Phase I reference, the vmapped Phase II run), compiled once (CI time, docs/testing.md)
+@pytest.mark.xdist_group("verify-phase2")
 def test_stiff_station_tends_to_phase1():
     """The NAR station's modes with ``stiffness_scale`` s: the free motion (rigid arrays, no control, nonzero
     rates) over 1 s tends to the rigid station's as s grows. The quasi-static deflection is ~1/s and so is the
@@ -185,17 +188,16 @@ def test_stiff_station_tends_to_phase1():
     from stariss_jax.sim.simulate import simulate
 
     ref = simulate(p1, cfg)
-    q_ref = ref.states.q_is
 
+    # the function of stariss_jax.verify.cases_phase2.case_phase2_stiff, term for term: one program for both
     def run(s):
         P = eqx.tree_at(lambda x: x.station.stiffness_scale, P2, s)
         _, ys, _ = phase2.simulate(P, cfg2, with_channels=False)
-        dq = ys.base.q_is - q_ref
-        return jnp.max(jnp.abs(dq)), jnp.max(jnp.abs(ys.base.w_s - ref.states.w_s))
+        return jnp.max(jnp.abs(ys.base.q_is - ref.states.q_is))
 
-    dq, dw = jax.jit(jax.vmap(run))(jnp.array([1e2, 1e3]))
+    dq = jax.jit(jax.vmap(run))(jnp.array([1e2, 1e3]))
     ratio = float(dq[0] / dq[1])
-    assert 5.0 < ratio < 20.0, (dq, dw)
+    assert 5.0 < ratio < 20.0, dq
 
 
 # ------------------------------------------------------------------------------------------------ conservation

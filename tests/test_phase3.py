@@ -79,15 +79,17 @@ def test_vmap_over_spin_rate_and_gradient(rigid):
 
     spins = jnp.array([0.0, 2.0, 4.0]) * RPM
     batch = jax.jit(jax.vmap(final, in_axes=(None, 0)))(params, spins)
-    one = jax.jit(final)
+    # one unbatched program for the separate runs, the gradient and the difference points (CI time,
+    # docs/testing.md): value_and_grad of the coning angle, the final rates as aux; its primal is the plain run
+    vg = jax.jit(jax.value_and_grad(lambda s: final(params, s), has_aux=True))
     for i, s in enumerate(spins):
-        c, w = one(params, s)
+        (c, w), _ = vg(s)
         np.testing.assert_allclose(batch[0][i], c, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(batch[1][i], w, rtol=1e-12, atol=1e-15)
-    f = jax.jit(lambda s: final(params, s)[0])
-    g = jax.jit(jax.grad(lambda s: final(params, s)[0]))(4 * RPM)
+    s4 = spins[2]  # 4 rpm as a float64 array: a Python float argument (weakly typed) would compile again
+    _, g = vg(s4)
     h = 1e-4
-    fd = (f(4 * RPM + h) - f(4 * RPM - h)) / (2 * h)
+    fd = (vg(s4 + h)[0][0] - vg(s4 - h)[0][0]) / (2 * h)
     np.testing.assert_allclose(g, fd, rtol=1e-5)
 
 
@@ -115,13 +117,16 @@ def test_free_conservation_and_equilibrium(free):
     equilibrium: every acceleration below 1e-9 of its scale."""
     name, params, config, _ = free
     cfg = config.replace(n_steps=1000, save_every=100)
-    ts, ys, ch = jax.jit(lambda p: p3.simulate(p, cfg))(params)
+    sim = jax.jit(lambda p: p3.simulate(p, cfg))
+    ts, ys, ch = sim(params)
     H = np.asarray(ch["angular_momentum"])
     assert np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0]) < 1e-10
     E = np.asarray(ch["energy"])
     assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-8
     p0 = eqx.tree_at(lambda p: p.initial.transverse_rate, params, jnp.zeros(3))
-    y0 = jax.jit(lambda p: p3.initial_state(p, cfg))(p0)
+    # the steady-spin start p3.initial_state(p0) is the first saved state of the same compiled run (CI time: no
+    # separate compilation of the initial-state Newton solve, docs/testing.md)
+    y0 = jax.tree_util.tree_map(lambda a: a[0], sim(p0)[1])
     d = jax.jit(lambda p, y: p3.derivative(0.0, y, p, cfg))(p0, y0)
     Om = float(p0.initial.spin_rate)
     assert np.max(np.abs(np.asarray(d.w_s))) < 1e-9 * Om**2
@@ -266,10 +271,11 @@ def test_gradient_damper_gain(tmp_path):
         return p3.simulate(p, config)[2]["nutation_angle"][-1]
 
     x0 = jnp.array([float(params.wobble.k_lag), float(params.initial.spin_rate)])
-    g = jax.jit(jax.grad(obj))(x0)
-    fj = jax.jit(obj)
+    # the difference points with the primal of the gradient's program (one compilation, CI time)
+    vg = jax.jit(jax.value_and_grad(obj))
+    g = vg(x0)[1]
     for i in range(2):
         h = 1e-4 * float(x0[i])
         e = jnp.zeros(2).at[i].set(h)
-        fd = (fj(x0 + e) - fj(x0 - e)) / (2 * h)
+        fd = (vg(x0 + e)[0] - vg(x0 - e)[0]) / (2 * h)
         np.testing.assert_allclose(g[i], fd, rtol=1e-5)

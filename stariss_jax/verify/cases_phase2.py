@@ -99,10 +99,11 @@ def case_phase2_n0(reduced: bool = False) -> list[Row]:
 def case_phase2_stiff(reduced: bool = False) -> list[Row]:
     """The NAR station's 12 modes with ``station.stiffness_scale`` s = 1e2 and 1e3, rigid arrays (the
     ``phase1-rigid`` bodies) on drivers at node 47, no control, nonzero rates: the station attitude over 1 s
-    (reduced 0.4 s) against the rigid station of Phase I (node composite). The quasi-static deflection under the
+    against the rigid station of Phase I (node composite). The quasi-static deflection under the
     centrifugal loads is ~1/s, and so is the attitude difference: the ratio of the differences for s = 1e2 and
     1e3 must be 10 within a factor 2 (first order in 1/s; the vibration excited at the start adds a part that
-    falls faster; observed 9.6 at the reduced size)."""
+    falls faster; observed 9.6 over 0.4 s). The reduced size is the full size since session 7: the run of
+    tests/test_phase2.py::test_stiff_station_tends_to_phase1 (same programs, compiled once in the suite)."""
     import equinox as eqx
     import jax
     import jax.numpy as jnp
@@ -114,7 +115,7 @@ def case_phase2_stiff(reduced: bool = False) -> list[Row]:
     from stariss_jax.sim.simulate import simulate
 
     c = load_case("phase1-free")
-    t_end = 0.4 if reduced else 1.0
+    t_end = 1.0  # reduced: the same (the test suite's run of this case, see the docstring)
     cfg = c.config.replace(dt=1e-3, t_end=t_end, save_every=100, orbit_model="circular")
     nar = data_dir() / "stations" / "nar-zero-g" / "modes.npz"
     st = ms.station_modes_from_file(nar, max_frequency_hz=5.0)
