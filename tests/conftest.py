@@ -9,6 +9,13 @@ that a shape slip cannot pass as a broadcast. Both hold for every test of the su
 import os
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
+#: ``STARISS_TEST_XLA_OPT0=1`` compiles the suite (and its subprocesses) with XLA's backend optimisation level 0:
+#: less compile time, slower compiled code and other round-off. Off by default: not adopted until a whole-suite run
+#: shows every tolerance holds and a real gain (docs/testing.md, "CI time", session 7). Read before JAX's backend
+#: starts (the flags are read then), so it reaches every compilation of the suite.
+XLA_OPT0_ENV = "STARISS_TEST_XLA_OPT0"
+if os.environ.get(XLA_OPT0_ENV, "") not in ("", "0"):
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
 # One BLAS thread per process. The NumPy references (stariss_jax/reference/) multiply many small matrices
 # (34 x 570 per Kane evaluation); with OpenBLAS's default of one thread per core, two xdist workers (and the
 # XLA threads beside them) oversubscribe the two cores and each small product waits for spinning threads:
@@ -114,6 +121,7 @@ HEAVY_FIRST = (
     "test_phase3_cli.py",
     "test_phase3_hybrid_vs_complex.py",
     "test_phase3_prestress.py",
+    "test_phase3_energy.py",
     "test_phase2_synthetic.py",
     "test_studies_phase3.py",
     "test_flexible_verify.py",

@@ -38,6 +38,9 @@ def _inertia_numpy():
     return sum(mk * (rk @ rk * np.eye(3) - np.outer(rk, rk)) for mk, rk in zip(m, r)) + J.sum(0)
 
 
+# in the xdist group of the verify case ``phase3-euler`` (one worker): its reduced run is this one (phase3-rigid,
+# 1000 steps, saves every 100), compiled once for both (CI time, docs/testing.md)
+@pytest.mark.xdist_group("verify-phase3")
 def test_rigid_spinner_against_euler(rigid):
     """Torque-free rigid spinner (no modes, no appendage; 10 s) against Euler's equations I w' + w x I w = 0 integrated
     by scipy (DOP853, rtol 1e-12). RK4 at dt = 0.01 s with |w| dt = 4e-3: global error ~1e-11 relative, so 1e-9
@@ -54,10 +57,11 @@ def test_rigid_spinner_against_euler(rigid):
     np.testing.assert_allclose(np.asarray(ys.w_s), sol.y.T, rtol=0, atol=1e-9 * np.linalg.norm(w0))
     H = np.asarray(ch["angular_momentum"])
     assert np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0]) < 1e-10
-    # mass centre at rest: linear momentum zero throughout
-    assert np.max(np.abs(np.asarray(jax.vmap(lambda y: p3.linear_momentum(y, params, cfg))(ys)))) < 1e-6
+    # mass centre at rest: linear momentum zero throughout (jitted: run eagerly, the vmap compiled ~280 one-operation
+    # programs, ~8 CPU s; CI time, docs/testing.md)
+    assert np.max(np.abs(np.asarray(jax.jit(jax.vmap(lambda y: p3.linear_momentum(y, params, cfg)))(ys)))) < 1e-6
     # the summary and the coning-angle channel against NumPy on the saved states
-    sm = p3.summary(ts, ch)
+    sm = jax.jit(p3.summary)(ts, ch)
     Hs = np.asarray(ch["angular_momentum_s"])
     con = np.degrees(np.arctan2(np.hypot(Hs[:, 1], Hs[:, 2]), Hs[:, 0]))
     assert float(sm["max_coning_angle_deg"]) == pytest.approx(con.max(), rel=1e-12)
