@@ -99,16 +99,15 @@ HEAVY_FIRST = (
     # loads its gradient programs from the persistent cache (the notebook's sensitivity cell is gradient_case's)
     "test_notebook_and_study.py",
     "test_sim_actuators.py",  # the verify-closed-loop group (test_verify_all's closed-loop cases join it)
-    "test_phase2.py",  # its 200-s phase2-free conservation run: ~60 CPU s compile + ~200 s of steps
     "test_solvers.py",
-    "test_verify_all.py",  # the verify-phase2, verify-phase3 and verify-structures-orbit-data groups
+    "test_verify_all.py",  # the verify-structures-orbit-data, verify-phase2 and verify-phase3 groups
     "test_analysis.py",
     "test_actuators_flexible.py",
-    "test_studies.py",
     "test_cli.py",
+    "test_studies.py",
     "test_phase1_physics.py",
-    "test_phase2_gradients.py",
-    "test_analysis_batch.py",  # subprocesses: three batch runs, two under jax.distributed
+    "test_analysis_batch.py",  # subprocesses: batch runs, two of them under jax.distributed
+    "test_phase2.py",  # its 200-s phase2-free conservation run (42.6 CPU s), gradients, N = 0 checks
     "test_flexible_reference.py",
     "test_structural_design.py",
     "test_phase3.py",
@@ -117,6 +116,7 @@ HEAVY_FIRST = (
     "test_phase3_complex.py",
     "test_phase2_vs_references.py",
     "test_phase2_references.py",
+    "test_phase3_loads.py",
     # new in session 7 (other branches), place estimated: CLI runs and sweeps, reference comparisons
     "test_phase3_cli.py",
     "test_phase3_hybrid_vs_complex.py",
@@ -125,8 +125,8 @@ HEAVY_FIRST = (
     "test_phase2_synthetic.py",
     "test_studies_phase3.py",
     "test_flexible_verify.py",
+    "test_phase2_gradients.py",
     "test_phase2_nastran3.py",
-    "test_phase3_loads.py",
     "test_wheel_install.py",
     "test_traced_config.py",
     "test_multibody_extension.py",
