@@ -198,13 +198,15 @@ def test_gradient_peak_root_moment_stiffness(beam, modes):
     # start (~10x on the shared machine). The difference points run as one vmapped batch (with channels: this
     # also covers the XLA HLO-verifier bug that a vmap of this simulate over stiffness_scale hit until the
     # channel evaluation was traced with fused small products, docs/phase3.md); the batch's first member must
-    # equal the single run to round-off (1e-12 relative)
+    # equal the single run to round-off (1e-12 relative). The single run is the primal of the forward-mode
+    # program (one jvp per input under lax.map; CI time: no separate compilation of the plain run,
+    # docs/testing.md)
     h = 1e-4 * x0
     pts = jnp.stack([x0, x0 + jnp.array([h[0], 0.0]), x0 - jnp.array([h[0], 0.0]),
                      x0 + jnp.array([0.0, h[1]]), x0 - jnp.array([0.0, h[1]])])
     vals = jax.jit(jax.vmap(peak))(pts)
-    np.testing.assert_allclose(vals[0], jax.jit(peak)(x0), rtol=1e-12)
-    g = jax.jit(jax.jacfwd(peak))(x0)
+    primal, g = jax.jit(lambda x: jax.lax.map(lambda e: jax.jvp(peak, (x,), (e,)), jnp.eye(2)))(x0)
+    np.testing.assert_allclose(vals[0], primal[0], rtol=1e-12)
     assert abs(float(g[0])) > 1e-3 * float(vals[0])  # the stiffness matters
     for i in range(2):
         fd = (vals[1 + 2 * i] - vals[2 + 2 * i]) / (2 * h[i])
