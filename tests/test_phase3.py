@@ -152,8 +152,9 @@ def test_rigid_appendage_root_load(tmp_path):
     f = tmp_path / "rigid_mass.toml"
     f.write_text(src)
     name, params, config, _ = p3.load_phase3_case(f)
-    y0 = p3.initial_state(params, config)
-    _, ch = jax.jit(lambda p, y: p3.evaluate(0.0, y, p, config))(params, y0)
+    # the start and the evaluation in one program (the start run eagerly compiled ~170 one-operation programs; CI
+    # time, docs/testing.md)
+    _, ch = jax.jit(lambda p: p3.evaluate(0.0, p3.initial_state(p, config), p, config))(params)
     with np.load(data_dir() / "stations/artificial-g/modes.npz") as d:
         m, q, ids = d["node_mass"], d["node_xyz"], list(d["node_ids"])
     P = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
