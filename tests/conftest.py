@@ -9,6 +9,13 @@ that a shape slip cannot pass as a broadcast. Both hold for every test of the su
 import os
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
+#: ``STARISS_TEST_XLA_OPT0=1`` compiles the suite (and its subprocesses) with XLA's backend optimisation level 0:
+#: less compile time, slower compiled code and other round-off. Off by default: not adopted until a whole-suite run
+#: shows every tolerance holds and a real gain (docs/testing.md, "CI time", session 7). Read before JAX's backend
+#: starts (the flags are read then), so it reaches every compilation of the suite.
+XLA_OPT0_ENV = "STARISS_TEST_XLA_OPT0"
+if os.environ.get(XLA_OPT0_ENV, "") not in ("", "0"):
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
 # One BLAS thread per process. The NumPy references (stariss_jax/reference/) multiply many small matrices
 # (34 x 570 per Kane evaluation); with OpenBLAS's default of one thread per core, two xdist workers (and the
 # XLA threads beside them) oversubscribe the two cores and each small product waits for spinning threads:
@@ -81,26 +88,45 @@ def _release_compiled_code_under_memory_pressure():
 #: (``--dist loadgroup --no-loadscope-reorder``, pyproject addopts) hands whole groups to the two workers in
 #: collection order (two groups each to start, the next one to a worker as it runs out), so the longest start
 #: first and the short ones fill in at the end (longest processing time first): the two workers finish together
-#: instead of one waiting for a long file started last. Order from the per-file CPU table of docs/testing.md
-#: (test_sim_actuators.py, 295 CPU s, and test_phase1_physics.py, 151, used to be collected last).
+#: instead of one waiting for a long file started last. Order from the per-file CPU tables of docs/testing.md;
+#: session 7 added the Phase II / Phase III files (collected in file order before, i.e. in the middle or at the
+#: end: test_phase2.py with its 200-s conservation run, test_phase2_gradients.py, test_phase3.py, ...) and the
+#: new files of that session at an estimated place (a name that does not exist is ignored).
 HEAVY_FIRST = (
     "test_flexible_sim.py",  # with the gradient group (test_cli's sensitivity test joins it)
     # third group in collection order: xdist hands it to the worker of the 2-test gradient group at the start (a
     # worker with <= 2 pending tests gets the next group), so the quickstart kernel runs after that group and
     # loads its gradient programs from the persistent cache (the notebook's sensitivity cell is gradient_case's)
     "test_notebook_and_study.py",
-    "test_sim_actuators.py",
+    "test_sim_actuators.py",  # the verify-closed-loop group (test_verify_all's closed-loop cases join it)
     "test_solvers.py",
-    "test_verify_all.py",  # two groups of ~250 CPU s
-    "test_studies.py",
+    "test_verify_all.py",  # the verify-structures-orbit-data, verify-phase2 and verify-phase3 groups
     "test_analysis.py",
     "test_actuators_flexible.py",
-    "test_phase1_physics.py",
     "test_cli.py",
+    "test_studies.py",
+    "test_phase1_physics.py",
+    "test_analysis_batch.py",  # subprocesses: batch runs, two of them under jax.distributed
+    "test_phase2.py",  # its 200-s phase2-free conservation run (42.6 CPU s), gradients, N = 0 checks
     "test_flexible_reference.py",
-    "test_analysis_batch.py",
+    "test_structural_design.py",
+    "test_phase3.py",
+    "test_phase2_cli.py",
     "test_phase1_reference.py",
+    "test_phase3_complex.py",
+    "test_phase2_vs_references.py",
+    "test_phase2_references.py",
+    "test_phase3_loads.py",
+    # new in session 7 (other branches), place estimated: CLI runs and sweeps, reference comparisons
+    "test_phase3_cli.py",
+    "test_phase3_hybrid_vs_complex.py",
+    "test_phase3_prestress.py",
+    "test_phase3_energy.py",
+    "test_phase2_synthetic.py",
+    "test_studies_phase3.py",
     "test_flexible_verify.py",
+    "test_phase2_gradients.py",
+    "test_phase2_nastran3.py",
     "test_wheel_install.py",
     "test_traced_config.py",
     "test_multibody_extension.py",
@@ -135,16 +161,41 @@ def _cpu_seconds() -> tuple[float, float]:
     return me.ru_utime + me.ru_stime, kids.ru_utime + kids.ru_stime
 
 
+#: ``STARISS_TEST_COMPILE_LOG=<file>`` appends one tab-separated line per test phase that compiled: node id,
+#: phase, the number of XLA backend compilations (a persistent-cache hit counts: JAX times the load as the
+#: compilation), their seconds, and the compiled functions' names with their seconds (``name:s,...``). Two
+#: tests that list the same name with similar seconds are candidates for one shared program (docs/testing.md).
+COMPILE_LOG_ENV = "STARISS_TEST_COMPILE_LOG"
+_compiles: list[tuple[str, float]] = []
+
+
+def _on_compile_event(event, duration, **kwargs):
+    if event == "/jax/core/compile/backend_compile_duration":
+        _compiles.append((str(kwargs.get("fun_name", "?")), duration))
+
+
+if os.environ.get(COMPILE_LOG_ENV):
+    jax.monitoring.register_event_duration_secs_listener(_on_compile_event)
+
+
 def _log_cpu(item, phase):
     path = os.environ.get(CPU_LOG_ENV)
-    if not path:
+    compile_path = os.environ.get(COMPILE_LOG_ENV)
+    if not path and not compile_path:
         yield
         return
     self0, kids0 = _cpu_seconds()
+    n0 = len(_compiles)
     yield
     self1, kids1 = _cpu_seconds()
-    with open(path, "a") as f:
-        f.write(f"{item.nodeid}\t{phase}\t{self1 - self0:.2f}\t{kids1 - kids0:.2f}\n")
+    if path:
+        with open(path, "a") as f:
+            f.write(f"{item.nodeid}\t{phase}\t{self1 - self0:.2f}\t{kids1 - kids0:.2f}\n")
+    new = _compiles[n0:]
+    if compile_path and new:
+        names = ",".join(f"{name}:{secs:.1f}" for name, secs in new)
+        with open(compile_path, "a") as f:
+            f.write(f"{item.nodeid}\t{phase}\t{len(new)}\t{sum(s for _, s in new):.1f}\t{names}\n")
 
 
 @pytest.hookimpl(hookwrapper=True)
