@@ -152,3 +152,44 @@ def quantity_to_si(value, field: str, expect: str | None) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise UnitError(f"field '{field}': non-finite value {raw!r}")
     return arr * factor
+
+
+def values_to_si(text: str, field: str, expect: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """A comma-separated list of numbers with an optional unit, e.g. ``"0,2,4,8,12rpm"``, in SI.
+
+    Each item is ``NUMBER`` or ``NUMBER UNIT`` (space optional). The unit of the LAST item applies to every item
+    written without one (``"0,2,4,8,12rpm"`` = five values in rpm); items with their own unit keep it; with no unit
+    anywhere the values are in ``expect``, the field's SI unit. Every unit must have ``expect``'s dimension.
+
+    Args:
+        text: the list. field: what the error names (e.g. ``--values``). expect: the field's SI unit expression.
+
+    Returns:
+        ``(si, shown, unit)``: the SI values (n,), and the values as written with the unit they share (``shown``
+        in ``unit``; the SI values and ``expect`` when the items use different units).
+
+    Raises:
+        UnitError: naming ``field``, for an empty list, an unreadable item or a unit of another dimension.
+    """
+    items = [s.strip() for s in text.split(",") if s.strip()]
+    if not items:
+        raise UnitError(f"field '{field}': expected comma-separated numbers, got '{text}'")
+    parsed = []
+    for item in items:
+        m = re.fullmatch(r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*)", item)
+        if m is None:
+            raise UnitError(f"field '{field}': cannot read '{item}' in '{text}' (write e.g. \"0,2,4 rpm\")")
+        parsed.append((float(m.group(1)), m.group(2).strip()))
+    last = parsed[-1][1]
+    si, units = [], []
+    for num, unit in parsed:
+        unit = unit or last
+        units.append(unit)
+        if unit:
+            si.append(float(quantity_to_si(f"{num} {unit}", field, expect)))
+        else:
+            si.append(float(quantity_to_si({"value": num, "unit": expect}, field, expect)))
+    si = np.asarray(si)
+    if len(set(units)) == 1 and units[0]:
+        return si, np.asarray([p[0] for p in parsed]), units[0]
+    return si, si.copy(), expect

@@ -50,6 +50,8 @@ def cmd_run(args) -> int:
 def _value_text(value) -> str:
     """The value as JSON, or a summary (shape, range) for a leaf of more than 12 elements."""
     arr = np.asarray(value)
+    if arr.size == 0 and arr.ndim > 1:
+        return f"<shape {arr.shape}, empty>"
     if arr.size <= 12:
         return json.dumps(value)
     return f"<shape {arr.shape}, min {arr.min():.6g}, max {arr.max():.6g}>"
@@ -67,29 +69,32 @@ def cmd_params(args) -> int:
 
 
 def cmd_cases(args) -> int:
+    """Built-in cases with their formulation and description, read from the files (nothing is loaded: a Phase III
+    case's FE modal analysis takes ~30 s); a case of a formulation the command line does not know is marked."""
     from stariss_jax.sim import formulations as F
 
     from stariss_jax.sim.case import CaseError
 
     for name, path in F.builtin_cases().items():
+        doc = F._read(path)
+        case = doc.get("case", {}) if isinstance(doc.get("case"), dict) else {}
+        desc = case.get("description", "")
         try:
-            form, case = F.load(name)
-            kind, desc = form.name, case.doc.get("case", {}).get("description", "")
+            kind = F.formulation_of(doc, path).name
         except CaseError:
-            # a built-in of a formulation that exists in the library but is not registered with the command line
-            # yet (Phase III: stariss_jax.sim.phase3.load_phase3_case): listed, marked, not an error
-            doc = F._read(path).get("case", {})
-            kind = f"{doc.get('formulation', '?')}*"
-            desc = f"{doc.get('description', '')} [* library only: not runnable from the command line yet]"
+            kind = f"{case.get('formulation', '?')}*"
+            desc = f"{desc} [* not a registered formulation: not runnable from the command line]"
         print(f"{name:<24} {kind:<8} {desc}")
     return 0
 
 
-def _parse_values(text: str) -> list[float]:
-    try:
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError as exc:
-        raise ValueError(f"--values: expected comma-separated numbers, got '{text}'") from exc
+def _parse_values(text: str, unit: str = "1"):
+    """``--values``: ``(si, shown, shown_unit)`` (:func:`stariss_jax.units.values_to_si`: numbers in the path's SI
+    unit, or with a unit on the last value, ``0,2,4,8,12rpm``)."""
+    from stariss_jax.units import values_to_si
+
+    si, shown, shown_unit = values_to_si(text, "--values", unit)
+    return [float(v) for v in si], [float(v) for v in shown], shown_unit
 
 
 def cmd_sweep(args) -> int:
@@ -100,7 +105,7 @@ def cmd_sweep(args) -> int:
     spec = F.spec_of(form, params, args.param, "--param")  # against the loaded case's own declarations
     if args.objective and args.objective not in form.objectives():
         raise KeyError(f"--objective '{args.objective}' is not a scalar summary key ({list(form.objectives())})")
-    values = _parse_values(args.values)
+    values, shown, shown_unit = _parse_values(args.values, spec.unit)
     leaf_shape = np.shape(form.get_path(params, args.param))
     batch = np.broadcast_to(np.reshape(values, (-1,) + (1,) * len(leaf_shape)), (len(values),) + leaf_shape)
     if form.name == "phase1":
@@ -117,14 +122,21 @@ def cmd_sweep(args) -> int:
                 row[k] = np.asarray(arr[i]).tolist()
         rows.append(row)
     out = {"case": case.name, "formulation": form.name, "param": args.param, "unit": spec.unit, "values": values,
-           "objective": args.objective, "runs": rows}
+           "values_as_given": shown, "unit_as_given": shown_unit, "objective": args.objective, "runs": rows}
     if args.objective:
         out["objective_values"] = [r[args.objective] for r in rows]
     write_json_atomic(f"{args.out}/sweep.json", out)
-    for r in rows:
-        shown = r[args.objective] if args.objective else r["max_pointing_error_deg"]
-        print(f"{args.param} = {r['value']:<14g} {args.objective or 'max_pointing_error_deg'} = {shown}")
-    print(f"written {args.out}/sweep.json")
+    written = [f"{args.out}/sweep.json"]
+    if form.sweep_plot and not args.no_plots:
+        from stariss_jax.sim.plots import write_sweep_plot
+
+        png = write_sweep_plot(f"{args.out}/sweep.png", args.param, shown_unit, shown, rows, form.sweep_plot)
+        if png is not None:
+            written.append(str(png))
+    key = args.objective or next((k for k in form.default_objective if k in rows[0]), None)
+    for r, v in zip(rows, shown):
+        print(f"{args.param} = {v:<10g} {shown_unit:<6} " + (f"{key} = {r[key]}" if key else f"ok = {r['ok']}"))
+    print(f"written {', '.join(written)}")
     return 0 if all(r["ok"] for r in rows) else 3
 
 
@@ -165,9 +177,11 @@ def add_subcommands(sub) -> None:
     p.add_argument("case")
     p.add_argument("--param", required=True, help="parameter path")
     p.add_argument("--values", required=True,
-                   help="comma-separated values in the path's SI unit (one value fills every element of the leaf)")
+                   help="comma-separated values in the path's SI unit, or with a unit on the last value that "
+                        "applies to all (0,2,4,8,12rpm); one value fills every element of the leaf")
     p.add_argument("--objective", default=None, help="scalar summary key to report")
-    p.add_argument("--out", default="./stariss-out", help="output folder for sweep.json")
+    p.add_argument("--out", default="./stariss-out", help="output folder for sweep.json (and sweep.png)")
+    p.add_argument("--no-plots", action="store_true", help="skip the sweep plot (formulations that draw one)")
     _add_run_options(p)
     p.set_defaults(func=cmd_sweep)
 

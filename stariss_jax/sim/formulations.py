@@ -62,6 +62,7 @@ import time
 from pathlib import Path
 from typing import Callable, NamedTuple
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -106,6 +107,19 @@ class Formulation:
         headline: summary keys printed by ``stariss-jax run`` beyond the common ones.
         config_keys: ``--set config.KEY`` keys of the formulation's own config (not of the Phase I ``Config``):
             key -> allowed values (Phase II: ``modal_solver``).
+        configure: ``configure(config, table) -> config`` for a config without a Phase I ``base`` (replaces
+            ``config_keys``/``base_config`` in :func:`set_config`; Phase III).
+        times: ``times(config, t_end, dt) -> config`` for ``--t-end``/``--dt`` (replaces the ``base`` route of
+            :func:`with_times`; Phase III derives its step count).
+        split_config: ``split_config(config) -> (static, traced)`` with ``static.merge(traced)`` the config again:
+            the values in ``traced`` (a dict of arrays, e.g. the step ``dt``) are passed to the compiled program as
+            arguments, so changing them does not recompile (:func:`jitted_solve`, :func:`sweep`,
+            :func:`sensitivity`). ``None``: everything static.
+        batch: how :func:`sweep` batches its members: ``"vmap"`` (one vectorised program) or ``"map"``
+            (``lax.map``: one compiled program, members in sequence; Phase II).
+        default_objective: summary keys ``sweep`` prints when no ``--objective`` is given (the first present).
+        own_objectives: the objectives are :attr:`scalar_keys` only (the summary does not extend Phase I's).
+        sweep_plot: summary keys that ``sweep`` plots against the swept value (``sweep.png``), when present.
     """
 
     name: str
@@ -124,6 +138,13 @@ class Formulation:
     write: Callable | None = None
     headline: tuple = ()
     config_keys: dict = dataclasses.field(default_factory=dict)
+    configure: Callable | None = None
+    times: Callable | None = None
+    split_config: Callable | None = None
+    batch: str = "map"
+    default_objective: tuple = ("max_pointing_error_deg",)
+    own_objectives: bool = False
+    sweep_plot: tuple = ()
 
     # ---- paths
     def path_in_tree(self, path: str) -> str:
@@ -145,7 +166,17 @@ class Formulation:
     def objectives(self) -> tuple:
         from stariss_jax.sim.summary import SCALAR_KEYS
 
+        if self.own_objectives:
+            return tuple(self.scalar_keys)
         return tuple(SCALAR_KEYS) + tuple(self.scalar_keys)
+
+    # ---- static / traced configuration
+    def split(self, config):
+        """``(static, traced)`` (:attr:`split_config`; everything static by default)."""
+        return (config, {}) if self.split_config is None else self.split_config(config)
+
+    def merge(self, static, traced: dict):
+        return static if not traced else static.merge(traced)
 
 
 _REGISTRY: dict[str, Formulation] = {}
@@ -303,6 +334,8 @@ def set_config(form: Formulation, config, table: dict):
     """``config`` with the Phase I ``[config]`` keys of ``table`` applied (checked as in a case file)."""
     if form.name == "phase1":
         return case_mod._config_from(table, config)
+    if form.configure is not None:
+        return form.configure(config, table)
     own = {k: v for k, v in table.items() if k in form.config_keys}
     for k, v in own.items():
         if v not in form.config_keys[k]:
@@ -342,6 +375,8 @@ def with_times(form: Formulation, config, t_end: float | None = None, dt: float 
     kw = {k: float(v) for k, v in (("t_end", t_end), ("dt", dt)) if v is not None}
     if not kw:
         return config
+    if form.times is not None:
+        return form.times(config, kw.get("t_end"), kw.get("dt"))
     if form.name == "phase1":
         new = config.replace(**kw)
         case_mod._validate_config(new)
@@ -356,9 +391,12 @@ _JITTED: dict[str, Callable] = {}
 
 
 def jitted_solve(form: Formulation) -> Callable:
-    """``form.solve`` jitted with the config static (one compiled program per formulation and config)."""
+    """``form.solve`` jitted as ``solve(params, traced, static)``: the static half of the config
+    (:meth:`Formulation.split`) is a compile-time constant, its traced values (e.g. Phase III's ``dt``) and the
+    parameters are arguments (one compiled program per formulation and static config)."""
     if form.name not in _JITTED:
-        _JITTED[form.name] = jax.jit(form.solve, static_argnums=1)
+        _JITTED[form.name] = jax.jit(lambda params, traced, static: form.solve(params, form.merge(static, traced)),
+                                     static_argnums=2)
     return _JITTED[form.name]
 
 
@@ -366,13 +404,16 @@ _COMPILED: dict = {}
 
 
 def compiled_solve(form: Formulation, params, config) -> Callable:
-    """``form.solve`` compiled ahead of time for ``config`` and the structure and shapes of ``params``; returns
-    ``run(params)``. Kept per process, so that a second run of the same case structure does not compile again."""
+    """``form.solve`` compiled ahead of time for the static half of ``config`` and the structure and shapes of
+    ``params``; returns ``run(params)``. Kept per process, so that a second run of the same case structure (or of
+    another traced value such as Phase III's ``dt``) does not compile again."""
+    static, traced = form.split(config)
     leaves, tree = jax.tree_util.tree_flatten(params)
-    key = (form.name, config, tree, tuple((np.shape(a), str(jnp.asarray(a).dtype)) for a in leaves))
+    key = (form.name, static, tree, tuple((np.shape(a), str(jnp.asarray(a).dtype)) for a in leaves))
     if key not in _COMPILED:
-        _COMPILED[key] = jitted_solve(form).lower(params, config).compile()
-    return _COMPILED[key]
+        _COMPILED[key] = jitted_solve(form).lower(params, traced, static).compile()
+    compiled = _COMPILED[key]
+    return lambda p: compiled(p, traced)
 
 
 def run_whole(form: Formulation, params, config, progress: bool = True):
@@ -434,16 +475,19 @@ def write_outputs(form: Formulation, out_dir, case_name: str, config, ts, ch: di
 def sweep(form: Formulation, params, config, path: str, values) -> dict:
     """One compiled run over ``values`` of public ``path`` (batched summaries and ``"ok"``), any formulation."""
     values = jnp.asarray(values, dtype=jnp.float64)
+    static, traced = form.split(config)
 
     @jax.jit
-    def batch(vals, p):
-        # one compiled program; Phase I's members run vmapped (analysis.sweep does the same), the others in
-        # sequence (lax.map): vmapping Phase II's channels (a vmap over time inside the batch vmap) trips an XLA
-        # layout check of a doubly batched dot (jax 0.4 CPU, "hlo verifier: Expected instruction to have shape")
-        one = lambda v: form.solve(form.set_path(p, path, v), config)  # noqa: E731
-        return jax.vmap(one)(vals) if form.name == "phase1" else jax.lax.map(one, vals)
+    def batch(vals, p, tr):
+        # one compiled program; Phase I's and Phase III's members run vmapped (analysis.sweep does the same for
+        # Phase I), Phase II's in sequence (lax.map, Formulation.batch): vmapping Phase II's channels (a vmap over
+        # time inside the batch vmap) tripped an XLA layout check of a doubly batched dot (jax 0.4 CPU, "hlo
+        # verifier: Expected instruction to have shape"); Phase III's channels are traced with fused small
+        # products (stariss_jax.fusion), which vmap
+        one = lambda v: form.solve(form.set_path(p, path, v), form.merge(static, tr))  # noqa: E731
+        return jax.vmap(one)(vals) if form.name == "phase1" or form.batch == "vmap" else jax.lax.map(one, vals)
 
-    sols = batch(values, params)
+    sols = batch(values, params, traced)
     out = dict(sols.summary)
     out["ok"] = sols.ok
     return out
@@ -454,13 +498,15 @@ def sensitivity(form: Formulation, params, config, objective: str, paths: list[s
     if objective not in form.objectives():
         raise KeyError(f"objective '{objective}' is not a scalar summary key (one of {list(form.objectives())})")
 
-    def f(values):
+    static, traced = form.split(config)
+
+    def f(values, tr):
         p = params
         for path, v in zip(paths, values):
             p = form.set_path(p, path, v)
-        return form.solve(p, config).summary[objective]
+        return form.solve(p, form.merge(static, tr)).summary[objective]
 
-    val, grads = jax.jit(jax.value_and_grad(f))([form.get_path(params, p) for p in paths])
+    val, grads = jax.jit(jax.value_and_grad(f))([form.get_path(params, p) for p in paths], traced)
     return val, dict(zip(paths, grads))
 
 
@@ -508,4 +554,146 @@ register(Formulation(
     owned_groups=("station", "fixed_flex"),
     headline=("max_sensed_pointing_error_deg", "rms_sensed_pointing_error_deg", "max_station_modal_coordinate"),
     config_keys={"modal_solver": ("rk4", "nastran3")},
+))
+
+
+# ------------------------------------------------------------------------------------------------ Phase III
+# The spinning flexible station (report 4.3, stariss_jax/sim/phase3.py). Its params have no Phase I ``base``: the
+# public paths are the tree's own (station.*, fixed_flex.*, fixed.*, wobble.*, initial.*, geometric), and its
+# config has no Phase I ``Config``: the horizon is a static step count ``n_steps`` with ``t_end = n_steps * dt``
+# derived (Phase3Config.with_horizon: ``--t-end``/``--dt``/``config.t_end`` re-derive the count as the loader
+# does), and the step ``dt`` is traced (Phase3Config.split): another ``--dt`` with the same step count reuses the
+# compiled program.
+_PHASE3_LOADED: dict = {}
+
+
+def _phase3_load(path: Path) -> Case:
+    """The Phase III case, loaded once per process and file content (the array's FE modal analysis and pre-stress
+    basis take ~30 s; the params and config are immutable, so a second ``load`` of the same bytes shares them)."""
+    from stariss_jax.sim import phase3
+
+    key = (str(Path(path).resolve()), hashlib.sha256(Path(path).read_bytes()).hexdigest())
+    if key not in _PHASE3_LOADED:
+        _PHASE3_LOADED[key] = nested_loader(phase3.load_phase3_case)(path)
+    c = _PHASE3_LOADED[key]
+    return Case(c.name, c.path, c.params, c.config, dict(c.doc), sha256=c.sha256)
+
+
+def _phase3_solve(params, config):
+    from stariss_jax.sim import phase3
+
+    ts, ys, ch = phase3.simulate(params, config)
+    ok = jnp.all(jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree_util.tree_leaves(ys)]))
+    return Solved(ts, ys, ch, phase3.summary(ts, ch, 0.0), ok)
+
+
+def _phase3_schema(params) -> dict[str, ParamSpec]:
+    """Public path -> declaration of every leaf of a :class:`~stariss_jax.sim.phase3.Phase3Params` (groups the
+    case does not have, ``None``, are left out: no ``fixed_flex.*`` for phase3-rigid)."""
+    from stariss_jax.params_spec import PARAM_KEY, UndeclaredParameter
+
+    out: dict[str, ParamSpec] = {}
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        if value is None:
+            continue
+        if isinstance(value, eqx.Module):
+            out.update(spec_tree(value, f"{f.name}."))
+        elif PARAM_KEY in f.metadata:
+            out[f.name] = f.metadata[PARAM_KEY]
+        else:  # pragma: no cover (every field of Phase3Params is a group or declared)
+            raise UndeclaredParameter(f"parameter '{f.name}' (Phase3Params.{f.name}) has no param() declaration")
+    return out
+
+
+_PHASE3_CONFIG_BOOLS = ("wobble", "geometric_stiffness", "smooth")
+
+
+def _phase3_configure(config, table: dict):
+    """``--set config.KEY`` for Phase III: ``dt``/``t_end`` (quantities, e.g. ``"0.01 s"``), ``save_every``
+    (steps), ``wobble``/``geometric_stiffness``/``smooth`` (true/false); the step count is re-derived.
+    ``geometric_stiffness = true`` on a case loaded without it has no effect (the pre-stress basis is built at
+    load, :func:`stariss_jax.sim.phase3.load_phase3_case`): set it in the case file."""
+    from stariss_jax.units import UnitError, quantity_to_si
+
+    known = ("dt", "t_end", "save_every") + _PHASE3_CONFIG_BOOLS
+    times, flags = {}, {}
+    for key, val in table.items():
+        if key not in known:
+            raise CaseError(f"field 'config.{key}': unknown key for a Phase III case (known: {sorted(known)})")
+        if key in ("dt", "t_end"):
+            try:
+                times[key] = float(quantity_to_si(val, f"config.{key}", "s"))
+            except UnitError as exc:
+                raise CaseError(str(exc)) from exc
+        elif key == "save_every":
+            if not isinstance(val, int) or isinstance(val, bool) or val < 1:
+                raise CaseError(f"field 'config.save_every': expected a positive integer, got {val!r}")
+            times[key] = val
+        else:
+            if not isinstance(val, bool):
+                raise CaseError(f"field 'config.{key}': expected true/false, got {val!r}")
+            flags[key] = val
+    if flags:
+        config = config.replace(**flags)
+    if times:
+        try:
+            config = config.with_horizon(times.get("t_end"), times.get("dt"), times.get("save_every"))
+        except ValueError as exc:
+            raise CaseError(str(exc)) from exc
+    return config
+
+
+def _phase3_times(config, t_end, dt):
+    try:
+        return config.with_horizon(t_end, dt)
+    except ValueError as exc:
+        raise CaseError(str(exc)) from exc
+
+
+def _phase3_write(out_dir, case_name: str, config, ts, ch: dict, summ: dict, plots: bool = True, *,
+                  case_file=None, case_sha256: str | None = None, overrides: list[str] | None = None) -> dict:
+    """summary.json, timeseries.npz/.csv (every channel) and the Phase III plots (spin, coning/nutation, root
+    loads, g-level: :func:`stariss_jax.sim.plots.write_phase3_plots`), atomically."""
+    from stariss_jax._version import __version__
+    from stariss_jax.outputs import write_csv_atomic, write_json_atomic, write_npz_atomic
+    from stariss_jax.sim.run import series_for_output
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = {
+        "case": case_name, "formulation": "phase3", "stariss_jax_version": __version__,
+        "case_file": None if case_file is None else str(Path(case_file).resolve()), "case_sha256": case_sha256,
+        "overrides": list(overrides or []), "t_end_s": float(ts[-1]), "dt_s": float(config.dt),
+        "n_steps": int(round(float(ts[-1] - ts[0]) / float(config.dt))), "solver": "rk4",
+        "wobble": config.wobble, "geometric_stiffness": config.geometric_stiffness,
+    }
+    summary.update({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in summ.items()})
+    series = series_for_output(ts, ch)
+    write_npz_atomic(out / "timeseries.npz", series)
+    write_csv_atomic(out / "timeseries.csv", series)
+    if plots:
+        from stariss_jax.sim.plots import write_phase3_plots
+
+        write_phase3_plots(out, ts, ch)
+    write_json_atomic(out / "summary.json", summary)
+    return summary
+
+
+def _phase3_scalar_keys():
+    from stariss_jax.sim.phase3 import SCALAR_KEYS
+
+    return SCALAR_KEYS
+
+
+register(Formulation(
+    name="phase3", description="spinning flexible station, hybrid coordinates, wobble damper (report 4.3)",
+    load=_phase3_load, solve=_phase3_solve, folder="phase3", detect=None,
+    scalar_keys=_phase3_scalar_keys(), tree_path=lambda p: p, schema=_phase3_schema,
+    base_config=lambda c: c, with_base_config=lambda c, base: base, write=_phase3_write,
+    headline=("max_coning_angle_deg", "final_coning_angle_deg", "max_nutation_angle_deg", "final_nutation_angle_deg",
+              "spin_rate_min_rpm", "spin_rate_max_rpm", "g_level_min", "g_level_max", "momentum_drift"),
+    configure=_phase3_configure, times=_phase3_times, split_config=lambda c: c.split(), batch="vmap",
+    default_objective=("peak_root_moment_Nm", "max_coning_angle_deg"), own_objectives=True,
+    sweep_plot=("peak_root_moment_Nm", "max_coning_angle_deg"),
 ))

@@ -74,6 +74,7 @@ from stariss_jax.multibody import modal_station as ms
 from stariss_jax.multibody.fixed import FixedAppendageParams, no_fixed_appendages
 from stariss_jax.multibody.mechanics import FlexStack, RigidStack, rigid_stack
 from stariss_jax.multibody.system import System
+from stariss_jax.params_spec import param
 
 G0 = 9.80665
 #: Newton steps of the steady-spin equilibrium solve (:func:`initial_state`).
@@ -85,10 +86,12 @@ Z_TO_X = ((0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
 
 class Phase3Initial(eqx.Module):
     """spin_rate () [rad/s] steady spin about station X; transverse_rate (3,) [rad/s] disturbance on top of the
-    steady spin (station axes)."""
+    steady spin (station axes). Report 4.3 (line 4714: the Phase III example at 4 RPM); design notes 2.4."""
 
-    spin_rate: jax.Array
-    transverse_rate: jax.Array
+    spin_rate: jax.Array = param("rad/s", (), "steady spin rate about station X (the run starts from the "
+                                 "steady-spin equilibrium at this rate; e.g. \"4 rpm\")", interval=(0.0, np.inf))
+    transverse_rate: jax.Array = param("rad/s", (3,), "transverse-rate disturbance added to the steady spin, "
+                                       "station axes", case_default=0.0, broadcast=True)
 
 
 class Phase3Params(eqx.Module):
@@ -109,7 +112,10 @@ class Phase3Params(eqx.Module):
     fixed: FixedAppendageParams
     wobble: W.WobbleParams
     initial: Phase3Initial
-    geometric: jax.Array | None = None
+    geometric: jax.Array | None = param(
+        "kg*m^2", ("n_fixed_flex", 6, "n_modes", "n_modes"), "modal geometric stiffness of each flexible "
+        "appendage's spin pre-load per unit spin tensor, node-frame coefficients (from its FE model at load)",
+        source="data", default=None)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -149,6 +155,44 @@ class Phase3Config:
 
     def replace(self, **kw) -> "Phase3Config":
         return dataclasses.replace(self, **kw)
+
+    # ---- horizon and traced step (the command line's --t-end / --dt; stariss_jax/sim/formulations.py)
+    @property
+    def t_end(self) -> float:
+        """Horizon [s]: ``n_steps * dt`` (the step count is the static quantity; a case file's ``t_end`` is
+        rounded down to whole output intervals by the loader and by :meth:`with_horizon`)."""
+        return self.n_steps * self.dt
+
+    def with_horizon(self, t_end: float | None = None, dt: float | None = None,
+                     save_every: int | None = None) -> "Phase3Config":
+        """A copy with a new horizon ``t_end`` [s] and/or step ``dt`` [s] and/or output stride: ``n_steps`` is
+        re-derived as the loader does, ``round(t_end / dt)`` rounded down to a multiple of ``save_every`` (at
+        least one output interval). ``t_end`` left out keeps the current horizon. Raises ``ValueError`` naming
+        ``config.dt`` / ``config.t_end`` / ``config.save_every`` for a non-positive value."""
+        dt = self.dt if dt is None else float(dt)
+        t_end = self.t_end if t_end is None else float(t_end)
+        se = self.save_every if save_every is None else save_every
+        for k, v in (("dt", dt), ("t_end", t_end), ("save_every", se)):
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"field 'config.{k}': must be positive, got {v}")
+        if int(se) != se:
+            raise ValueError(f"field 'config.save_every': expected a whole number of steps, got {se}")
+        se = int(se)
+        n = max(se, int(round(t_end / dt)) // se * se)
+        return dataclasses.replace(self, dt=dt, n_steps=n, save_every=se)
+
+    def split(self) -> tuple["Phase3Config", dict]:
+        """``(static, traced)``: the step ``dt`` traced (changing it does not recompile while ``n_steps`` stays),
+        everything else static, as :meth:`stariss_jax.sim.model.Config.split` does for Phase I."""
+        from stariss_jax.sim.model import TRACED
+
+        if self.dt is TRACED:
+            return self, {}
+        return dataclasses.replace(self, dt=TRACED), {"dt": jnp.asarray(self.dt, dtype=jnp.float64)}
+
+    def merge(self, values: dict) -> "Phase3Config":
+        """The inverse of :meth:`split` (inside ``jit`` the step is a tracer)."""
+        return dataclasses.replace(self, **values)
 
 
 class Phase3State(eqx.Module):
@@ -626,21 +670,29 @@ def load_phase3_case(name_or_path):
                                 stiffness_scale=jnp.asarray(ff_rows[0]["scale"]))
     ff_nodes = tuple(r["node"] for r in ff_rows)
 
+    from stariss_jax.params_spec import declared
+    from stariss_jax.sim.case import check_value
+
+    # units, shapes and ranges from the param() declarations (declared once: WobbleParams, Phase3Initial)
     wob = dict(doc.get("wobble", {}))
-    units = {"h": "N*m*s", "j_gimbal": "kg*m^2", "k_motor": "N*m*s/rad", "k_lag": "1/s", "rate_max": "rad/s",
-             "eps_rate": "rad/s", "sharpness_rate": "s/rad"}
-    _check_keys(wob, set(units), "wobble")
-    wp = W.WobbleParams(**{k: float(_q(v, f"wobble.{k}", units[k])) for k, v in wob.items()})
+    wspec = declared(W.WobbleParams)
+    _check_keys(wob, set(wspec), "wobble")
+    wvals = {}
+    for k, v in wob.items():
+        wvals[k] = float(_q(v, f"wobble.{k}", None if wspec[k].unit == "1" else wspec[k].unit))
+        check_value(f"wobble.{k}", np.asarray(wvals[k]), wspec[k])
+    wp = W.WobbleParams(**wvals)
 
     ini = dict(doc.get("initial", {}))
-    _check_keys(ini, {"spin_rate", "transverse_rate"}, "initial")
+    ispec = declared(Phase3Initial)
+    _check_keys(ini, set(ispec), "initial")
     if "spin_rate" not in ini:
         raise CaseError("field 'initial.spin_rate' is missing (e.g. \"4 rpm\")")
-    spin = float(_q(ini["spin_rate"], "initial.spin_rate", "rad/s"))
+    spin = float(_q(ini["spin_rate"], "initial.spin_rate", ispec["spin_rate"].unit))
     if spin < 0:
         raise CaseError(f"field 'initial.spin_rate': must be >= 0 (spin about +X), got {spin} rad/s")
     tr = _q(ini.get("transverse_rate", {"value": [0.0, 0.0, 0.0], "unit": "rad/s"}), "initial.transverse_rate",
-            "rad/s").reshape(-1)
+            ispec["transverse_rate"].unit).reshape(-1)
     if tr.shape != (3,):
         raise CaseError(f"field 'initial.transverse_rate': expected 3 components, got {tr.shape[0]}")
 

@@ -1,4 +1,4 @@
-"""Standard plots of a run (matplotlib, headless)."""
+"""Standard plots of a run and of a sweep (matplotlib, headless)."""
 
 from __future__ import annotations
 
@@ -62,3 +62,91 @@ def write_plots(out_dir, ts, ch: dict) -> list[Path]:
     ax[0].legend()
     finish(fig, ax, "root_loads.png")
     return files
+
+
+def write_phase3_plots(out_dir, ts, ch: dict) -> list[Path]:
+    """Phase III plots (stariss_jax/sim/phase3.py channels) in ``out_dir/plots``: ``spin.png`` (spin rate [rpm];
+    coning and nutation angles [deg]), ``root_loads.png`` (|root force| [N], |root moment| [N m] of each flexible
+    fixed appendage, when the case has one) and ``g_level.png`` (g at the crew nodes, when listed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pdir = Path(out_dir) / "plots"
+    pdir.mkdir(parents=True, exist_ok=True)
+    files = []
+    t = np.asarray(ts)
+
+    def finish(fig, axes, name):
+        axes[-1].set_xlabel("t [s]")
+        for a in axes:
+            a.grid(True)
+        fig.tight_layout()
+        files.append(pdir / name)
+        fig.savefig(files[-1], dpi=100)
+        plt.close(fig)
+
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    ax[0].plot(t, np.asarray(ch["spin_rate"]) * 60.0 / (2.0 * np.pi))
+    ax[0].set_ylabel("spin rate [rpm]")
+    ax[1].plot(t, np.asarray(ch["coning_angle"]) * DEG, label="coning")
+    ax[1].plot(t, np.asarray(ch["nutation_angle"]) * DEG, label="nutation")
+    ax[1].set_ylabel("angle [deg]")
+    ax[1].legend()
+    finish(fig, ax, "spin.png")
+
+    if "fixed_flex_root_moment" in ch:
+        fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+        F = np.linalg.norm(np.asarray(ch["fixed_flex_root_force"]), axis=-1)
+        M = np.linalg.norm(np.asarray(ch["fixed_flex_root_moment"]), axis=-1)
+        for j in range(F.shape[1]):
+            ax[0].plot(t, F[:, j], label=f"appendage {j + 1}")
+            ax[1].plot(t, M[:, j], label=f"appendage {j + 1}")
+        ax[0].set_ylabel("|root force| [N]")
+        ax[1].set_ylabel("|root moment| [N m]")
+        ax[0].legend()
+        finish(fig, ax, "root_loads.png")
+
+    g = np.asarray(ch["g_level"])
+    if g.ndim == 2 and g.shape[1]:
+        fig, ax = plt.subplots(1, 1, figsize=(8, 4))
+        for k in range(g.shape[1]):
+            ax.plot(t, g[:, k], label=f"crew node {k + 1}")
+        ax.set_ylabel("g-level [g]")
+        ax.legend(fontsize=7)
+        finish(fig, [ax], "g_level.png")
+    return files
+
+
+def write_sweep_plot(path, param: str, unit: str, values, rows: list[dict], keys: tuple) -> Path | None:
+    """One panel per summary key of ``keys`` (those the rows have) against the swept values, written to ``path``
+    (PNG). ``values`` in ``unit`` (the unit the sweep was given in, e.g. rpm); failed members (``ok`` false) are
+    drawn as open markers. Returns the file, or ``None`` when no key is present."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = tuple(k for k in keys if rows and all(np.ndim(r.get(k, [])) == 0 and k in r for r in rows))
+    if not keys:
+        return None
+    x = np.asarray(values, dtype=float)
+    ok = np.asarray([bool(r["ok"]) for r in rows])
+    fig, ax = plt.subplots(len(keys), 1, figsize=(7, 3 * len(keys)), sharex=True, squeeze=False)
+    for a, k in zip(ax[:, 0], keys):
+        y = np.asarray([r[k] for r in rows], dtype=float)
+        a.plot(x, y, "-", color="C0")
+        a.plot(x[ok], y[ok], "o", color="C0")
+        if np.any(~ok):
+            a.plot(x[~ok], y[~ok], "o", mfc="none", color="C3", label="solver failed")
+            a.legend()
+        a.set_ylabel(k)
+        a.grid(True)
+    ax[-1, 0].set_xlabel(f"{param} [{unit}]")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
