@@ -395,8 +395,10 @@ def jitted_solve(form: Formulation) -> Callable:
     (:meth:`Formulation.split`) is a compile-time constant, its traced values (e.g. Phase III's ``dt``) and the
     parameters are arguments (one compiled program per formulation and static config)."""
     if form.name not in _JITTED:
-        _JITTED[form.name] = jax.jit(lambda params, traced, static: form.solve(params, form.merge(static, traced)),
-                                     static_argnums=2)
+        def _solve_split(params, traced, static):
+            return form.solve(params, form.merge(static, traced))
+
+        _JITTED[form.name] = jax.jit(_solve_split, static_argnums=2)
     return _JITTED[form.name]
 
 
@@ -478,7 +480,7 @@ def sweep(form: Formulation, params, config, path: str, values) -> dict:
     static, traced = form.split(config)
 
     @jax.jit
-    def batch(vals, p, tr):
+    def _sweep_batch(vals, p, tr):
         # one compiled program; Phase I's and Phase III's members run vmapped (analysis.sweep does the same for
         # Phase I), Phase II's in sequence (lax.map, Formulation.batch): vmapping Phase II's channels (a vmap over
         # time inside the batch vmap) tripped an XLA layout check of a doubly batched dot (jax 0.4 CPU, "hlo
@@ -487,7 +489,7 @@ def sweep(form: Formulation, params, config, path: str, values) -> dict:
         one = lambda v: form.solve(form.set_path(p, path, v), form.merge(static, tr))  # noqa: E731
         return jax.vmap(one)(vals) if form.name == "phase1" or form.batch == "vmap" else jax.lax.map(one, vals)
 
-    sols = batch(values, params, traced)
+    sols = _sweep_batch(values, params, traced)
     out = dict(sols.summary)
     out["ok"] = sols.ok
     return out

@@ -1,0 +1,233 @@
+"""Phase III through the command line and the formulation registry (stariss_jax/sim/formulations.py, issue 12).
+
+Cheap by construction: the dispatch, params and --set checks use phase3-rigid (no appendage, no modes: fast
+load, no compilation); the run uses phase3-rigid for 100 steps; the spin-rate sweep uses a copy of phase3-baseline
+with fewer modes (2 station, 3 array: the array's FE modal analysis at load is the same, the compiled programs are
+smaller) for 40 steps; the wobble-damper linearisation is a 5 x 5 Jacobian of phase3-rigid with the damper on.
+Every physical number is checked against something outside the code path under test: the raw station data with
+NumPy, separate unbatched library runs, the NumPy linearisation of tests/test_phase3.py.
+"""
+
+from __future__ import annotations
+
+import json
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from stariss_jax.cli import main
+from stariss_jax.paths import data_dir
+from stariss_jax.sim import formulations as F
+from stariss_jax.sim import phase3 as p3
+from stariss_jax.sim.case import CaseError
+
+RPM = 2 * np.pi / 60
+G0 = 9.80665
+#: station structure axes -> station axes of the Phase III data [C3] (station X = structure Z)
+P_ZX = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+class _Compiles:
+    """Counts XLA compilations (``/jax/core/compile/backend_compile_duration``, also fired on a persistent-cache
+    hit) per compiled function name while active."""
+
+    def __init__(self):
+        self.names: list[str] = []
+        self.active = False
+        jax.monitoring.register_event_duration_secs_listener(self._on)
+
+    def _on(self, name, duration, **kw):
+        if self.active and name == "/jax/core/compile/backend_compile_duration":
+            self.names.append(str(kw.get("fun_name", "?")))
+
+    def __enter__(self):
+        self.names, self.active = [], True
+        return self
+
+    def __exit__(self, *exc):
+        self.active = False
+
+    def count(self, fun_name: str) -> int:
+        return sum(n == fun_name for n in self.names)
+
+
+_compiles = _Compiles()
+
+
+def test_dispatch_params_set_and_bad_input(capsys):
+    """phase3-* are the registered 'phase3' formulation (cases, params); --set on Phase III paths with units
+    (rpm), broadcast and config keys; --t-end/--dt re-derive the step count; bad paths/values name the field."""
+    form, case = F.load("phase3-rigid")
+    assert form.name == "phase3" and case.name == "phase3-rigid"
+    assert main(["cases"]) == 0
+    out = capsys.readouterr().out
+    rows = {ln.split()[0]: ln.split()[1] for ln in out.splitlines() if ln.strip()}
+    assert rows["phase3-baseline"] == rows["phase3-free"] == rows["phase3-rigid"] == "phase3"
+    assert "not runnable" not in out
+    # stariss-jax params: the declared Phase III paths with their SI units
+    assert main(["params", "phase3-rigid"]) == 0
+    out = capsys.readouterr().out
+    schema = form.param_schema(case.params)
+    for path, unit in (("initial.spin_rate", "rad/s"), ("initial.transverse_rate", "rad/s"),
+                       ("wobble.eps_rate", "rad/s"), ("wobble.k_lag", "1/s"), ("station.stiffness_scale", "1")):
+        assert path in schema and schema[path].unit == unit
+        line = next(ln for ln in out.splitlines() if ln.startswith(path + " "))
+        assert f"[{unit}]" in line
+    assert not any(p.startswith("fixed_flex.") or p == "geometric" for p in schema)  # the rigid case has none
+    assert "# formulation: phase3" in out
+    # the value printed for the spin rate is the case file's 4 rpm in rad/s
+    spin_line = next(ln for ln in out.splitlines() if ln.startswith("initial.spin_rate "))
+    assert float(spin_line.split()[1]) == pytest.approx(4 * RPM, rel=1e-15)
+
+    p, c = F.apply_overrides(form, case.params, case.config, [
+        "initial.spin_rate=2 rpm", "initial.transverse_rate=0.1 deg/s", "wobble.eps_rate=1", "config.wobble=true",
+        "config.t_end=3 s"])
+    assert float(p.initial.spin_rate) == pytest.approx(2 * RPM, rel=1e-15)
+    np.testing.assert_allclose(np.asarray(p.initial.transverse_rate), np.full(3, np.deg2rad(0.1)), rtol=1e-15)
+    assert float(p.wobble.eps_rate) == 1.0 and c.wobble is True
+    assert (c.dt, c.n_steps, c.save_every) == (0.01, 300, 10)  # 3 s at the case's 10 ms, whole output intervals
+    c2 = F.with_times(form, c, dt=0.005)  # the horizon stays, the count follows
+    assert c2.n_steps == 600 and c2.t_end == pytest.approx(3.0)
+    assert F.with_times(form, c, t_end=1.234).n_steps == 120  # rounded down to a multiple of save_every
+
+    for sets, field in ((["initial.spin=1 rpm"], "initial.spin"), (["initial.spin_rate=-1 rpm"], "initial.spin_rate"),
+                        (["initial.spin_rate=3 kg"], "initial.spin_rate"), (["station.node_mass=1"], "station"),
+                        (["config.nope=1"], "config.nope"), (["config.dt=-1 s"], "config.dt"),
+                        (["config.wobble=3"], "config.wobble")):
+        with pytest.raises(CaseError, match=field.replace(".", r"\.")):
+            F.apply_overrides(form, case.params, case.config, sets)
+    assert main(["run", "phase3-rigid", "--set", "initial.spin=1 rpm", "--no-progress", "--out", "/nonexistent"]) == 2
+    err = capsys.readouterr().err
+    assert "'initial.spin'" in err and "initial.spin_rate" in err  # names the path and the group's real paths
+    assert main(["sweep", "phase3-rigid", "--param", "initial.spin_rate", "--values", "0,2kg"]) == 2
+    assert "--values" in capsys.readouterr().err
+
+
+def test_run_rigid_and_traced_step(tmp_path, capsys):
+    """`stariss-jax run phase3-rigid --t-end 1` writes summary, channels and plots; the g-level at t = 0 equals
+    |w x (w x d)| / g0 with d the crew node from the mass centre computed with NumPy from the raw station data
+    (1e-12 relative: round-off); the summary's extremes are those of the written channels. A second run with
+    another --dt and the same step count does not compile the solve again (dt traced) and follows the new step."""
+    out = tmp_path / "run"
+    with _compiles as c1:
+        assert main(["run", "phase3-rigid", "--t-end", "1", "--out", str(out), "--no-progress"]) == 0
+    assert c1.count("_solve_split") <= 1
+    s = json.loads((out / "summary.json").read_text())
+    assert s["case"] == "phase3-rigid" and s["formulation"] == "phase3" and s["n_steps"] == 100
+    assert s["t_end_s"] == pytest.approx(1.0, rel=1e-12)
+    for f in ("spin.png", "g_level.png"):
+        assert (out / "plots" / f).read_bytes()[:4] == b"\x89PNG"
+    ts = np.load(out / "timeseries.npz")
+    assert ts["t"].shape == (11,)
+    assert s["max_coning_angle_deg"] == pytest.approx(np.degrees(ts["coning_angle"].max()), rel=1e-12)
+    assert s["g_level_max"] == pytest.approx(ts["g_level"].max(), rel=1e-12)
+
+    with np.load(data_dir() / "stations/artificial-g/modes.npz") as d:
+        m, q, ids = d["node_mass"], d["node_xyz"] @ P_ZX.T, list(d["node_ids"])
+    c = (m[:, None] * q).sum(0) / m.sum()
+    w0 = np.array([4 * RPM, 0.0, 0.0]) + np.deg2rad([0.0, 0.3, 0.2])  # phase3-rigid.toml [initial]
+    for k, node in enumerate((1, 2)):  # crew = [1, 2]
+        dk = q[ids.index(node)] - c
+        g = np.linalg.norm(np.cross(w0, np.cross(w0, dk))) / G0
+        assert ts["g_level"][0, k] == pytest.approx(g, rel=1e-12)
+
+    out2 = tmp_path / "run2"
+    with _compiles as c2:
+        assert main(["run", "phase3-rigid", "--t-end", "0.5", "--dt", "0.005", "--out", str(out2), "--no-progress",
+                     "--no-plots"]) == 0
+    assert c2.count("_solve_split") == 0  # same static half (100 steps), dt traced
+    s2 = json.loads((out2 / "summary.json").read_text())
+    assert s2["n_steps"] == 100 and s2["dt_s"] == 0.005 and s2["t_end_s"] == pytest.approx(0.5, rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def small_baseline(tmp_path_factory):
+    """phase3-baseline (wobble damper, geometric stiffness, 4 rpm) with 2 station and 3 array modes."""
+    src = (data_dir() / "cases/phase3/phase3-baseline.toml").read_text()
+    src = src.replace("n_modes = 12", "n_modes = 2").replace("n_modes = 10", "n_modes = 3")
+    src = src.replace('"stations/', f'"{data_dir()}/stations/').replace('"structures/', f'"{data_dir()}/structures/')
+    assert src.count(str(data_dir())) == 2
+    f = tmp_path_factory.mktemp("p3") / "phase3-small.toml"
+    f.write_text(src)
+    return f
+
+
+def test_spin_rate_sweep_one_batch(small_baseline, tmp_path, capsys):
+    """`stariss-jax sweep CASE --param initial.spin_rate --values 0,2,4,8,12rpm`: one compiled (vmapped) program
+    for the five spin rates, five rows, the sweep plot; each row's peak root moment equals a separate, unbatched
+    library run at that spin rate (phase3.simulate, the moment's peak taken here with NumPy from its channel):
+    1e-9 relative (round-off of the vmapped vs unbatched program over 40 RK4 steps). Each member starts from its
+    own steady-spin equilibrium: the steady root moment grows with the spin rate."""
+    out = tmp_path / "sweep"
+    with _compiles as cc:
+        rc = main(["sweep", str(small_baseline), "--param", "initial.spin_rate", "--values", "0,2,4,8,12rpm",
+                   "--t-end", "0.2", "--out", str(out)])
+    assert rc == 0
+    assert cc.count("_sweep_batch") == 1 and cc.count("_solve_split") == 0  # one compiled batch, no single runs
+    text = capsys.readouterr().out
+    assert "peak_root_moment_Nm" in text and "rpm" in text
+    res = json.loads((out / "sweep.json").read_text())
+    assert res["unit"] == "rad/s" and res["unit_as_given"] == "rpm" and res["values_as_given"] == [0, 2, 4, 8, 12]
+    np.testing.assert_allclose(res["values"], np.array([0, 2, 4, 8, 12]) * RPM, rtol=1e-15)
+    assert len(res["runs"]) == 5 and all(r["ok"] for r in res["runs"])
+    assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+
+    form, case = F.load(str(small_baseline))
+    cfg = F.with_times(form, case.config, t_end=0.2)
+    run = jax.jit(lambda p: p3.simulate(p, cfg)[2]["fixed_flex_root_moment"])
+    peaks = []
+    for v, row in zip(res["values"], res["runs"]):
+        p = eqx.tree_at(lambda q: q.initial.spin_rate, case.params, jnp.asarray(v))
+        M = np.linalg.norm(np.asarray(run(p)), axis=-1)
+        peaks.append(M.max())
+        assert row["peak_root_moment_Nm"] == pytest.approx(M.max(), rel=1e-9)
+    assert np.all(np.diff(peaks[1:]) > 0)  # 2 -> 12 rpm: the centrifugal root load grows
+
+
+def test_wobble_damper_gain_linearisation():
+    """The wobble damper's steering regularisation (docs/phase3.md, [C8]): jax.jacfwd of the Phase III vector field
+    (phase3-rigid with the damper on, exact limiter) about the tilted steady spin, state (w, alpha, alpha').
+    At the default eps_rate = 1e-4 rad/s it has a pair with positive real part (the limit cycle), at the cases'
+    1 rad/s none (the largest real part is the neutral spin-magnitude mode, |Re| < 1e-12 1/s: round-off).
+    Both spectra equal the NumPy central-difference linearisation of tests/test_phase3.py (an independent model
+    of the same law): 1e-5 relative to the largest eigenvalue (its difference step at eps = 1e-4 rad/s gives
+    ~5e-7)."""
+    from test_phase3 import _damper_linearisation, _inertia_numpy
+
+    _, params, config, _ = p3.load_phase3_case("phase3-rigid")
+    config = config.replace(wobble=True, smooth=False)
+    params = eqx.tree_at(lambda p: p.initial.transverse_rate, params, jnp.zeros(3))
+
+    @jax.jit
+    def jacobian(eps):
+        p = eqx.tree_at(lambda q: q.wobble.eps_rate, params, eps)
+        prep = p3.prepare(p, config)
+        y0 = p3.initial_state(p, config, prep)
+        pick = lambda s: (s.w_s, s.wobble.alpha, s.wobble.alpha_dot)  # noqa: E731  (q, r: cyclic; v_s: at rest)
+
+        def f(x):
+            d = p3.derivative(0.0, eqx.tree_at(pick, y0, (x[:3], x[3], x[4])), p, config, prep)
+            return jnp.concatenate([d.w_s, jnp.stack([d.wobble.alpha, d.wobble.alpha_dot])])
+
+        x0 = jnp.concatenate([y0.w_s, jnp.stack(pick(y0)[1:])])
+        return jax.jacfwd(f)(x0), jnp.max(jnp.abs(f(x0)))
+
+    wp = params.wobble
+    spectra = {}
+    for eps in (1e-4, 1.0):
+        A, resid = jacobian(jnp.asarray(eps))
+        assert float(resid) < 1e-15  # the start is the equilibrium
+        lam = np.linalg.eigvals(np.asarray(A))
+        An, _ = _damper_linearisation(_inertia_numpy(), float(wp.h), float(wp.j_gimbal), float(wp.k_motor),
+                                      float(wp.k_lag), eps, float(params.initial.spin_rate))
+        ref = np.linalg.eigvals(An)
+        scale = np.abs(ref).max()
+        for z in ref:
+            assert np.min(np.abs(lam - z)) < 1e-5 * scale
+        spectra[eps] = lam
+    unstable = spectra[1e-4][spectra[1e-4].real > 0.1]
+    assert unstable.size == 2 and np.all(np.abs(unstable.imag) > 1.0)  # an oscillatory growing pair
+    assert np.max(spectra[1.0].real) < 1e-12
