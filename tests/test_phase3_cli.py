@@ -51,7 +51,7 @@ class _Compiles:
         self.active = False
 
     def count(self, fun_name: str) -> int:
-        return sum(n == fun_name for n in self.names)
+        return sum(n == f"jit({fun_name})" for n in self.names)
 
 
 _compiles = _Compiles()
@@ -114,7 +114,7 @@ def test_run_rigid_and_traced_step(tmp_path, capsys):
     out = tmp_path / "run"
     with _compiles as c1:
         assert main(["run", "phase3-rigid", "--t-end", "1", "--out", str(out), "--no-progress"]) == 0
-    assert c1.count("_solve_split") <= 1
+    assert c1.count("_solve_split") == 1  # the whole run: one program (also counted on a persistent-cache hit)
     s = json.loads((out / "summary.json").read_text())
     assert s["case"] == "phase3-rigid" and s["formulation"] == "phase3" and s["n_steps"] == 100
     assert s["t_end_s"] == pytest.approx(1.0, rel=1e-12)
