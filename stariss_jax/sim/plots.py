@@ -122,7 +122,8 @@ def write_phase3_plots(out_dir, ts, ch: dict) -> list[Path]:
 def write_sweep_plot(path, param: str, unit: str, values, rows: list[dict], keys: tuple) -> Path | None:
     """One panel per summary key of ``keys`` (those the rows have) against the swept values, written to ``path``
     (PNG). ``values`` in ``unit`` (the unit the sweep was given in, e.g. rpm); failed members (``ok`` false) are
-    drawn as open markers. Returns the file, or ``None`` when no key is present."""
+    drawn as open markers; a positive key spanning more than two decades gets a log axis. Returns the file, or
+    ``None`` when no key is present."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -141,8 +142,10 @@ def write_sweep_plot(path, param: str, unit: str, values, rows: list[dict], keys
         if np.any(~ok):
             a.plot(x[~ok], y[~ok], "o", mfc="none", color="C3", label="solver failed")
             a.legend()
+        if np.all(y > 0) and y.max() > 100 * y.min():
+            a.set_yscale("log")  # e.g. the coning angle: 90 deg at zero spin (the wheel's momentum), 0.1 deg at 12 rpm
         a.set_ylabel(k)
-        a.grid(True)
+        a.grid(True, which="both")
     ax[-1, 0].set_xlabel(f"{param} [{unit}]")
     fig.tight_layout()
     path = Path(path)
