@@ -2,8 +2,10 @@
 ``params``, ``--set``, ``sweep``, ``sensitivity``, ``cases``) works on any case file.
 
 A *formulation* is one station model with its own parameter tree, configuration and state: Phase I (rigid
-station, report 4.1: :mod:`stariss_jax.sim.simulate`) and Phase II (flexible modal station, 4.2:
-:mod:`stariss_jax.sim.phase2`) are registered here. Each :class:`Formulation` names its loader, its jittable
+station, report 4.1: :mod:`stariss_jax.sim.simulate`), Phase II (flexible modal station, 4.2:
+:mod:`stariss_jax.sim.phase2`) and Phase III (spinning flexible station, 4.3: :mod:`stariss_jax.sim.phase3`;
+its own paths, a derived step count and a traced ``dt``: see the section at the end of this module) are
+registered here. Each :class:`Formulation` names its loader, its jittable
 solve (returning an object with ``ts``, ``channels``, ``summary``, ``ok``), its summary keys, how its public
 parameter paths map onto its tree, and its run and channel writer.
 
@@ -32,18 +34,18 @@ the Phase I ones (``acs.k_rate`` -> ``base.acs.k_rate``) except the groups the f
 ``fixed_flex.*`` -> the flexible fixed appendages); the Phase I ``station`` group (the undeformed station's rigid
 properties, derived at load from the nodes) is not a public path of Phase II.
 
-Adding a formulation (e.g. Phase III, :mod:`stariss_jax.sim.phase3`) is one :func:`register` call, at the end of
-this module or in the formulation's own module (imported here so that the registry is complete)::
+Adding a formulation is one :func:`register` call, at the end of this module or in the formulation's own module
+(imported here so that the registry is complete)::
 
-    from stariss_jax.sim import phase3
+    from stariss_jax.sim import phase4
     register(Formulation(
-        name="phase3", description="spinning flexible station, hybrid coordinates (report 4.3)",
-        folder="phase3",                                   # data/cases/phase3/*.toml are its built-ins
-        detect=lambda doc: "spin" in doc,                  # optional: a table only its case files have
-        load=nested_loader(phase3.load_phase3_case),       # (name, params, config, doc) -> Case
-        solve=solve_from(phase3.simulate, phase3.summary), # (params, config) -> .ts .channels .summary .ok
-        scalar_keys=phase3.SCALAR_KEYS,                    # extra scalar summary keys (objectives)
-        owned_groups=("station", "spin"),                  # public groups of its own; the rest -> "base.*"
+        name="phase4", description="...",
+        folder="phase4",                                   # data/cases/phase4/*.toml are its built-ins
+        detect=lambda doc: "rotor" in doc,                 # optional: a table only its case files have
+        load=nested_loader(phase4.load_phase4_case),       # (name, params, config, doc) -> Case
+        solve=solve_from(phase4.simulate, phase4.summary), # (params, config) -> .ts .channels .summary .ok
+        scalar_keys=phase4.SCALAR_KEYS,                    # extra scalar summary keys (objectives)
+        owned_groups=("station", "rotor"),                 # public groups of its own; the rest -> "base.*"
     ))
 
 Everything else has defaults that suit a formulation whose params are ``(base: Params, <own groups>)`` and whose
