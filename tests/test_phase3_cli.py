@@ -6,6 +6,10 @@ with fewer modes (2 station, 3 array: the array's FE modal analysis at load is t
 smaller) for 40 steps; the wobble-damper linearisation is a 5 x 5 Jacobian of phase3-rigid with the damper on.
 Every physical number is checked against something outside the code path under test: the raw station data with
 NumPy, separate unbatched library runs, the NumPy linearisation of tests/test_phase3.py.
+
+CPU seconds (cold, STARISS_JAX_CACHE=off): 0.4, 5.0, 67, 5.3. The sweep test's 67 s are the array's FE modal
+analysis and pre-stress basis at load (~12 s) and two compilations (the vmapped batch and the unbatched library
+program it is compared with); fewer modes (1 + 2) do not make it cheaper (the array's mass points set the size).
 """
 
 from __future__ import annotations
