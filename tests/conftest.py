@@ -107,9 +107,12 @@ HEAVY_FIRST = (
     "test_studies.py",
     "test_phase1_physics.py",
     "test_analysis_batch.py",  # subprocesses: batch runs, two of them under jax.distributed
+    "test_studies_phase3.py",  # session 7: Phase III map forward-mode batch (~119 CPU s cold) + MC layouts (~35)
     "test_phase2.py",  # its 200-s phase2-free conservation run (42.6 CPU s), gradients, N = 0 checks
     "test_flexible_reference.py",
     "test_structural_design.py",
+    "test_phase3_cli.py",  # session 7: ~78 CPU s cold (the spin-rate sweep batch and its unbatched runs)
+    "test_phase2_synthetic.py",  # session 7: ~75 CPU s cold
     "test_phase3.py",
     "test_phase2_cli.py",
     "test_phase1_reference.py",
@@ -117,13 +120,11 @@ HEAVY_FIRST = (
     "test_phase2_vs_references.py",
     "test_phase2_references.py",
     "test_phase3_loads.py",
+    "test_compile_exported.py",  # session 7: ~33 CPU s cold
+    "test_phase3_energy.py",  # session 7: ~15 CPU s cold
     # new in session 7 (other branches), place estimated: CLI runs and sweeps, reference comparisons
-    "test_phase3_cli.py",
     "test_phase3_hybrid_vs_complex.py",
     "test_phase3_prestress.py",
-    "test_phase3_energy.py",
-    "test_phase2_synthetic.py",
-    "test_studies_phase3.py",
     "test_flexible_verify.py",
     "test_phase2_gradients.py",
     "test_phase2_nastran3.py",
