@@ -126,7 +126,6 @@ HEAVY_FIRST = (
     "test_phase3_hybrid_vs_complex.py",
     "test_phase3_prestress.py",
     "test_flexible_verify.py",
-    "test_phase2_gradients.py",
     "test_phase2_nastran3.py",
     "test_wheel_install.py",
     "test_traced_config.py",

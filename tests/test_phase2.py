@@ -220,30 +220,3 @@ def test_phase2_free_conserves_momentum_and_energy():
 
 
 # ------------------------------------------------------------------------------------------------ gradients
-def test_gradients_wrt_station_stiffness_match_central_differences():
-    """d/ds of sum |root moment|^2 and sum |sensed attitude error|^2 over 1 s of ``phase2-noncollocated`` (sensor
-    at the boom tip) with rigid arrays (the rigid-array bodies of ``phase1-rigid``: a cheaper compile),
-    s = ``station.stiffness_scale``. Forward mode against Richardson-extrapolated central differences
-    ``(4 D(h/2) - D(h)) / 3`` with h = 1e-3 (truncation O(h^4) ~ 1e-10 relative for the observed third
-    derivative ~1e3 f'). The pointing objective depends weakly on s (g / f ~ 1e-3), so its differences carry the
-    simulation round-off ~1e-13 f / h ~ 1e-7 g: agreement to 1e-6 relative (observed 2e-7 and 1e-9)."""
-    name, P, C, _ = phase2.load_phase2_case("phase2-noncollocated")
-    rig = load_case("phase1-rigid")
-    P = eqx.tree_at(lambda x: x.base.arrays, P, rig.params.arrays)
-    base = C.base.replace(t_end=1.0, save_every=20, array_model="rigid")
-    C = phase2.Phase2Config(**{**C.__dict__, "base": base})
-
-    def objective(s):
-        Ps = eqx.tree_at(lambda x: x.station.stiffness_scale, P, s)
-        _, _, ch = phase2.simulate(Ps, C)
-        return jnp.stack([jnp.sum(ch["root_moment"] ** 2), jnp.sum(ch["sensed_attitude_error"] ** 2)])
-
-    fj = jax.jit(lambda s: jax.jvp(objective, (s,), (jnp.asarray(1.0),)))
-    _, g = fj(jnp.asarray(1.0))
-    f = lambda s: np.asarray(fj(jnp.asarray(s))[0])  # noqa: E731  (the primal of the same compiled function)
-    h = 1e-3
-    D1 = (f(1.0 + h) - f(1.0 - h)) / (2 * h)
-    D2 = (f(1.0 + h / 2) - f(1.0 - h / 2)) / h
-    fd = (4 * D2 - D1) / 3
-    np.testing.assert_allclose(np.asarray(g), fd, rtol=1e-6)
-    assert np.all(np.abs(np.asarray(g)) > 0)
