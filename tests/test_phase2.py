@@ -217,6 +217,3 @@ def test_phase2_free_conserves_momentum_and_energy():
     assert np.max(np.abs(E - E[0])) <= 1e-8 * abs(E[0])
     assert np.max(np.abs(np.asarray(ys.eta_s))) > 1e-5  # the station did vibrate
     assert np.max(np.abs(np.asarray(ys.eta_f))) > 1e-5  # and the fixed appendage
-
-
-# ------------------------------------------------------------------------------------------------ gradients
