@@ -75,7 +75,7 @@ __all__ = [
     "StationModal", "AppendageModal", "ComplexStationParams", "SecondOrderModel", "ComplexModel",
     "station_modal", "appendage_modal", "second_order_model", "complex_model", "component_frequencies",
     "truncate_form", "component_forms", "derivative", "simulate", "linear_frequencies", "first_order_full",
-    "node_force", "point_displacement",
+    "node_force", "point_displacement", "preload_stiffness",
     "modal_data_from_structures",
 ]
 
@@ -219,12 +219,73 @@ def _point_maps(p: ComplexStationParams, rigid: bool):
     return jnp.concatenate(Ts), jnp.concatenate(ms), R, sizes
 
 
+def preload_stiffness(p: ComplexStationParams, rigid: bool = True):
+    """Load stiffness of the steady centrifugal pre-load through the second-order kinematics, per ``Omega^2``.
+
+    The point-map model (``u = T q``, linear) has ``K_c = sum T^T m W W T``: the Hessian of the centrifugal
+    potential ``-m |W x(q)|^2 / 2`` only for positions LINEAR in ``q``. The hybrid coordinates' kinematics
+    (``sim/phase3.py``) are not: a station node sits at ``r + R(theta) (x_k + Gamma'_k eta_S)`` and an appendage
+    point at ``r + R(theta) (x_a + Gamma'_a eta_S + C_n(Gamma''_a eta_S)^T C_F (rho + Phi eta_F))`` with ``R`` and
+    the node-frame rotation ``C_n`` (the 1-2-3 sequence of :func:`.modal_station.node_rotation`, as the hybrid
+    model) exact. Their second-order parts ``H`` pick up the steady centrifugal load ``F_k = -m_k W W x_k`` (per
+    ``Omega^2``, outward) and add ``K_pre = -sum_k F_k . H_k`` (the Hessian of ``-sum F_k . x_k(q)`` at
+    ``q = 0``; jax.hessian). For the rigid rotation this is ``sum (F . x) I - sym(F x^T)``, the term that turns
+    the point masses' ``T^T m W W T`` into the rigid body's ``W I W - (I n)~ W`` of Euler's equations; it also
+    couples ``theta`` to ``eta_S`` (``sum F~ Gamma'``) and, through the node rotation, to the appendage modes
+    (zero where an appendage's centrifugal root moment is zero). The report's point-mass matrices (Tables
+    A-11/12) and the FE free-spin analysis (:func:`.gyroscopic.spin_matrices` on a free-free structure) do not
+    have it. Returns (n_q, n_q) [-] symmetric, in the coordinates of :func:`second_order_model`.
+    """
+    from stariss_jax.multibody.modal_station import node_rotation
+
+    st = p.station
+    n_ax = p.axis / jnp.linalg.norm(p.axis)
+    WW = skew(n_ax) @ skew(n_ax)
+    N_S = st.shapes.shape[2]
+    nA = [a.shapes.shape[2] for a in p.appendages]
+    o_s = 6 if rigid else 0
+    n_q = o_s + N_S + sum(nA)
+
+    def R2(th):  # rotation to second order (the Hessian at 0 needs no more)
+        T = skew(th)
+        return jnp.eye(3) + T + 0.5 * T @ T
+
+    def work(q):
+        r, th = (q[:3], q[3:6]) if rigid else (jnp.zeros(3), jnp.zeros(3))
+        eta = q[o_s:o_s + N_S]
+        R = R2(th)
+        x = st.node_position
+        F = -st.node_mass[:, None] * (x @ WW.T)
+        pos = r[None] + (x + jnp.einsum("kan,n->ka", st.shapes[:, :3], eta)) @ R.T
+        out = jnp.sum(F * pos)
+        o = o_s + N_S
+        for a, Na in zip(p.appendages, nA):
+            ef = q[o:o + Na]
+            o += Na
+            xa = st.node_position[a.node]
+            rho0 = a.position @ a.frame.T
+            F = -a.mass[:, None] * ((xa[None] + rho0) @ WW.T)
+            Cn, _, _ = node_rotation((st.shapes[a.node, 3:] @ eta)[None], jnp.zeros((1, 3)))
+            rho = (a.position + jnp.einsum("jan,n->ja", a.shapes, ef)) @ a.frame.T @ Cn[0]  # C_n^T applied
+            base = xa + st.shapes[a.node, :3] @ eta
+            pos = r[None] + (base[None] + rho) @ R.T
+            out = out + jnp.sum(F * pos)
+        return out
+
+    H = -jax.hessian(work)(jnp.zeros(n_q))
+    return 0.5 * (H + H.T)
+
+
 def second_order_model(p: ComplexStationParams, spin_rate, rigid: bool = True,
-                       rotational_centrifugal: bool = False) -> SecondOrderModel:
+                       rotational_centrifugal: bool = False, preload: bool = False) -> SecondOrderModel:
     """The full linear model (module docstring) at ``spin_rate`` [rad/s] (traced).
 
     ``rotational_centrifugal``: include the centrifugal terms of the station node inertias (the report's Tables
     A-11/A-12 have none: ``False``, as :func:`.gyroscopic.free_spin_frequencies`).
+    ``preload``: add :func:`preload_stiffness` (the pre-load through the second-order kinematics of the hybrid
+    model; ``False``: the report's and the FE free-spin analysis' point-mass convention). With
+    ``rotational_centrifugal=True`` and ``preload=True`` the model is the linearisation of the hybrid-coordinate
+    model of ``sim/phase3.py`` about the undeformed steady spin (docs/phase3-complex.md, hybrid comparison).
     """
     n_ax = p.axis / jnp.linalg.norm(p.axis)
     W = skew(n_ax)
@@ -250,6 +311,8 @@ def second_order_model(p: ComplexStationParams, spin_rate, rigid: bool = True,
         c0.append(2.0 * z * w)
         Bs.append(B)
     K2 = K2 + jax.scipy.linalg.block_diag(*Bs)
+    if preload:
+        K2 = K2 + preload_stiffness(p, rigid)
     return SecondOrderModel(M=M, G1=0.5 * (G1 - G1.T), K0=jnp.diag(jnp.concatenate(k0)), K2=0.5 * (K2 + K2.T),
                             C=jnp.diag(jnp.concatenate(c0)), spin=jnp.asarray(spin_rate, dtype=float),
                             sizes=sizes)
@@ -292,10 +355,10 @@ class ComplexModel(eqx.Module):
 
 
 def component_frequencies(p: ComplexStationParams, spin, rigid: bool = False, n_modes=None,
-                          rotational_centrifugal: bool = False, cluster_rtol=1e-8):
+                          rotational_centrifugal: bool = False, cluster_rtol=1e-8, preload: bool = False):
     """Complex-mode frequencies [rad/s] of each flexible component at ``spin`` (tuple; station first);
     ``n_modes``: tuple of counts (``None``: all). Differentiable (cluster-safe)."""
-    mod = second_order_model(p, spin, rigid=False, rotational_centrifugal=rotational_centrifugal)
+    mod = second_order_model(p, spin, rigid=False, rotational_centrifugal=rotational_centrifugal, preload=preload)
     out = []
     for i, s in enumerate(mod.slices()):
         n = mod.sizes[i]
@@ -317,12 +380,12 @@ def truncate_form(f: cm.RealModalForm, N: int) -> cm.RealModalForm:
 
 
 def component_forms(p: ComplexStationParams, rigid: bool = False, rotational_centrifugal: bool = False,
-                    cluster_rtol: float = 1e-8):
+                    cluster_rtol: float = 1e-8, preload: bool = False):
     """Every complex mode of each flexible component at ``p.nominal_spin`` (tuple of
     :class:`.complex_modes.RealModalForm`, ``None`` for a component without modes): pass them (or
     :func:`truncate_form` of them) to :func:`complex_model` to build several truncations from one eigen-solve."""
     O0 = jnp.asarray(p.nominal_spin, dtype=float)
-    mod = second_order_model(p, O0, rigid=rigid, rotational_centrifugal=rotational_centrifugal)
+    mod = second_order_model(p, O0, rigid=rigid, rotational_centrifugal=rotational_centrifugal, preload=preload)
     out = []
     for s in (mod.slices()[1:] if rigid else mod.slices()):
         nb = s.stop - s.start
@@ -333,7 +396,7 @@ def component_forms(p: ComplexStationParams, rigid: bool = False, rotational_cen
 
 def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: bool = True,
                   damping: str = "modal", variation: str = "exact", rotational_centrifugal: bool = False,
-                  cluster_rtol: float = 1e-8, forms=None) -> ComplexModel:
+                  cluster_rtol: float = 1e-8, forms=None, preload: bool = False) -> ComplexModel:
     """The complex-mode model at spin ``spin_rate`` with modes computed at ``p.nominal_spin``.
 
     Args:
@@ -343,7 +406,7 @@ def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: boo
         rigid: include the rigid rows (linearised 4.3.2 Newton-Euler); ``False``: station frame at steady spin.
         damping: ``"modal"`` (Eq 11 on the ``Z2`` rows) or ``"physical"`` (``C = diag(2 zeta w)`` projected).
         variation: ``"exact"`` or ``"report"`` (Eq 10a, first order in ``Omega - Omega_0``).
-        rotational_centrifugal: see :func:`second_order_model`.
+        rotational_centrifugal, preload: see :func:`second_order_model`.
         forms: optional output of :func:`component_forms` (same ``p``, ``rigid`` and flags): the retained modes
             are sliced from it instead of solved again.
     """
@@ -353,7 +416,7 @@ def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: boo
         raise ValueError(f"variation = {variation!r}: 'exact' or 'report'")
     O = jnp.asarray(spin_rate, dtype=float)
     O0 = jnp.asarray(p.nominal_spin, dtype=float)
-    mod = second_order_model(p, O, rigid=rigid, rotational_centrifugal=rotational_centrifugal)
+    mod = second_order_model(p, O, rigid=rigid, rotational_centrifugal=rotational_centrifugal, preload=preload)
     sl = mod.slices()
     flex = sl[1:] if rigid else sl
     if len(n_modes) != len(flex):

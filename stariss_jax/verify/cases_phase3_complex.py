@@ -351,3 +351,257 @@ def case_spin_frequencies(reduced: bool = False) -> list[Row]:
     rows.append(Row(cid, "array in-plane mode 3: f0^2 - f^2 at 12 rpm vs Gupta 0.3768^2 - 0.3185^2 [Hz^2]",
                     fa[0, 2] ** 2 - fa[i12, 2] ** 2, 0.3768**2 - 0.3185**2, 3e-2))
     return rows
+
+
+# ------------------------------------------------------------------------------- hybrid vs complex-mode form
+#: Spin rate of the hybrid comparison [rad/s] (period 10.5 s)
+HYB_SPIN = 0.6
+
+
+@functools.lru_cache(maxsize=2)
+def hybrid_toy(n_station: int = 6, n_app: int = 4):
+    """The same modal data for both Phase III formulations: the :func:`toy_structures` station (free-free, its
+    ``n_station`` lowest elastic modes) carrying two identical radial cantilevers (4 massless beam elements, 2 m,
+    0.4 kg point masses at the free nodes, ``n_app`` lowest modes) at nodes 4 (x = +2 m, along +x) and 0 (x = -2
+    m, along -x); spin about structure z. The layout is symmetric: the mass centre is the station centre node
+    (the origin), z is principal and the centrifugal load on every beam is axial, so the steady spin about z is an
+    exact equilibrium and, with no axial mode retained, the static deflection is zero (both models linearise
+    about the same undeformed state).
+
+    Returns ``(cp, hp, fe)``: :class:`.complex_station.ComplexStationParams` (structure axes, nominal spin
+    ``HYB_SPIN``), ``(station, fixed_flex)`` for :mod:`stariss_jax.sim.phase3` in station axes (structure z ->
+    station X, ``phase3.Z_TO_X``), and the appendage FE data ``(structure, modes, frames, nodes)``."""
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from stariss_jax.multibody import complex_station as cs
+    from stariss_jax.multibody import modal_station as ms
+    from stariss_jax.sim import phase3 as p3
+    from stariss_jax.structures import assembly as asm
+    from stariss_jax.structures import modal
+
+    station = toy_structures()[0]
+    n_el, L = 4, 2.0
+    Xa = np.zeros((n_el + 1, 3))
+    Xa[:, 0] = np.linspace(0.0, L, n_el + 1)
+    app = asm.make_structure(Xa, beams=asm.Beams([(i, i + 1) for i in range(n_el)], EA=2e3, EIy=3.0, EIz=5.0,
+                                                 GJ=2.0, ref=(0.0, 0.0, 1.0)),
+                             masses=asm.PointMasses(range(1, n_el + 1), 0.4), fixed=[(0, "all")])
+    mod = eqx.filter_jit(modal.modal_analysis, )
+    rs, ra = mod(station, n_modes=6 + n_station), mod(app, n_modes=n_app)
+    frames = (np.eye(3), np.diag([-1.0, -1.0, 1.0]))
+    nodes = (4, 0)
+    cp = cs.modal_data_from_structures(station, rs, [(app, ra, k, R, np.zeros(3), 0.0) for k, R in zip(nodes, frames)],
+                                       nominal_spin=HYB_SPIN)
+    P = np.asarray(p3.Z_TO_X)
+    s = cp.station
+    sh = np.asarray(s.shapes)
+    stp = ms.StationModesParams(
+        node_position=jnp.asarray(np.asarray(s.node_position) @ P.T), node_mass=s.node_mass,
+        node_inertia=jnp.asarray(np.einsum("ab,kbc,dc->kad", P, np.asarray(s.node_inertia), P)),
+        shapes=jnp.asarray(np.concatenate([np.einsum("ab,kbn->kan", P, sh[:, :3]),
+                                           np.einsum("ab,kbn->kan", P, sh[:, 3:])], axis=1)),
+        frequency=s.frequency, damping=s.damping, stiffness_scale=jnp.asarray(1.0))
+    aps = cp.appendages
+    ff = ms.FixedFlexParams(root=jnp.zeros((2, 3)),
+                            point_position=jnp.stack([a.position @ (P @ a.frame).T for a in aps]),
+                            point_mass=jnp.stack([a.mass for a in aps]),
+                            shapes=jnp.stack([jnp.einsum("ab,kbn->kan", P @ a.frame, a.shapes) for a in aps]),
+                            frequency=jnp.stack([a.frequency for a in aps]),
+                            damping=jnp.stack([a.damping for a in aps]), stiffness_scale=jnp.asarray(1.0))
+    return cp, (stp, ff), (app, ra, frames, nodes)
+
+
+@functools.lru_cache(maxsize=1)
+def hybrid_toy_basis():
+    """The node-frame geometric stiffness basis (F, 6, N, N) of :func:`hybrid_toy`'s appendages (spin axis through
+    the origin, the system mass centre; :func:`.phase3.geometric_basis_node`)."""
+    import jax.numpy as jnp
+
+    from stariss_jax.sim import phase3 as p3
+
+    cp, _, (app, ra, frames, nodes) = hybrid_toy()
+    P = np.asarray(p3.Z_TO_X)
+    x = np.asarray(cp.station.node_position)
+    return jnp.stack([p3.geometric_basis_node(app, ra, P @ R, R.T @ (-x[k])) for R, k in zip(frames, nodes)])
+
+
+def hybrid_comparison(mode_counts, t_end, eps, dt=0.01, save_every=10, geometric=False):
+    """Hybrid (``sim/phase3.py``, exact kinematics, nonlinear) against the complex-mode form (linear, rigid rows
+    on, physical damping 0, ``rotational_centrifugal`` and ``preload`` on) on :func:`hybrid_toy`, constant nominal
+    spin ``HYB_SPIN``, disturbance: transverse rate ``eps (0, 1, 0.5)`` (station axes; structure (1, 0.5, 0)).
+
+    The hybrid runs at ``+-eps`` and ``+-eps/2`` (one vmapped batch): its linear part is the central difference
+    ``(h(eps) - h(-eps)) / 2`` (error O(eps^3)); the complex-mode model (RK4, same steps) is run per mode count.
+    Compared: the station's transverse rate ``w_s - Omega X`` (complex: ``theta' + Omega n x theta``, rotated to
+    station axes) and the appendage modal coordinates. ``geometric``: the appendages' spin pre-stress in BOTH
+    models (hybrid ``K_g(w)`` with the current rate, complex ``Omega^2 B_1``; they agree to first order here as
+    the static deflection is zero); else in neither.
+
+    Returns a dict: ``rows`` ``(N_S, N_F, err_w, err_f)`` (max over time of the error / max of the hybrid linear
+    response), ``remainder`` ``(r(eps), r(eps/2))`` of the nonlinear remainder ``|h(eps) - linear|`` relative to
+    the linear response, for the rate and the modal coordinates, ``n_all``.
+    """
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.control import wobble as W
+    from stariss_jax.multibody import complex_station as cs
+    from stariss_jax.multibody.fixed import no_fixed_appendages
+    from stariss_jax.sim import phase3 as p3
+    from stariss_jax.structures.complex_modes import cluster_safe_count
+    from jax.flatten_util import ravel_pytree
+
+    cp, (stp, ff), _ = hybrid_toy()
+    basis = hybrid_toy_basis() if geometric else None
+    O = HYB_SPIN
+    P = np.asarray(p3.Z_TO_X)
+    n = max(save_every, int(round(t_end / dt)) // save_every * save_every)
+    cfg = p3.Phase3Config(dt=dt, n_steps=n, save_every=save_every, fixed_flex_nodes=(4, 0),
+                          inertia_nodes=tuple(range(stp.node_mass.shape[0])), wobble_node=2,
+                          geometric_stiffness=geometric)
+    d = np.array([0.0, 1.0, 0.5])
+
+    prm = p3.Phase3Params(station=stp, fixed_flex=ff, fixed=no_fixed_appendages(), wobble=W.WobbleParams(),
+                          initial=p3.Phase3Initial(jnp.asarray(O), jnp.zeros(3)), geometric=basis)
+    # the steady spin is the undeformed state here (hybrid_toy): no Newton solve; its residual is checked
+    es = np.array([0.0, eps, -eps, eps / 2, -eps / 2])
+    nf_ = ff.frequency.shape
+    y0 = [p3.Phase3State(q_is=jnp.array([1.0, 0.0, 0.0, 0.0]), r_i=jnp.zeros(3), v_s=jnp.zeros(3),
+                         w_s=jnp.asarray(np.array([O, 0.0, 0.0]) + e * d), eta_s=jnp.zeros(stp.frequency.shape),
+                         eta_s_dot=jnp.zeros(stp.frequency.shape), eta_f=jnp.zeros(nf_), eta_f_dot=jnp.zeros(nf_))
+          for e in es]
+    _, unravel = ravel_pytree(y0[0])
+    Y = np.stack([np.asarray(ravel_pytree(y)[0]) for y in y0])
+    n_t = n // save_every + 1
+    rhs = jax.vmap(lambda y: ravel_pytree(p3.derivative(0.0, unravel(y), prm, cfg))[0])
+
+    @jax.jit
+    def integrate(Y):
+        # RK4 with its four stages as a scan over one call of the vector field (compiling four inlined copies of
+        # the hybrid model costs several times more than the run); (Y_k, k_prev) -> stage k
+        cs_, ws_ = jnp.array([0.0, 0.5, 0.5, 1.0]), jnp.array([1.0, 2.0, 2.0, 1.0]) / 6.0
+
+        def rk4(Y, _):
+            def stage(carry, cw):
+                k, acc = carry
+                k = rhs(Y + dt * cw[0] * k)
+                return (k, acc + cw[1] * k), None
+
+            (_, acc), _ = jax.lax.scan(stage, (jnp.zeros_like(Y), jnp.zeros_like(Y)), jnp.stack([cs_, ws_], 1))
+            return Y + dt * acc, None
+
+        def save(Y, _):
+            Y, _ = jax.lax.scan(rk4, Y, None, length=save_every)
+            return Y, Y
+
+        _, Ys = jax.lax.scan(save, Y, None, length=n // save_every)
+        return rhs(Y), jnp.concatenate([Y[None], Ys])
+
+    dY0, Ys = integrate(jnp.asarray(Y))
+    # steady-spin residual of the undisturbed run: the accelerations (v_s', w_s' less nothing, eta'')
+    r0 = unravel(dY0[0])
+    residual = float(max(np.abs(np.asarray(r0.v_s)).max(), np.abs(np.asarray(r0.w_s)).max(),
+                         np.abs(np.asarray(r0.eta_s_dot)).max(), np.abs(np.asarray(r0.eta_f_dot)).max()))
+    out = np.swapaxes(np.asarray(Ys), 0, 1)  # (runs, t, n_y)
+    ys = jax.vmap(jax.vmap(unravel))(jnp.asarray(out))  # (runs, t, ...)
+    w = np.asarray(ys.w_s)[1:] - np.array([O, 0.0, 0.0])
+    f = np.asarray(ys.eta_f).reshape(len(es), out.shape[1], -1)[1:]
+    w1, f1 = (w[0] - w[1]) / 2, (f[0] - f[1]) / 2  # L eps + C eps^3
+    w2, f2 = (w[2] - w[3]) / 2, (f[2] - f[3]) / 2  # L eps / 2 + C eps^3 / 8
+    wl, fl = (8 * w2 - w1) / 3, (8 * f2 - f1) / 3  # Richardson: L eps + O(eps^5)
+    sw, sf = np.abs(wl).max(), np.abs(fl).max()
+    # nonlinear remainder h(e) - L e (even + odd parts), relative to |L e|: O(e) if the model is smooth
+    remainder = ((np.abs(w[0] - wl).max() / sw, np.abs(w[2] - wl / 2).max() / (sw / 2)),
+                 (np.abs(f[0] - fl).max() / sf, np.abs(f[2] - fl / 2).max() / (sf / 2)))
+    if geometric:
+        cp = eqx.tree_at(lambda q: [a.geometric for a in q.appendages], cp, [basis[i, 0] for i in range(2)])
+    flags = dict(rigid=True, rotational_centrifugal=True, preload=True)
+    N_S = cp.station.frequency.shape[0]
+    z = jnp.array([0.0, 0.0, 1.0])
+
+    @eqx.filter_jit
+    def state(q, nm):
+        m = cs.complex_model(q, O, nm, damping="physical", **flags)
+        return m.state_matrix(), m.Pq, m.Pv, m.forms[0].omega, m.forms[1].omega
+
+    N_F = cp.appendages[0].frequency.shape[0]
+    S_all, Pq_all, Pv_all, w_s, w_f = state(cp, (N_S, N_F, N_F))  # the mode counts need the complex spectra
+    om = [np.asarray(w_s), np.asarray(w_f)]
+    rows = []
+    for ns, nf in mode_counts:
+        ns, nf = cluster_safe_count(om[0], min(ns, len(om[0]))), cluster_safe_count(om[1], min(nf, len(om[1])))
+        full = (ns, nf) == (N_S, N_F)
+        S, Pq, Pv = (np.asarray(a) for a in ((S_all, Pq_all, Pv_all) if full else state(cp, (ns, nf, nf))[:3]))
+        hS = dt * S  # the RK4 step map of the linear system (RK4 of the linearised hybrid model in its coordinates)
+        step = np.eye(len(S)) + hS @ (np.eye(len(S)) + hS @ (np.eye(len(S)) / 2 + hS @ (np.eye(len(S)) / 6
+                                                                                          + hS / 24)))
+        stepN = np.linalg.matrix_power(step, save_every)
+        X = np.zeros(len(S))
+        X[9:12] = P.T @ (eps * d)
+        Xs = [X]
+        for _ in range(n_t - 1):
+            Xs.append(stepN @ Xs[-1])
+        Xs = np.array(Xs)
+        qq, vv = Xs @ Pq.T, Xs @ Pv.T
+        wc = (vv[:, 3:6] + O * np.cross(np.array([0.0, 0.0, 1.0])[None], qq[:, 3:6])) @ P.T
+        fc = qq[:, 6 + N_S:]
+        rows.append((ns, nf, float(np.abs(wc - wl).max() / sw), float(np.abs(fc - fl).max() / sf)))
+    return dict(rows=rows, remainder=remainder, n_all=(len(om[0]), len(om[1])), response=(sw, sf),
+                residual=residual)
+
+
+@register("phase3-hybrid-complex", "Complex-mode Phase III form (linear) vs the hybrid-coordinate model (exact "
+          "kinematics) at constant spin, same modal data: convergence as modes are added, nonlinear remainder "
+          "~ disturbance^2", expected_s=60)
+def case_phase3_hybrid_complex(reduced: bool = False) -> list[Row]:
+    """The two Phase III formulations on :func:`hybrid_toy` (same modal data), spin 0.6 rad/s, a transverse-rate
+    disturbance of 1 % of the spin (:func:`hybrid_comparison`).
+
+    Geometric (pre-stress) stiffening: in NEITHER model (hybrid ``geometric_stiffness=False``, complex ``B = 0``);
+    the full run repeats the comparison with it in BOTH. The complex form has ``rotational_centrifugal`` and
+    ``preload`` on (:func:`.complex_station.preload_stiffness`): without ``preload`` (the report's point-mass
+    matrices) the linearised rigid part lacks the centrifugal load's rotation stiffness and the station's
+    transverse rate is off by ~4x over a spin period (docs/phase3-complex.md).
+
+    Rows: (a) with every mode the complex form against the hybrid's linear part (Richardson extrapolation of its
+    central differences at +-eps and +-eps/2, error O(eps^4)): station transverse rate to 1e-7 and appendage
+    modal coordinates to 1e-5 of their peaks. RK4 with the same step in both: RK4's step map of a linear system
+    is invariant under a linear change of coordinates, so the integration error cancels; what is left is the
+    extrapolation remainder (larger for the appendage coordinates, whose response at eps is dominated by the
+    quadratic part) and round-off; observed 8e-10 and 2e-7. (b) The nonlinear remainder ``h(eps) - L eps``
+    relative to ``L eps`` halves when eps is halved (ratio 2 within 2 %: the remainder is quadratic in eps).
+    (c) The steady spin is an equilibrium of the hybrid model (accelerations < 1e-12). Full only: (d) the error
+    does not grow as modes are added (1+1 .. 6+4 modes) and (e) the same with the appendages' geometric stiffness
+    in both models. Reduced: half a spin period, every mode only (full: three spin periods, four truncations).
+    """
+    cid = "phase3-hybrid-complex"
+    cp, _, _ = hybrid_toy()
+    NS, NF = cp.station.frequency.shape[0], cp.appendages[0].frequency.shape[0]
+    period = 2 * np.pi / HYB_SPIN
+    counts = ((NS, NF),) if reduced else ((1, 1), (2, 2), (4, 3), (NS, NF))
+    rows = []
+    for geometric in ((False,) if reduced else (False, True)):
+        tag = "geometric stiffness in both" if geometric else "no geometric stiffness"
+        r = hybrid_comparison(counts, t_end=(0.5 if reduced else 3.0) * period, eps=1e-2 * HYB_SPIN,
+                              geometric=geometric)
+        ns, nf, ew, ef = r["rows"][-1]
+        rows.append(Row(cid, f"{tag}: all modes ({ns}+{nf}+{nf}), station transverse rate vs hybrid linear part "
+                             "[rel]", ew, 0.0, 1e-7, scale=1.0))
+        rows.append(Row(cid, f"{tag}: all modes, appendage modal coordinates vs hybrid linear part [rel]", ef, 0.0,
+                        1e-5, scale=1.0))
+        (rw1, rw2), (rf1, rf2) = r["remainder"]
+        rows.append(Row(cid, f"{tag}: nonlinear remainder of the rate, eps / (eps/2) ratio [-]", rw1 / rw2, 2.0,
+                        2e-2))
+        rows.append(Row(cid, f"{tag}: nonlinear remainder of the modal coordinates, eps / (eps/2) ratio [-]",
+                        rf1 / rf2, 2.0, 2e-2))
+        rows.append(Row(cid, f"{tag}: steady-spin accelerations of the hybrid model [SI]", r["residual"], 0.0,
+                        1e-12, scale=1.0))
+        if not reduced:
+            t = r["rows"]
+            for a, b in zip(t[:-1], t[1:]):
+                rows.append(Row(cid, f"{tag}: error does not grow from {a[0]}+{a[1]} to {b[0]}+{b[1]} modes "
+                                     "(rate, modal coordinates)", float(b[2] <= a[2] * 1.001 and b[3] <= a[3] * 1.001),
+                                1.0, 0.0))
+    return rows
