@@ -605,3 +605,87 @@ def case_phase3_hybrid_complex(reduced: bool = False) -> list[Row]:
                                      "(rate, modal coordinates)", float(b[2] <= a[2] * 1.001 and b[3] <= a[3] * 1.001),
                                 1.0, 0.0))
     return rows
+
+
+# ------------------------------------------------------------------------------------ spin-trend-stiffening
+def _array_spin_point(sa):
+    """The phase3-baseline array's spin point in array structure coordinates [m]: the undeformed mass centre of
+    station (``data/stations/artificial-g/modes.npz`` node masses) + array (lumped masses), array root node 26 at
+    station node 17, array axes = station data axes (data/cases/README.md Phase III [C1], [C2]). NumPy."""
+    import equinox as eqx
+
+    from stariss_jax.paths import data_dir
+    from stariss_jax.structures import assembly as asm
+
+    with np.load(data_dir() / "stations/artificial-g/modes.npz") as d:
+        m_s, x_s, ids = d["node_mass"], d["node_xyz"], list(d["node_ids"])
+    ma = np.asarray(eqx.filter_jit(asm.node_lumped_masses)(sa)[0])
+    xa = np.asarray(sa.nodes)
+    root = xa[list(sa.node_ids).index(26)]
+    x17 = x_s[ids.index(17)]
+    pts = np.concatenate([x_s, x17[None] + xa - root[None]])
+    m = np.concatenate([m_s, ma])
+    c = (m[:, None] * pts).sum(0) / m.sum()
+    return c - x17 + root
+
+
+@register("spin-trend-stiffening", "Table 5-22's in-plane trend f^2 = f0^2 - f_spin^2 of the rebuilt artificial-G "
+          "array with geometric (pre-stress) stiffening off (the report) and on (ours), FE spinning analysis",
+          expected_s=40)
+def case_spin_trend_stiffening(reduced: bool = False) -> list[Row]:
+    """How much the report's Table 5-22 trend changes with the pre-stress (issue 12).
+
+    The rebuilt ``artificial-g-array`` (cantilever at node 26, all of its FE), spinning about structure Z through
+    the phase3-baseline spin point (the undeformed system mass centre, 25.1 m inboard of the array root,
+    :func:`_array_spin_point`), FE gyroscopic analysis :func:`.gyroscopic.spinning_modal_analysis` without and with
+    ``prestress`` (the geometric stiffness of the linear static centrifugal pre-load) at 0, 4 (and 8, full) rpm.
+    Rows: (a) off: the in-plane mode's ``(f0^2 - f^2) / f_spin^2`` at 4 rpm against the law ``f^2 = f0^2 -
+    f_spin^2`` of Table 5-22 (ratio 1), 3 % (as ``spin-frequencies``: the mode is not purely in-plane); (b) on: the
+    four lowest frequencies at the top rate against the modal model of ``structures.spin_stiffening``
+    (:func:`.spin_stiffening.modal_spin_matrices` on every FE mode, ``diag(w0^2) + Omega^2 (K_c1 + B_1)`` and
+    ``Omega G_1``, NumPy eig): 1e-4 (the FE condenses its massless DOFs with ``K_e + K_c + B``, the modes with
+    ``K_e``: 4e-5 observed at 8 rpm, the same effect as in tests/test_phase3_loads.py; a check of the modal
+    projection the Phase III models use, not of ``B`` itself, whose closed-form checks are
+    ``centrifugal-stiffening``); (c) on: out-of-plane modes 1-2 stiffen (without it they are invariant to 1e-3,
+    ``spin-frequencies``). At 12 rpm (Table 5-22's top rate) the rebuilt array with the pre-stress has no
+    positive-definite ``K_e + K_c + B`` (docs/phase3-complex.md): not compared. The values are tabulated in
+    docs/phase3-complex.md from ``case_spin_trend_stiffening.table``. Reduced: 0 and 4 rpm (full: also 8).
+    """
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.structures import gyroscopic as gy
+    from stariss_jax.structures import spin_stiffening as sp
+
+    cid = "spin-trend-stiffening"
+    sa, resa = _rebuilt("artificial-g-array")
+    pt = jnp.asarray(_array_spin_point(sa))
+    rpm = np.array([0.0, 4.0] if reduced else [0.0, 4.0, 8.0])
+    spins = np.asarray(gy.rpm_to_rad_s(rpm))
+
+    @eqx.filter_jit
+    def freqs(s, O, pre):
+        return jax.vmap(lambda o: gy.spinning_modal_analysis(s, o, point=pt, prestress=pre, n_modes=4).omega)(O)
+
+    f_off = np.asarray(freqs(sa, jnp.asarray(spins), False)) / (2 * np.pi)
+    f_on = np.asarray(freqs(sa, jnp.asarray(spins), True)) / (2 * np.pi)
+    msm = eqx.filter_jit(lambda s, r: sp.modal_spin_matrices(s, r, point=pt))(sa, resa)
+    O = spins[-1]
+    n = msm.omega2.shape[0]
+    K = np.diag(np.asarray(msm.omega2)) + O**2 * np.asarray(msm.centrifugal + msm.geometric)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -O * np.asarray(msm.coriolis)]])
+    lam = np.linalg.eigvals(A)
+    f_modal = np.sort(lam.imag[lam.imag > 1e-9])[:4] / (2 * np.pi)
+    k3, i4 = 2, 1  # the in-plane mode (mode 3, as spin-frequencies); 4 rpm
+    f_spin2 = (rpm[i4] / 60.0) ** 2
+    rows = [Row(cid, "stiffening off (report): in-plane mode 3 (f0^2 - f^2) / f_spin^2 at 4 rpm vs Table 5-22 law [-]",
+                (f_off[0, k3] ** 2 - f_off[i4, k3] ** 2) / f_spin2, 1.0, 3e-2)]
+    for k in range(4):
+        rows.append(Row(cid, f"stiffening on: mode {k + 1} at {rpm[-1]:g} rpm vs all-mode modal model [Hz]",
+                        f_on[-1, k], f_modal[k], 1e-4))
+    for k in (0, 1):
+        rows.append(Row(cid, f"stiffening on: out-of-plane mode {k + 1} stiffens, f({rpm[-1]:g} rpm) > f(0) [-]",
+                        float(f_on[-1, k] > f_on[0, k] * (1 + 1e-6)), 1.0, 0.0))
+    case_spin_trend_stiffening.table = dict(rpm=rpm, off=f_off, on=f_on)
+    return rows
