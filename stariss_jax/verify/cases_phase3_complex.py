@@ -554,7 +554,7 @@ def hybrid_comparison(mode_counts, t_end, eps, dt=0.01, save_every=10, geometric
 
 @register("phase3-hybrid-complex", "Complex-mode Phase III form (linear) vs the hybrid-coordinate model (exact "
           "kinematics) at constant spin, same modal data: convergence as modes are added, nonlinear remainder "
-          "~ disturbance^2", expected_s=60)
+          "~ disturbance^2", expected_s=100)
 def case_phase3_hybrid_complex(reduced: bool = False) -> list[Row]:
     """The two Phase III formulations on :func:`hybrid_toy` (same modal data), spin 0.6 rad/s, a transverse-rate
     disturbance of 1 % of the spin (:func:`hybrid_comparison`).
