@@ -519,7 +519,6 @@ def hybrid_comparison(mode_counts, t_end, eps, dt=0.01, save_every=10, geometric
         cp = eqx.tree_at(lambda q: [a.geometric for a in q.appendages], cp, [basis[i, 0] for i in range(2)])
     flags = dict(rigid=True, rotational_centrifugal=True, preload=True)
     N_S = cp.station.frequency.shape[0]
-    z = jnp.array([0.0, 0.0, 1.0])
 
     @eqx.filter_jit
     def state(q, nm):
