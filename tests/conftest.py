@@ -9,12 +9,13 @@ that a shape slip cannot pass as a broadcast. Both hold for every test of the su
 import os
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
-#: ``STARISS_TEST_XLA_OPT0=1`` compiles the suite (and its subprocesses) with XLA's backend optimisation level 0:
-#: less compile time, slower compiled code and other round-off. Off by default: not adopted until a whole-suite run
-#: shows every tolerance holds and a real gain (docs/testing.md, "CI time", session 7). Read before JAX's backend
-#: starts (the flags are read then), so it reaches every compilation of the suite.
+#: The suite compiles with XLA's backend (LLVM) optimisation level 0 unless ``STARISS_TEST_XLA_OPT0=0``: the suite
+#: is dominated by compilation, and level 0 compiled tests/test_phase2.py's N = 0 checks in ~17 % less CPU
+#: (43.6 -> 36.2 CPU s, session 7) for slower compiled code and other round-off (every tolerance of the suite is
+#: a bound that holds for any rounding: docs/testing.md). Read before JAX's backend starts (the flags are read
+#: then), so it reaches every compilation of the suite and its subprocesses. The command line is not affected.
 XLA_OPT0_ENV = "STARISS_TEST_XLA_OPT0"
-if os.environ.get(XLA_OPT0_ENV, "") not in ("", "0"):
+if os.environ.get(XLA_OPT0_ENV, "1") not in ("", "0"):
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
 # One BLAS thread per process. The NumPy references (stariss_jax/reference/) multiply many small matrices
 # (34 x 570 per Kane evaluation); with OpenBLAS's default of one thread per core, two xdist workers (and the
