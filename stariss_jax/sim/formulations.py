@@ -660,8 +660,7 @@ def _phase3_write(out_dir, case_name: str, config, ts, ch: dict, summ: dict, plo
     """summary.json, timeseries.npz/.csv (every channel) and the Phase III plots (spin, coning/nutation, root
     loads, g-level: :func:`stariss_jax.sim.plots.write_phase3_plots`), atomically."""
     from stariss_jax._version import __version__
-    from stariss_jax.outputs import write_csv_atomic, write_json_atomic, write_npz_atomic
-    from stariss_jax.sim.run import series_for_output
+    from stariss_jax.sim.run import write_run_files
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -672,16 +671,9 @@ def _phase3_write(out_dir, case_name: str, config, ts, ch: dict, summ: dict, plo
         "n_steps": int(round(float(ts[-1] - ts[0]) / float(config.dt))), "solver": "rk4",
         "wobble": config.wobble, "geometric_stiffness": config.geometric_stiffness,
     }
-    summary.update({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in summ.items()})
-    series = series_for_output(ts, ch)
-    write_npz_atomic(out / "timeseries.npz", series)
-    write_csv_atomic(out / "timeseries.csv", series)
-    if plots:
-        from stariss_jax.sim.plots import write_phase3_plots
+    from stariss_jax.sim.plots import write_phase3_plots
 
-        write_phase3_plots(out, ts, ch)
-    write_json_atomic(out / "summary.json", summary)
-    return summary
+    return write_run_files(out, ts, ch, summary, summ, write_phase3_plots if plots else None)
 
 
 def _phase3_scalar_keys():

@@ -9,12 +9,17 @@ import numpy as np
 DEG = 180.0 / np.pi
 
 
-def write_plots(out_dir, ts, ch: dict) -> list[Path]:
-    """Write attitude-error, array-angle and root-load plots to ``out_dir/plots``; returns the files."""
+def _time_figure_saver(out_dir):
+    """``(plt, finish, files)`` for the time-history plots of a run: ``finish(fig, axes, name)`` labels the last
+    axis with t [s], grids every axis, saves ``out_dir/plots/name`` (100 dpi) and appends it to ``files``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    pdir = Path(out_dir) / "plots"
+    pdir.mkdir(parents=True, exist_ok=True)
+    files: list[Path] = []
 
     def finish(fig, axes, name):
         axes[-1].set_xlabel("t [s]")
@@ -25,9 +30,12 @@ def write_plots(out_dir, ts, ch: dict) -> list[Path]:
         fig.savefig(files[-1], dpi=100)
         plt.close(fig)
 
-    pdir = Path(out_dir) / "plots"
-    pdir.mkdir(parents=True, exist_ok=True)
-    files = []
+    return plt, finish, files
+
+
+def write_plots(out_dir, ts, ch: dict) -> list[Path]:
+    """Write attitude-error, array-angle and root-load plots to ``out_dir/plots``; returns the files."""
+    plt, finish, files = _time_figure_saver(out_dir)
     t = np.asarray(ts)
 
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -68,24 +76,8 @@ def write_phase3_plots(out_dir, ts, ch: dict) -> list[Path]:
     """Phase III plots (stariss_jax/sim/phase3.py channels) in ``out_dir/plots``: ``spin.png`` (spin rate [rpm];
     coning and nutation angles [deg]), ``root_loads.png`` (|root force| [N], |root moment| [N m] of each flexible
     fixed appendage, when the case has one) and ``g_level.png`` (g at the crew nodes, when listed)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    pdir = Path(out_dir) / "plots"
-    pdir.mkdir(parents=True, exist_ok=True)
-    files = []
+    plt, finish, files = _time_figure_saver(out_dir)
     t = np.asarray(ts)
-
-    def finish(fig, axes, name):
-        axes[-1].set_xlabel("t [s]")
-        for a in axes:
-            a.grid(True)
-        fig.tight_layout()
-        files.append(pdir / name)
-        fig.savefig(files[-1], dpi=100)
-        plt.close(fig)
 
     fig, ax = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     ax[0].plot(t, np.asarray(ch["spin_rate"]) * 60.0 / (2.0 * np.pi))

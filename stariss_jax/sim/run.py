@@ -159,13 +159,22 @@ def write_outputs(out_dir, case_name: str, config: Config, ts, ch: dict, summ: d
         "controller": config.controller,
         "ocs": config.ocs,
     }
+    from stariss_jax.sim.plots import write_plots
+
+    return write_run_files(out, ts, ch, summary, summ, write_plots if plots else None)
+
+
+def write_run_files(out: Path, ts, ch: dict, header: dict, summ: dict, plot_fn=None) -> dict:
+    """The files of one run in ``out`` (every formulation): ``timeseries.npz``/``.csv`` (every channel,
+    :func:`series_for_output`), the plots (``plot_fn(out, ts, ch)``, none when ``None``) and ``summary.json``
+    (``header`` then the summary values ``summ``, arrays as lists), each written atomically and the summary last,
+    so that a summary on disk means a complete run. Returns the summary written."""
+    summary = dict(header)
     summary.update({k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in summ.items()})
     series = series_for_output(ts, ch)
     write_npz_atomic(out / "timeseries.npz", series)
     write_csv_atomic(out / "timeseries.csv", series)
-    if plots:
-        from stariss_jax.sim.plots import write_plots
-
-        write_plots(out, ts, ch)
+    if plot_fn is not None:
+        plot_fn(out, ts, ch)
     write_json_atomic(out / "summary.json", summary)
     return summary
