@@ -489,7 +489,7 @@ def sweep(form: Formulation, params, config, path: str, values) -> dict:
         # verifier: Expected instruction to have shape"); Phase III's channels are traced with fused small
         # products (stariss_jax.fusion), which vmap
         one = lambda v: form.solve(form.set_path(p, path, v), form.merge(static, tr))  # noqa: E731
-        return jax.vmap(one)(vals) if form.name == "phase1" or form.batch == "vmap" else jax.lax.map(one, vals)
+        return jax.vmap(one)(vals) if form.batch == "vmap" else jax.lax.map(one, vals)
 
     sols = _sweep_batch(values, params, traced)
     out = dict(sols.summary)
@@ -548,7 +548,7 @@ def _phase2_load(path: Path) -> Case:
 register(Formulation(
     name="phase1", description="rigid station, arrays on 2-DOF drivers (report 4.1)", load=_phase1_load,
     solve=_phase1_solve, tree_path=lambda p: p, schema=case_mod.schema_for, base_config=lambda c: c,
-    with_base_config=lambda c, base: base, run=_phase1_run,
+    with_base_config=lambda c, base: base, run=_phase1_run, batch="vmap",
 ))
 register(Formulation(
     name="phase2", description="flexible modal station, arrays on drivers at nodes (report 4.2)",
@@ -659,20 +659,14 @@ def _phase3_write(out_dir, case_name: str, config, ts, ch: dict, summ: dict, plo
                   case_file=None, case_sha256: str | None = None, overrides: list[str] | None = None) -> dict:
     """summary.json, timeseries.npz/.csv (every channel) and the Phase III plots (spin, coning/nutation, root
     loads, g-level: :func:`stariss_jax.sim.plots.write_phase3_plots`), atomically."""
-    from stariss_jax._version import __version__
-    from stariss_jax.sim.run import write_run_files
+    from stariss_jax.sim.plots import write_phase3_plots
+    from stariss_jax.sim.run import run_provenance, write_run_files
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    summary = {
-        "case": case_name, "formulation": "phase3", "stariss_jax_version": __version__,
-        "case_file": None if case_file is None else str(Path(case_file).resolve()), "case_sha256": case_sha256,
-        "overrides": list(overrides or []), "t_end_s": float(ts[-1]), "dt_s": float(config.dt),
-        "n_steps": int(round(float(ts[-1] - ts[0]) / float(config.dt))), "solver": "rk4",
-        "wobble": config.wobble, "geometric_stiffness": config.geometric_stiffness,
-    }
-    from stariss_jax.sim.plots import write_phase3_plots
-
+    summary = {"case": case_name, "formulation": "phase3"} | run_provenance(
+        case_name, ts, config.dt, case_file, case_sha256, overrides) | {
+        "solver": "rk4", "wobble": config.wobble, "geometric_stiffness": config.geometric_stiffness}
     return write_run_files(out, ts, ch, summary, summ, write_phase3_plots if plots else None)
 
 

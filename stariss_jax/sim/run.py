@@ -142,19 +142,9 @@ def write_outputs(out_dir, case_name: str, config: Config, ts, ch: dict, summ: d
     of the case file's bytes, :attr:`stariss_jax.sim.case.Case.sha256`; ``null`` when not given) and the
     ``--set`` ``overrides`` applied on top of the file.
     """
-    from stariss_jax._version import __version__
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    summary = {
-        "case": case_name,
-        "stariss_jax_version": __version__,
-        "case_file": None if case_file is None else str(Path(case_file).resolve()),
-        "case_sha256": case_sha256,
-        "overrides": list(overrides or []),
-        "t_end_s": float(ts[-1]),
-        "dt_s": config.dt,
-        "n_steps": int(round(float(ts[-1] - ts[0]) / config.dt)),
+    summary = run_provenance(case_name, ts, config.dt, case_file, case_sha256, overrides) | {
         "solver": config.solver,
         "controller": config.controller,
         "ocs": config.ocs,
@@ -162,6 +152,25 @@ def write_outputs(out_dir, case_name: str, config: Config, ts, ch: dict, summ: d
     from stariss_jax.sim.plots import write_plots
 
     return write_run_files(out, ts, ch, summary, summ, write_plots if plots else None)
+
+
+def run_provenance(case_name: str, ts, dt, case_file=None, case_sha256: str | None = None,
+                   overrides: list[str] | None = None) -> dict:
+    """The first keys of every formulation's ``summary.json``: what produced it (case, package version, case file
+    and its SHA-256, ``--set`` overrides) and its horizon (``t_end_s`` and ``dt_s`` [s], ``n_steps`` from the save
+    times ``ts`` [s] and the step ``dt``)."""
+    from stariss_jax._version import __version__
+
+    return {
+        "case": case_name,
+        "stariss_jax_version": __version__,
+        "case_file": None if case_file is None else str(Path(case_file).resolve()),
+        "case_sha256": case_sha256,
+        "overrides": list(overrides or []),
+        "t_end_s": float(ts[-1]),
+        "dt_s": float(dt),
+        "n_steps": int(round(float(ts[-1] - ts[0]) / float(dt))),
+    }
 
 
 def write_run_files(out: Path, ts, ch: dict, header: dict, summ: dict, plot_fn=None) -> dict:
