@@ -15,3 +15,20 @@ def rel_err(a, b, floor: float = 0.0) -> float:
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), floor, 1e-300))
+
+
+def phase3_rigid_damped_source(t_end: str, save_every: int, transverse_rate: str | None = None) -> str:
+    """The text of ``phase3-rigid`` with the wobble damper in the loop (exact rate limiter, the stable steering
+    gain ``eps_rate = 1 rad/s`` of docs/phase3.md [C8]), horizon ``t_end`` (a quantity, e.g. ``"40 s"``), outputs
+    every ``save_every`` steps, and optionally another transverse rate (a TOML value, e.g.
+    ``'{ value = [0.0, 1e-4, 0.0], unit = "rad/s" }'``); data paths made absolute so that the text can be written
+    to any folder."""
+    from stariss_jax.paths import data_dir
+
+    src = (data_dir() / "cases/phase3/phase3-rigid.toml").read_text()
+    src = src.replace("wobble = false", "wobble = true\nsmooth = false").replace('t_end = "60 s"', f't_end = "{t_end}"')
+    src = src.replace("save_every = 10", f"save_every = {save_every}")
+    if transverse_rate is not None:
+        src = src.replace('transverse_rate = { value = [0.0, 0.3, 0.2], unit = "deg/s" }',
+                          f"transverse_rate = {transverse_rate}")
+    return src.replace('"stations/', f'"{data_dir()}/stations/') + '\n[wobble]\neps_rate = "1 rad/s"\n'

@@ -16,6 +16,7 @@ from scipy.integrate import solve_ivp
 from stariss_jax.paths import data_dir
 from stariss_jax.sim import phase3 as p3
 from stariss_jax.sim.case import CaseError
+from tests.helpers import phase3_rigid_damped_source
 
 RPM = 2 * np.pi / 60
 
@@ -231,12 +232,7 @@ def test_wobble_damper_decay_rate(tmp_path):
     NumPy linearisation, decays as exp(sigma t); the slope of log|z| over 40 s (a least-squares fit) matches sigma
     to 3 % (nonlinear terms are O(1e-4) relative; the fit averages the residual wobble of the other modes), and
     |z| falls at every saved instant."""
-    src = (data_dir() / "cases/phase3/phase3-rigid.toml").read_text()
-    src = src.replace("wobble = false", "wobble = true\nsmooth = false").replace('t_end = "60 s"', 't_end = "40 s"')
-    src = src.replace("save_every = 10", "save_every = 50")
-    src = src.replace('transverse_rate = { value = [0.0, 0.3, 0.2], unit = "deg/s" }',
-                      'transverse_rate = { value = [0.0, 1e-4, 0.0], unit = "rad/s" }')
-    src = src.replace('"stations/', f'"{data_dir()}/stations/') + '\n[wobble]\neps_rate = "1 rad/s"\n'
+    src = phase3_rigid_damped_source("40 s", 50, '{ value = [0.0, 1e-4, 0.0], unit = "rad/s" }')
     f = tmp_path / "wobble.toml"
     f.write_text(src)
     name, params, config, _ = p3.load_phase3_case(f)
@@ -253,8 +249,8 @@ def test_wobble_damper_decay_rate(tmp_path):
     slope = np.polyfit(np.asarray(ts), np.log(np.abs(z)), 1)[0]
     assert slope == pytest.approx(lam[k].real, rel=0.03)
     assert np.all(np.diff(np.abs(z)) < 0)  # the nutation amplitude falls at every saved instant
-    # The energy channel (mechanical + w . h + J a'^2 / 2) is NOT monotone: the gimbal motor does work
-    # (T_M a', supplied from outside), ~1e-7 relative over 40 s here; not asserted (docs/phase3.md).
+    # The energy is NOT monotone at every instant: the gimbal motor does work (T_M a', of either sign); its
+    # balance and falling envelope are tests/test_phase3_energy.py's (docs/phase3.md).
     E = np.asarray(ch["energy"])
     assert np.max(np.abs(E - E[0])) < 1e-5 * abs(E[0])
 
@@ -263,10 +259,7 @@ def test_gradient_damper_gain(tmp_path):
     """d(final nutation angle)/d(k_lag) and d(.)/d(spin rate) of the rigid station + wobble damper (2 s, linear
     regime) against central differences (relative steps 1e-4; the run is smooth in both, truncation ~1e-8
     relative, so rtol 1e-5)."""
-    src = (data_dir() / "cases/phase3/phase3-rigid.toml").read_text()
-    src = src.replace("wobble = false", "wobble = true\nsmooth = false").replace('t_end = "60 s"', 't_end = "2 s"')
-    src = src.replace("save_every = 10", "save_every = 100")
-    src = src.replace('"stations/', f'"{data_dir()}/stations/') + '\n[wobble]\neps_rate = "1 rad/s"\n'
+    src = phase3_rigid_damped_source("2 s", 100)
     f = tmp_path / "wobble_grad.toml"
     f.write_text(src)
     name, params, config, _ = p3.load_phase3_case(f)

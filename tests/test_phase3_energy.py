@@ -21,8 +21,8 @@ import pytest
 from scipy.integrate import trapezoid
 from scipy.signal import argrelextrema
 
-from stariss_jax.paths import data_dir
 from stariss_jax.sim import phase3 as p3
+from tests.helpers import phase3_rigid_damped_source
 
 
 @pytest.fixture(scope="module")
@@ -30,12 +30,7 @@ def damped(tmp_path_factory):
     """The rigid spinner (phase3-rigid) at 4 rpm with the wobble damper, a small transverse rate (1e-4 rad/s: the
     linear regime) and the stable steering gain eps_rate = 1 rad/s (docs/phase3.md [C8]), 40 s; the same case as
     tests/test_phase3.py's decay-rate test."""
-    src = (data_dir() / "cases/phase3/phase3-rigid.toml").read_text()
-    src = src.replace("wobble = false", "wobble = true\nsmooth = false").replace('t_end = "60 s"', 't_end = "40 s"')
-    src = src.replace("save_every = 10", "save_every = 50")
-    src = src.replace('transverse_rate = { value = [0.0, 0.3, 0.2], unit = "deg/s" }',
-                      'transverse_rate = { value = [0.0, 1e-4, 0.0], unit = "rad/s" }')
-    src = src.replace('"stations/', f'"{data_dir()}/stations/') + '\n[wobble]\neps_rate = "1 rad/s"\n'
+    src = phase3_rigid_damped_source("40 s", 50, '{ value = [0.0, 1e-4, 0.0], unit = "rad/s" }')
     f = tmp_path_factory.mktemp("phase3_energy") / "wobble.toml"
     f.write_text(src)
     return p3.load_phase3_case(f)
