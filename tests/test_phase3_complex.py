@@ -4,6 +4,9 @@
 Cheap: synthetic modal data (random node masses, inertias and shapes; no FE solve), a handful of compiled shapes.
 The FE-based checks (convergence to the assembled spinning FE, Tables 5-17/5-22) are the verify cases
 ``phase3-complex-convergence`` and ``spin-frequencies`` (run at reduced size by ``tests/test_verify_all.py``).
+The twin and those references use the report's centrifugal convention (``centrifugal="report"``, passed explicitly);
+the default ``"exact"`` is pinned by Euler's equations (tests/test_phase3_prestress.py) and the hybrid model
+(``phase3-hybrid-complex``).
 """
 
 import ast
@@ -22,6 +25,10 @@ from stariss_jax.reference import phase3_complex as ref
 AXIS = np.array([0.0, 0.3, 1.0])
 O0 = 0.8  # nominal spin [rad/s]
 NM = (4, 2)  # retained complex modes (station, appendage): the random spectra have no clusters
+#: the twin is the report's point-mass form (no node-inertia centrifugal terms, no pre-load through the second-order
+#: kinematics): every comparison with it passes this convention explicitly (the default is "exact",
+#: tests/test_phase3_prestress.py)
+REPORT = "report"
 
 
 def _data(seed=0, n=5, NS=6, pa=4, NF=3, cluster=False):
@@ -95,7 +102,7 @@ def test_derivative_matches_twin_at_random_states_vmapped_over_spin(rigid):
     rng = np.random.default_rng(1)
     for damping, variation in (("modal", "exact"), ("physical", "report")):
         build = eqx.filter_jit(jax.vmap(lambda O: cs.complex_model(P0, O, NM, rigid=rigid, damping=damping,
-                                                                   variation=variation)))
+                                                                   variation=variation, centrifugal=REPORT)))
         models = build(jnp.asarray(spins))
         for i, O in enumerate(spins):
             jm = jax.tree_util.tree_map(lambda a: a[i], models)
@@ -117,7 +124,7 @@ def test_short_run_matches_twin_exact_solution():
     force. Tolerance 1e-8 of the peak: RK4's global error ~ T w^5 dt^4 / 120 with w <= 10 rad/s is ~3e-8 of the
     amplitude for the fastest mode, less in practice (~1e-10 observed)."""
     O = 1.0
-    jm = _model(P0, jnp.asarray(O), NM, rigid=True)
+    jm = _model(P0, jnp.asarray(O), NM, rigid=True, centrifugal=REPORT)
     C, A, B, _, Pq, Pv = ref.first_order(*T0, AXIS, O, O0, NM, rigid=True)
     Q = _gauge(jm, Pq, Pv)
     rng = np.random.default_rng(2)
@@ -143,7 +150,8 @@ def test_all_modes_is_exact_and_report_variation_is_first_order():
     errs = []
     for dO, var in ((0.3, "exact"), (0.3, "report"), (0.15, "report")):
         O = O0 + dO
-        S, Pq, Pv = _matrices(P0, jnp.asarray(O), nm, rigid=True, damping="physical", variation=var)
+        S, Pq, Pv = _matrices(P0, jnp.asarray(O), nm, rigid=True, damping="physical", variation=var,
+                              centrifugal=REPORT)
         M, G, Cp, K, _ = ref.second_order(*T0, AXIS, O, rigid=True)
         Af = ref.full_first_order(M, G, Cp, K)
         P = np.vstack([np.asarray(Pq), np.asarray(Pv)])
@@ -168,7 +176,7 @@ def test_frequency_gradient_vs_central_difference():
     against central differences of the twin's SciPy frequencies (h = 1e-5: truncation h^2 w''' ~ 1e-10, round-off
     eps w / h ~ 1e-10; tolerance 1e-7 relative to max |dw/dOmega|)."""
     def w_station(O):
-        return cs.component_frequencies(P0, O)[0]
+        return cs.component_frequencies(P0, O, centrifugal=REPORT)[0]
 
     jac = np.asarray(jax.jit(jax.jacfwd(w_station))(jnp.asarray(O0)))
     g2 = float(jax.jit(jax.grad(lambda O: w_station(O)[1]))(jnp.asarray(O0)))
@@ -196,12 +204,14 @@ def test_gradients_at_a_repeated_cluster():
     dc = _data(seed=3, NF=3, cluster=True)
     pc = _jax_params(dc)
     tc = _twin(dc)
-    w_app = np.asarray(eqx.filter_jit(cs.component_frequencies)(pc, jnp.asarray(O0))[1])
+    w_app = np.asarray(eqx.filter_jit(lambda q, O: cs.component_frequencies(q, O, centrifugal=REPORT))(
+        pc, jnp.asarray(O0))[1])
     assert abs(w_app[1] / w_app[0] - 1) < 1e-10  # a real cluster
     from stariss_jax.structures.complex_modes import cluster_safe_count
     assert cluster_safe_count(w_app, 3) == 4  # truncation moved to the boundary
 
-    g = float(jax.jit(jax.grad(lambda O: jnp.sum(cs.component_frequencies(pc, O)[1][:2] ** 2)))(jnp.asarray(O0)))
+    g = float(jax.jit(jax.grad(lambda O: jnp.sum(cs.component_frequencies(pc, O, centrifugal=REPORT)[1][:2] ** 2)))(
+        jnp.asarray(O0)))
     ds = _data(seed=3, NF=3)
 
     def single(O):
@@ -218,7 +228,7 @@ def test_gradients_at_a_repeated_cluster():
 
     def output(O):
         p = eqx.tree_at(lambda q: q.nominal_spin, pc, O)
-        jm = cs.complex_model(p, O, nm, rigid=False, damping="physical")
+        jm = cs.complex_model(p, O, nm, rigid=False, damping="physical", centrifugal=REPORT)
         _, Xs = cs.simulate(jm, jnp.zeros(jm.n_state), 0.002, 1, 500, force=lambda t: jnp.asarray(f))
         return jm.Pq @ Xs[-1]
 

@@ -75,7 +75,7 @@ __all__ = [
     "StationModal", "AppendageModal", "ComplexStationParams", "SecondOrderModel", "ComplexModel",
     "station_modal", "appendage_modal", "second_order_model", "complex_model", "component_frequencies",
     "truncate_form", "component_forms", "derivative", "simulate", "linear_frequencies", "first_order_full",
-    "node_force", "point_displacement", "preload_stiffness",
+    "node_force", "point_displacement", "preload_stiffness", "centrifugal_terms", "CENTRIFUGAL",
     "modal_data_from_structures",
 ]
 
@@ -219,6 +219,21 @@ def _point_maps(p: ComplexStationParams, rigid: bool):
     return jnp.concatenate(Ts), jnp.concatenate(ms), R, sizes
 
 
+#: Values of the ``centrifugal`` switch: which centrifugal stiffness terms the model carries
+CENTRIFUGAL = {"exact": (True, True), "report": (False, False)}
+
+
+def centrifugal_terms(centrifugal: str = "exact", rotational_centrifugal: bool | None = None,
+                      preload: bool | None = None) -> tuple[bool, bool]:
+    """``(rotational_centrifugal, preload)`` of the ``centrifugal`` switch (``"exact"``: both, ``"report"``:
+    neither; module docstring), each overridden by an explicit boolean (host-side, static)."""
+    if centrifugal not in CENTRIFUGAL:
+        raise ValueError(f"centrifugal = {centrifugal!r}: one of {tuple(CENTRIFUGAL)}")
+    rc, pre = CENTRIFUGAL[centrifugal]
+    return (rc if rotational_centrifugal is None else bool(rotational_centrifugal),
+            pre if preload is None else bool(preload))
+
+
 def preload_stiffness(p: ComplexStationParams, rigid: bool = True):
     """Load stiffness of the steady centrifugal pre-load through the second-order kinematics, per ``Omega^2``.
 
@@ -277,16 +292,19 @@ def preload_stiffness(p: ComplexStationParams, rigid: bool = True):
 
 
 def second_order_model(p: ComplexStationParams, spin_rate, rigid: bool = True,
-                       rotational_centrifugal: bool = False, preload: bool = False) -> SecondOrderModel:
+                       rotational_centrifugal: bool | None = None, preload: bool | None = None,
+                       centrifugal: str = "exact") -> SecondOrderModel:
     """The full linear model (module docstring) at ``spin_rate`` [rad/s] (traced).
 
-    ``rotational_centrifugal``: include the centrifugal terms of the station node inertias (the report's Tables
-    A-11/A-12 have none: ``False``, as :func:`.gyroscopic.free_spin_frequencies`).
-    ``preload``: add :func:`preload_stiffness` (the pre-load through the second-order kinematics of the hybrid
-    model; ``False``: the report's and the FE free-spin analysis' point-mass convention). With
-    ``rotational_centrifugal=True`` and ``preload=True`` the model is the linearisation of the hybrid-coordinate
+    ``centrifugal`` (module docstring, "Centrifugal stiffness"): ``"exact"`` (default) includes both terms below,
+    ``"report"`` neither. ``rotational_centrifugal`` / ``preload`` (``None``: from ``centrifugal``) switch one term:
+    ``rotational_centrifugal``, the centrifugal terms of the station node inertias (the report's Tables A-11/A-12
+    and :func:`.gyroscopic.free_spin_frequencies` have none); ``preload``, :func:`preload_stiffness` (the steady
+    centrifugal load through the second-order kinematics of the hybrid model; the report's and the FE free-spin
+    analysis' point-mass matrices have none). With both the model is the linearisation of the hybrid-coordinate
     model of ``sim/phase3.py`` about the undeformed steady spin (docs/phase3-complex.md, hybrid comparison).
     """
+    rotational_centrifugal, preload = centrifugal_terms(centrifugal, rotational_centrifugal, preload)
     n_ax = p.axis / jnp.linalg.norm(p.axis)
     W = skew(n_ax)
     T, m, R, sizes = _point_maps(p, rigid)
@@ -355,10 +373,13 @@ class ComplexModel(eqx.Module):
 
 
 def component_frequencies(p: ComplexStationParams, spin, rigid: bool = False, n_modes=None,
-                          rotational_centrifugal: bool = False, cluster_rtol=1e-8, preload: bool = False):
+                          rotational_centrifugal: bool | None = None, cluster_rtol=1e-8, preload: bool | None = None,
+                          centrifugal: str = "exact"):
     """Complex-mode frequencies [rad/s] of each flexible component at ``spin`` (tuple; station first);
-    ``n_modes``: tuple of counts (``None``: all). Differentiable (cluster-safe)."""
-    mod = second_order_model(p, spin, rigid=False, rotational_centrifugal=rotational_centrifugal, preload=preload)
+    ``n_modes``: tuple of counts (``None``: all); ``centrifugal`` and overrides as :func:`second_order_model`.
+    Differentiable (cluster-safe)."""
+    mod = second_order_model(p, spin, rigid=False, rotational_centrifugal=rotational_centrifugal, preload=preload,
+                             centrifugal=centrifugal)
     out = []
     for i, s in enumerate(mod.slices()):
         n = mod.sizes[i]
@@ -379,13 +400,15 @@ def truncate_form(f: cm.RealModalForm, N: int) -> cm.RealModalForm:
     return cm.RealModalForm(omega=f.omega[:N], shapes=f.shapes[:, :N], W=f.W[:, cols], V=f.V[cols], E=f.E)
 
 
-def component_forms(p: ComplexStationParams, rigid: bool = False, rotational_centrifugal: bool = False,
-                    cluster_rtol: float = 1e-8, preload: bool = False):
+def component_forms(p: ComplexStationParams, rigid: bool = False, rotational_centrifugal: bool | None = None,
+                    cluster_rtol: float = 1e-8, preload: bool | None = None, centrifugal: str = "exact"):
     """Every complex mode of each flexible component at ``p.nominal_spin`` (tuple of
     :class:`.complex_modes.RealModalForm`, ``None`` for a component without modes): pass them (or
-    :func:`truncate_form` of them) to :func:`complex_model` to build several truncations from one eigen-solve."""
+    :func:`truncate_form` of them) to :func:`complex_model` (with the same ``centrifugal`` and overrides) to build
+    several truncations from one eigen-solve."""
     O0 = jnp.asarray(p.nominal_spin, dtype=float)
-    mod = second_order_model(p, O0, rigid=rigid, rotational_centrifugal=rotational_centrifugal, preload=preload)
+    mod = second_order_model(p, O0, rigid=rigid, rotational_centrifugal=rotational_centrifugal, preload=preload,
+                             centrifugal=centrifugal)
     out = []
     for s in (mod.slices()[1:] if rigid else mod.slices()):
         nb = s.stop - s.start
@@ -395,8 +418,9 @@ def component_forms(p: ComplexStationParams, rigid: bool = False, rotational_cen
 
 
 def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: bool = True,
-                  damping: str = "modal", variation: str = "exact", rotational_centrifugal: bool = False,
-                  cluster_rtol: float = 1e-8, forms=None, preload: bool = False) -> ComplexModel:
+                  damping: str = "modal", variation: str = "exact", rotational_centrifugal: bool | None = None,
+                  cluster_rtol: float = 1e-8, forms=None, preload: bool | None = None,
+                  centrifugal: str = "exact") -> ComplexModel:
     """The complex-mode model at spin ``spin_rate`` with modes computed at ``p.nominal_spin``.
 
     Args:
@@ -406,7 +430,10 @@ def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: boo
         rigid: include the rigid rows (linearised 4.3.2 Newton-Euler); ``False``: station frame at steady spin.
         damping: ``"modal"`` (Eq 11 on the ``Z2`` rows) or ``"physical"`` (``C = diag(2 zeta w)`` projected).
         variation: ``"exact"`` or ``"report"`` (Eq 10a, first order in ``Omega - Omega_0``).
-        rotational_centrifugal, preload: see :func:`second_order_model`.
+        centrifugal: ``"exact"`` (default: the linearisation of the exact kinematics, Euler's equations for the
+            rigid rows) or ``"report"`` (the report's point-mass matrices); module docstring.
+        rotational_centrifugal, preload: overrides of one term each (``None``: from ``centrifugal``); see
+            :func:`second_order_model`.
         forms: optional output of :func:`component_forms` (same ``p``, ``rigid`` and flags): the retained modes
             are sliced from it instead of solved again.
     """
@@ -416,7 +443,8 @@ def complex_model(p: ComplexStationParams, spin_rate, n_modes: tuple, rigid: boo
         raise ValueError(f"variation = {variation!r}: 'exact' or 'report'")
     O = jnp.asarray(spin_rate, dtype=float)
     O0 = jnp.asarray(p.nominal_spin, dtype=float)
-    mod = second_order_model(p, O, rigid=rigid, rotational_centrifugal=rotational_centrifugal, preload=preload)
+    mod = second_order_model(p, O, rigid=rigid, rotational_centrifugal=rotational_centrifugal, preload=preload,
+                             centrifugal=centrifugal)
     sl = mod.slices()
     flex = sl[1:] if rigid else sl
     if len(n_modes) != len(flex):

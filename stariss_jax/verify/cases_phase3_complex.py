@@ -162,12 +162,13 @@ def convergence_table(mode_counts, t_end=8.0, n_t=161):
     x_full = _step_response(A_full, b_full, ts)[:, :n_q]
     nrm = lambda q: np.sqrt(np.einsum("ti,ij,tj->t", q, M, q))  # noqa: E731
     scale = nrm(x_full).max()
-    forms = eqx.filter_jit(cs.component_forms)(p)
+    forms = eqx.filter_jit(lambda q: cs.component_forms(q, centrifugal="report"))(p)  # the twin's convention
     w_s, w_f = (np.asarray(f.omega) for f in forms)
 
     @eqx.filter_jit
     def build(q, fm, n):  # one program per mode count (eager JAX would compile every primitive per shape)
-        m = cs.complex_model(q, jnp.asarray(TOY_SPIN), n, rigid=False, damping="physical", forms=fm)
+        m = cs.complex_model(q, jnp.asarray(TOY_SPIN), n, rigid=False, damping="physical", forms=fm,
+                             centrifugal="report")
         return m.state_matrix(), m.input_matrix(), m.Pq
 
     rows = []
@@ -220,8 +221,9 @@ def case_phase3_complex_convergence(reduced: bool = False) -> list[Row]:
 
     p, (station, app, combined) = toy_params()
     NS, NF = p.station.frequency.shape[0], p.appendages[0].frequency.shape[0]
+    # the report's point-mass centrifugal matrices: the convention of the linear FE free-spin analysis compared with
     matrix = eqx.filter_jit(lambda q, O: cs.complex_model(_undamped(eqx.tree_at(lambda x: x.nominal_spin, q, O)), O,
-                                                          (NS, NF), rigid=True).state_matrix())
+                                                          (NS, NF), rigid=True, centrifugal="report").state_matrix())
     for O in ((TOY_SPIN,) if reduced else (TOY_SPIN, 1.0)):
         ours = _elastic_roots(matrix(p, jnp.asarray(O)), 1.5 * O)
         fe = fe_free_spin(combined, O)
@@ -302,7 +304,7 @@ def case_spin_frequencies(reduced: bool = False) -> list[Row]:
 
     def station_matrix(O, n):
         q = eqx.tree_at(lambda x: x.nominal_spin, p, O)
-        return cs.complex_model(q, O, (n,), rigid=True).state_matrix()
+        return cs.complex_model(q, O, (n,), rigid=True, centrifugal="report").state_matrix()
 
     S_all = np.asarray(eqx.filter_jit(jax.vmap(lambda O: station_matrix(O, NS)))(jnp.asarray(spins)))
     f = np.array([_elastic_roots(S, 2 * np.pi * 0.5)[:4] for S in S_all]) / (2 * np.pi)
@@ -337,7 +339,7 @@ def case_spin_frequencies(reduced: bool = False) -> list[Row]:
 
     def array_matrix(O):
         q = cs.ComplexStationParams(st0, (ap,), jnp.array([0.0, 0.0, 1.0]), O)
-        return cs.complex_model(q, O, (0, NF), rigid=False).state_matrix()
+        return cs.complex_model(q, O, (0, NF), rigid=False, centrifugal="report").state_matrix()
 
     Sa = np.asarray(eqx.filter_jit(jax.vmap(array_matrix))(jnp.asarray(spins)))
     fa = np.array([_elastic_roots(S, 0.0)[:12] for S in Sa]) / (2 * np.pi)
@@ -426,9 +428,10 @@ def hybrid_toy_basis():
     return jnp.stack([p3.geometric_basis_node(app, ra, P @ R, R.T @ (-x[k])) for R, k in zip(frames, nodes)])
 
 
-def hybrid_comparison(mode_counts, t_end, eps, dt=0.01, save_every=10, geometric=False):
+def hybrid_comparison(mode_counts, t_end, eps, dt=0.01, save_every=10, geometric=False, model_kw=None):
     """Hybrid (``sim/phase3.py``, exact kinematics, nonlinear) against the complex-mode form (linear, rigid rows
-    on, physical damping 0, ``rotational_centrifugal`` and ``preload`` on) on :func:`hybrid_toy`, constant nominal
+    on, physical damping 0, its default ``centrifugal="exact"``; ``model_kw``: other keyword arguments of
+    :func:`.complex_station.complex_model`, e.g. ``centrifugal="report"``) on :func:`hybrid_toy`, constant nominal
     spin ``HYB_SPIN``, disturbance: transverse rate ``eps (0, 1, 0.5)`` (station axes; structure (1, 0.5, 0)).
 
     The hybrid runs at ``+-eps`` and ``+-eps/2`` (one vmapped batch): its linear part is the central difference
@@ -517,7 +520,7 @@ def hybrid_comparison(mode_counts, t_end, eps, dt=0.01, save_every=10, geometric
                  (np.abs(f[0] - fl).max() / sf, np.abs(f[2] - fl / 2).max() / (sf / 2)))
     if geometric:
         cp = eqx.tree_at(lambda q: [a.geometric for a in q.appendages], cp, [basis[i, 0] for i in range(2)])
-    flags = dict(rigid=True, rotational_centrifugal=True, preload=True)
+    flags = dict(rigid=True, **(model_kw or {}))  # the default centrifugal="exact": pinned by this case
     N_S = cp.station.frequency.shape[0]
 
     @eqx.filter_jit
