@@ -27,10 +27,29 @@ Second-order model (the "full" model; :func:`second_order_model`)
 ``M q'' + (G + C) q' + K q = f`` with, summed over mass points with ``W = Omega n~`` (report 4.3.1 Eq 2 and 4.3.3
 Eq 30; the node matrices of :func:`stariss_jax.structures.gyroscopic.spin_matrices`):
 ``M = sum m T^T T + sum R^T J R``; ``G = sum T^T 2 m W T + sum R^T (J W + W J - (J w)~) R`` (skew);
-``K = K_e + sum T^T m W W T + Omega^2 B_1 [+ rotational centrifugal]``, ``K_e = diag(0, w_S^2, w_F^2)``,
+``K = K_e + sum T^T m W W T + Omega^2 B_1 [+ K_J + K_pre]``, ``K_e = diag(0, w_S^2, w_F^2)``,
 ``B_1`` the modal geometric stiffness of the spin pre-load per ``Omega^2`` (input; 0 = the report's convention,
-line 4714); ``C = diag(0, 2 zeta w)``. With every mode of every component this is the component-mode synthesis of
-the spinning FE model of the assembled structure (exact for lumped masses).
+line 4714); ``C = diag(0, 2 zeta w)``. Without ``K_J + K_pre`` (``centrifugal="report"``) and with every mode of
+every component this is the component-mode synthesis of the linear spinning FE model of the assembled structure
+(exact for lumped masses).
+
+Centrifugal stiffness: ``centrifugal="exact"`` (default) or ``"report"`` (session 8)
+-----------------------------------------------------------------------------------
+- ``"exact"`` adds ``K_J`` (the centrifugal terms ``sym(W J W - (J n)~ W)`` of the station node inertias,
+  ``rotational_centrifugal``) and ``K_pre`` (:func:`preload_stiffness`: the steady centrifugal load through the
+  second-order kinematics, ``preload``). The model is then the linearisation of the exact kinematics of the
+  hybrid-coordinate model (``sim/phase3.py``) about the undeformed steady spin, and its rigid rows are Euler's
+  equations. ``"report"`` is the report's point-mass convention (Tables A-11/12, the FE free-spin analysis
+  :func:`.gyroscopic.free_spin_frequencies`, the NumPy twin ``reference/phase3_complex.py``): neither term.
+- Evidence (docs/phase3-complex.md "Default convention (session 8)"). A rigid spinner about its major axis
+  (tests/test_phase3_prestress.py): ``"exact"`` gives Euler's nutation root to 1e-15 and no real parts;
+  ``"report"`` makes the torque-free major-axis spin unstable (nutation pair at Re = +-0.3 rad/s at
+  Omega = 0.7 rad/s, the spin angle a real pair +-Omega) and 54 % off in frequency; with node inertias the
+  pre-load alone is 7e-4 off and the node-inertia terms alone 11 % off and unstable. Against the hybrid
+  model (``phase3-hybrid-complex``, all modes, half a spin period): station rate 8e-10 / 3.6 (exact / report),
+  1.4e-2 (pre-load only), 3.6 (node-inertia terms only).
+- The booleans ``rotational_centrifugal`` and ``preload`` (``None``: from ``centrifugal``) override one term each.
+  The geometric stiffness ``B_1`` of the elastic pre-stress is input data in both conventions (0 by default).
 
 Complex-mode form (:func:`complex_model`)
 -----------------------------------------

@@ -14,6 +14,11 @@ Conventions shared with the JAX model so that the two can be compared state for 
 phase fixed by ``phi^T phi`` real and positive and its scale by ``W^T E W = I`` (``E = diag(K', m)`` in
 ``(q, q')`` order), which is the report's ``Phi`` with ``w^2 phi^H m phi + phi^H K' phi = 1/2``. A mode's sign
 stays arbitrary (compare through ``W_ref^T E W_jax``, a diagonal of +-1 blocks).
+
+This twin is the REPORT's centrifugal convention (point-mass matrices of Tables A-11/12, no pre-load through the
+second-order kinematics; node-inertia centrifugal terms only with ``rotational_centrifugal``): compare it with
+``complex_station`` called with ``centrifugal="report"``, whose default ``"exact"`` differs (docs/phase3-complex.md,
+"Default convention (session 8)").
 """
 
 from __future__ import annotations

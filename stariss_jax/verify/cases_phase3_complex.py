@@ -201,6 +201,8 @@ def _twin_components(p):
 def case_phase3_complex_convergence(reduced: bool = False) -> list[Row]:
     """Convergence of the complex-mode model (``multibody/complex_station.py``) on :func:`toy_structures`.
 
+    Both parts use the report's centrifugal convention (``centrifugal="report"``: the linear FE and the twin have
+    neither the node-inertia centrifugal terms nor the pre-load through second-order kinematics).
     (a) With every mode and the rigid rows, the elastic roots of the linearised spinning system (``C_m^-1 A``)
     against the FE of the assembled free-free structure spinning at the same rate (``structures`` G, K_c, SciPy
     eig; tolerance 1e-8: the component-mode synthesis is exact for lumped masses when every component DOF carries
@@ -267,7 +269,8 @@ def case_spin_frequencies(reduced: bool = False) -> list[Row]:
     """Frequencies of the linearised spinning system ``C_m^-1 A`` of ``multibody/complex_station.py``.
 
     Station (rebuilt ``artificial-g-station``, free-free, every elastic mode, rigid rows on, spin about structure Z,
-    no pre-stress, no rotational centrifugal terms: the report's convention, line 4714): (a) the first four elastic
+    no pre-stress, ``centrifugal="report"``: no rotational centrifugal terms and no pre-load, the report's
+    convention, line 4714, and the FE's): (a) the first four elastic
     frequencies against the FE gyroscopic analysis of the same model
     (:func:`fe_free_spin`: the computation of :func:`.gyroscopic.free_spin_frequencies`, SciPy eig of the assembled
     G, K_c); 1e-8 (exact component-mode
@@ -562,10 +565,12 @@ def case_phase3_hybrid_complex(reduced: bool = False) -> list[Row]:
     disturbance of 1 % of the spin (:func:`hybrid_comparison`).
 
     Geometric (pre-stress) stiffening: in NEITHER model (hybrid ``geometric_stiffness=False``, complex ``B = 0``);
-    the full run repeats the comparison with it in BOTH. The complex form has ``rotational_centrifugal`` and
-    ``preload`` on (:func:`.complex_station.preload_stiffness`): without ``preload`` (the report's point-mass
+    the full run repeats the comparison with it in BOTH. The complex form is run with its DEFAULT
+    ``centrifugal="exact"`` (node-inertia centrifugal terms and :func:`.complex_station.preload_stiffness`), so
+    this case pins the default to the hybrid model: with ``centrifugal="report"`` (the report's point-mass
     matrices) the linearised rigid part lacks the centrifugal load's rotation stiffness and the station's
-    transverse rate is off by ~4x over a spin period (docs/phase3-complex.md).
+    transverse rate is off by 3.6x its peak over half a spin period (docs/phase3-complex.md, "Default convention
+    (session 8)").
 
     Rows: (a) with every mode the complex form against the hybrid's linear part (Richardson extrapolation of its
     central differences at +-eps and +-eps/2, error O(eps^4)): station transverse rate to 1e-7 and appendage
