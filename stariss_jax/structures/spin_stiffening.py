@@ -43,9 +43,13 @@ Closed forms this reproduces (tests, verify case ``centrifugal-stiffening``):
   Done & Balmford, *Bramwell's Helicopter Dynamics*, 2001, ch. 7; recomputed by quadrature in the tests).
 
 Limits: the pre-stress is the linear static solution (no stiffening of the static solve itself, valid while
-``Omega`` is well below the axial frequencies); beam and rod axial forces only (membrane/string tension changes are
-not followed: the report held the array strip tension fixed, 5.2.4); the structure must be supported (a
-cantilevered appendage). Torsional (Wagner) terms are omitted, as in :func:`.elements.beam3d_geometric_stiffness`.
+``Omega`` is well below the axial frequencies); beam and rod axial forces only (membrane tension changes are not
+followed). Strings are rods (``[[strings]]`` load into :class:`.assembly.Rods`): their centrifugal tension change IS
+followed, linearly and with no slack check (the report instead held the array strip tension fixed, 5.2.4), so a
+segment whose pre-tension plus change goes negative gets a negative lateral stiffness ``N/l``: on the rebuilt
+artificial-G array about the phase3-baseline spin point the outboard strip segments go slack at 8.6 rpm and
+``K_e + K_c + B`` is indefinite from 9.2 rpm (verify case ``phase3-rebuilt-loads``, docs/phase3-complex.md).
+The structure must be supported (a cantilevered appendage). Torsional (Wagner) terms are omitted, as in :func:`.elements.beam3d_geometric_stiffness`.
 """
 
 from __future__ import annotations
