@@ -284,7 +284,7 @@ def _rel(a, b):
 
 @register(CID, "Steady-spin root force/moment of the rebuilt artificial-G array (phase3-baseline's array, frame "
           "and spin point) in Phase III vs a NumPy FE static solve (K_e + K_c + B) u = f_c, stiffening on/off",
-          expected_s=120)
+          expected_s=140)
 def case_phase3_rebuilt_loads(reduced: bool = False) -> list[Row]:
     """Phase III root loads of the rebuilt array at the steady-spin start against the FE static solve.
 
