@@ -49,7 +49,8 @@ followed, linearly and with no slack check (the report instead held the array st
 segment whose pre-tension plus change goes negative gets a negative lateral stiffness ``N/l``: on the rebuilt
 artificial-G array about the phase3-baseline spin point the outboard strip segments go slack at 8.6 rpm and
 ``K_e + K_c + B`` is indefinite from 9.2 rpm (verify case ``phase3-rebuilt-loads``, docs/phase3-complex.md).
-The structure must be supported (a cantilevered appendage). Torsional (Wagner) terms are omitted, as in :func:`.elements.beam3d_geometric_stiffness`.
+The structure must be supported (a cantilevered appendage). Torsional (Wagner) terms are omitted, as in
+:func:`.elements.beam3d_geometric_stiffness`.
 """
 
 from __future__ import annotations
