@@ -57,3 +57,39 @@ def test_command_line_is_its_own_package():
     assert (PKG / "cli" / "__init__.py").is_file()
     assert not (PKG / "sim" / "cli_sim.py").exists()
     assert not (PKG / "structures" / "cli_modes.py").exists()
+
+
+def _formulation_name_comparisons(path: Path, names: set[str]) -> list[str]:
+    """``x == "NAME"`` / ``x != "NAME"`` / ``x in ("NAME", ...)`` with NAME a registered formulation, in ``path``."""
+
+    def literals(node):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            return [node.value]
+        if isinstance(node, (ast.Tuple, ast.List, ast.Set)):
+            return [e.value for e in node.elts if isinstance(e, ast.Constant) and isinstance(e.value, str)]
+        return []
+
+    bad = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Compare):
+            hit = {s for n in [node.left, *node.comparators] for s in literals(n)} & names
+            if hit:
+                bad.append(f"{path.relative_to(PKG.parent)}:{node.lineno} compares with {sorted(hit)}")
+    return bad
+
+
+def test_no_code_branches_on_a_formulation_name():
+    """Issue 10: a new formulation is data plus one module. The generic machinery (everything but the
+    one-formulation design studies of ``analysis/studies/``, which may serve one formulation only) never compares
+    with a formulation's name: what differs is a hook of the formulation's registration
+    (``stariss_jax/sim/formulations.py``: ``configure``, ``times``, ``write``, ``overrides``, ``sweep``, ...)."""
+    from stariss_jax.sim.formulations import formulations
+
+    names = set(formulations())
+    assert {"phase1", "phase2", "phase3"} <= names
+    bad = []
+    for path in sorted(PKG.rglob("*.py")):
+        if (PKG / "analysis" / "studies") in path.parents:
+            continue
+        bad += _formulation_name_comparisons(path, names)
+    assert bad == []

@@ -235,3 +235,156 @@ def test_wobble_damper_gain_linearisation():
     unstable = spectra[1e-4][spectra[1e-4].real > 0.1]
     assert unstable.size == 2 and np.all(np.abs(unstable.imag) > 1.0)  # an oscillatory growing pair
     assert np.max(spectra[1.0].real) < 1e-12
+
+
+# ------------------------------------------------------------------------------------------------ RK4 step check
+def _rk4_limits():
+    """RK4's stability limits from its amplification polynomial, with NumPy only: the negative real axis ends
+    where R(-x) = -1 (x^4/24 - x^3/6 + x^2/2 - x + 2 = 0), the imaginary axis where |R(iy)| = 1 (y^2 = 8)."""
+    roots = np.roots([1 / 24, -1 / 6, 1 / 2, -1.0, 2.0])
+    real = float(min(r.real for r in roots if abs(r.imag) < 1e-9 and r.real > 0))
+    return real, np.sqrt(8.0)
+
+
+def _rigid_with_station_modes(tmp_path, n_modes: int):
+    """phase3-rigid with its station's ``n_modes`` lowest elastic modes, undamped (the modal data only: no FE
+    analysis at load)."""
+    src = (data_dir() / "cases/phase3/phase3-rigid.toml").read_text()
+    src = src.replace("n_modes = 0", f"n_modes = {n_modes}\ndamping = 0.0")
+    src = src.replace('"stations/', f'"{data_dir()}/stations/')
+    f = tmp_path / "phase3-rigid-modes.toml"
+    f.write_text(src)
+    return f
+
+
+def test_step_check_refuses_naming_the_mode_and_accepts_just_below(tmp_path, capsys):
+    """`stariss-jax run` refuses a Phase III step above RK4's stability limit of the case's fastest rate (margin
+    0.9), naming it and the largest safe step, before anything runs; a step just below is accepted and runs.
+    The limits are computed here with NumPy from the case data: (1) phase3-rigid with two undamped station modes
+    (frequencies read from the raw modes.npz): the fastest is station mode 2, limit sqrt(8) / omega_2; (2)
+    phase3-rigid with the wobble damper: the gimbal motor lag k_motor / J (400 slug ft^2/s over 8 slug ft^2 in
+    data/control/constants.toml: 50 1/s), limit 2.7853 / 50 s (the real root of R(-x) = -1). The check's
+    bisection resolves the limit to < 1e-12 relative; the printed step has 4 significant digits."""
+    real_limit, imag_limit = _rk4_limits()
+    # (1) a station mode
+    with np.load(data_dir() / "stations/artificial-g/modes.npz") as d:
+        omega = np.sort(d["omega"][d["frequencies_hz"] > 0.01])[:2]
+    safe = 0.9 * imag_limit / omega[1]
+    case = _rigid_with_station_modes(tmp_path, 2)
+    from stariss_jax.sim.stability import StepTooLargeError, check_step_phase3, fastest_phase3
+
+    form, c = F.load(str(case))
+
+    m = fastest_phase3(c.params, c.config)
+    assert m.component.startswith("station mode 2") and m.dt_max == pytest.approx(imag_limit / omega[1], rel=1e-12)
+    check_step_phase3(c.params, F.with_times(form, c.config, dt=0.999 * safe))  # just below: accepted
+    with pytest.raises(StepTooLargeError):
+        check_step_phase3(c.params, F.with_times(form, c.config, dt=1.001 * safe))
+    out = tmp_path / "refused"
+    assert main(["run", str(case), "--dt", f"{1.01 * safe:.6g}", "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "stability limit" in err and "station mode 2" in err
+    assert f"{omega[1]:.4g} rad/s" in err and f"use dt <= {safe:.4g} s" in err
+    assert not out.exists()  # refused before anything ran
+
+    # (2) the wobble damper's motor lag, refused and accepted through the command line
+    lag = (400.0 * 1.3558179483314004) / (8.0 * 1.3558179483314004)  # slug ft^2/s over slug ft^2 -> 1/s
+    safe = 0.9 * real_limit / lag
+    argv = ["run", "phase3-rigid", "--set", "config.wobble=true", "--no-progress", "--no-plots"]
+    assert main(argv + ["--dt", f"{1.01 * safe:.6g}", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "wobble.k_motor / wobble.j_gimbal" in err and "time constant 0.02 s" in err
+    assert f"use dt <= {safe:.4g} s" in err and not out.exists()
+    ok = tmp_path / "accepted"
+    assert main(argv + ["--dt", f"{0.99 * safe:.6g}", "--t-end", f"{300 * 0.99 * safe:.6g}", "--out", str(ok)]) == 0
+    s = json.loads((ok / "summary.json").read_text())
+    assert s["n_steps"] == 300 and s["solver_ok"] and s["dt_s"] == pytest.approx(0.99 * safe, rel=1e-5)
+
+
+def test_appendage_modes_with_geometric_stiffness(small_baseline):
+    """The declared flexible-appendage modes of the small baseline (3 array modes, 4 rpm, geometric stiffness on)
+    equal the generalised eigenvalues of (K + K_g, M) computed here with scipy from the loaded modal data
+    (mass-point modal mass, K = diag(mu omega^2), K_g from the pre-stress basis at the initial rate): 1e-4
+    relative (the declared ones include the 0.5 % modal damping: |lambda| moves by O(zeta^2) ~ 3e-5 where K_g
+    couples the modes). The stiffening raises the spin-plane mode (geometric stiffness positive at 4 rpm)."""
+    import scipy.linalg
+
+    from stariss_jax.sim.stability import phase3_declared_rates
+
+    form, case = F.load(str(small_baseline))
+    p = case.params
+    ff = p.fixed_flex
+    m, Phi, w = np.asarray(ff.point_mass[0]), np.asarray(ff.shapes[0]), np.asarray(ff.frequency[0])
+    M = np.einsum("k,kai,kaj->ij", m, Phi, Phi)
+    K = np.diag(np.diag(M) * w**2)
+    spin = np.array([float(p.initial.spin_rate), 0, 0]) + np.asarray(p.initial.transverse_rate)
+    coef = np.array([spin[0] ** 2, spin[1] ** 2, spin[2] ** 2, spin[0] * spin[1], spin[0] * spin[2],
+                     spin[1] * spin[2]])
+    Kg = np.einsum("b,bnm->nm", coef, np.asarray(p.geometric[0]))
+    ref = np.sqrt(scipy.linalg.eigh(K + Kg, M, eigvals_only=True))
+    rates = [(lbl, lam) for lbl, lam in phase3_declared_rates(p, case.config) if lbl.startswith("fixed_flex")]
+    assert len(rates) == 3 and all("geometric stiffness" in lbl for lbl, _ in rates)
+    np.testing.assert_allclose(np.sort([abs(lam) for _, lam in rates]), ref, rtol=1e-4)
+    unstiffened = np.sqrt(scipy.linalg.eigh(K, M, eigvals_only=True))
+    assert ref.max() > unstiffened.max() * (1 + 1e-6)
+
+
+def test_failed_run_reports_the_first_nonfinite_step_and_summarises_the_finite_part(tmp_path):
+    """phase3-rigid with the wobble damper at 0.2 s, 4x its motor lag's RK4 limit (|R(-10)| = 291 per step),
+    run past the check (run_whole): the state overflows; the run reports the end of the first non-finite step
+    (a whole number of steps, inside the output interval after the last row kept), keeps only finite rows and
+    the summary written is that of the kept channels (recomputed here with NumPy, 1e-12: round-off)."""
+    form, case = F.load("phase3-rigid")
+    _, c = F.apply_overrides(form, case.params, case.config, ["config.wobble=true"])
+    c = c.with_horizon(t_end=60.0, dt=0.2)
+    assert (c.n_steps, c.save_every) == (300, 10)
+    ts, ch, summ, ok = F.run_whole(form, case.params, c, progress=False)
+    assert not ok
+    t_fail = summ["failure_time_s"]
+    assert abs(t_fail / 0.2 - round(t_fail / 0.2)) < 1e-9
+    assert ts[-1] < t_fail <= ts[-1] + 10 * 0.2 + 1e-12 and t_fail < 60.0
+    for v in ch.values():
+        assert np.all(np.isfinite(v))
+    s = F.write_outputs(form, tmp_path, "x", c, ts, ch, summ, plots=False)
+    disk = json.loads((tmp_path / "summary.json").read_text())
+    assert disk["failure_time_s"] == pytest.approx(t_fail, rel=1e-15) and disk["solver_ok"] is False
+    assert s["max_coning_angle_deg"] == pytest.approx(np.degrees(ch["coning_angle"].max()), rel=1e-12)
+    assert s["spin_rate_max_rpm"] == pytest.approx(ch["spin_rate"].max() * 60 / (2 * np.pi), rel=1e-12)
+    assert np.isfinite(disk["max_nutation_angle_deg"]) and np.isfinite(disk["momentum_drift"])
+
+
+def test_batch_grid_of_spin_rate_and_damper_gain_equals_separate_runs(tmp_path, capsys):
+    """`stariss-jax batch phase3-rigid --grid initial.spin_rate=... --grid wobble.k_lag=...` (damper on, 300
+    steps of 10 ms): a 2 x 2 grid in one vmapped program, every Phase III scalar key the case has (no root loads:
+    no appendage), the store unstacked into (spin rate, gain); each cell equals a separate `run` of the same
+    configuration (the registry's unbatched program): 1e-9 relative (round-off of the vmapped vs unbatched
+    program over 300 RK4 steps). The spin rates move the spin-rate extremes, the gains the nutation."""
+    from stariss_jax.analysis.batch import open_results
+    from stariss_jax.sim.phase3 import SCALAR_KEYS
+
+    spins, gains = [3 * RPM, 5 * RPM], [2.0, 5.0]
+    out = tmp_path / "batch"
+    argv = ["batch", "phase3-rigid", "--grid", f"initial.spin_rate={spins[0]!r},{spins[1]!r}", "--grid",
+            "wobble.k_lag=2,5", "--set", "config.wobble=true", "--t-end", "3", "--dt", "0.01", "--chunk", "4",
+            "--no-progress", "--out", str(out)]
+    assert main(argv) == 0
+    assert "1 chunks computed" in capsys.readouterr().out
+    ds = open_results(out / "results.zarr")
+    assert ds["max_coning_angle_deg"].dims == ("initial.spin_rate", "wobble.k_lag")
+    present = {k for k in SCALAR_KEYS if k in ds} | {"ok"}
+    assert present == set(ds.data_vars) and "peak_root_moment_Nm" not in present
+    assert bool(ds["ok"].values.all())
+    form, case = F.load("phase3-rigid")
+    for i, w in enumerate(spins):
+        for j, k in enumerate(gains):
+            p, c = F.apply_overrides(form, case.params, case.config, [
+                f"initial.spin_rate={w!r}", f"wobble.k_lag={k!r}", "config.wobble=true"])
+            c = F.with_times(form, c, t_end=3.0, dt=0.01)
+            one = F.run(form, p, c, progress=False)[2]
+            for key in present - {"ok"}:
+                np.testing.assert_allclose(ds[key].values[i, j], float(one[key]), rtol=1e-9, err_msg=key)
+    rpm = ds["spin_rate_max_rpm"].values
+    assert rpm[1, 0] > rpm[0, 0] * 1.5  # 5 rpm vs 3 rpm
+    nut = ds["final_nutation_angle_deg"].values
+    assert abs(nut[0, 1] - nut[0, 0]) > 1e-6 * abs(nut[0, 0])  # the steering gain acts
+    assert (out / "summary.csv").read_text().splitlines()[0].startswith("initial.spin_rate,wobble.k_lag")

@@ -359,25 +359,44 @@ def write_summary(store, out_dir=None, max_rows: int = 10_000) -> tuple[Path, Pa
     return csv_path, json_path
 
 
-def simulation_fn(params, config, outputs=None) -> Callable[[dict], dict]:
-    """``fn`` for :func:`run_batch` that simulates one configuration: inputs are parameter paths (scalars fill
-    the whole leaf, as ``set_path``), outputs the scalar summary keys ``outputs`` (default: all) and ``ok``."""
-    from stariss_jax.sim.model import get_path, set_path
-    from stariss_jax.sim.simulate import simulate
-    from stariss_jax.sim.summary import SCALAR_KEYS
+def simulation_fn(params, config, outputs=None, form=None) -> Callable[[dict], dict]:
+    """``fn`` for :func:`run_batch` that simulates one configuration of a case of formulation ``form`` (a
+    :class:`stariss_jax.sim.formulations.Formulation`; default: the registry's default, Phase I): inputs are its
+    public parameter paths (scalars fill the whole leaf, as ``set_path``), outputs its scalar summary keys
+    ``outputs`` (default: every one the case's summary has, :meth:`~stariss_jax.sim.formulations.Formulation.
+    objectives`: a Phase III case without a flexible appendage has no root loads) and ``ok``; the run is the
+    formulation's ``solve``."""
+    from stariss_jax.sim import formulations as F
 
-    keys = tuple(outputs) if outputs is not None else SCALAR_KEYS
-    unknown = [k for k in keys if k not in SCALAR_KEYS]
+    form = F.get(F.DEFAULT) if form is None else form
+    scalar = form.objectives()
+    keys = tuple(outputs) if outputs is not None else scalar
+    unknown = [k for k in keys if k not in scalar]
     if unknown:
-        raise KeyError(f"outputs {unknown} are not scalar summary keys (one of {list(SCALAR_KEYS)})")
+        raise KeyError(f"outputs {unknown} are not scalar summary keys (one of {list(scalar)})")
 
     def fn(x: dict) -> dict:
         p = params
         for path, v in x.items():
-            p = set_path(p, path, jnp.broadcast_to(v, jnp.shape(get_path(params, path))))
-        sol = simulate(p, config)
-        out = {k: sol.summary[k] for k in keys}
+            p = form.set_path(p, path, jnp.broadcast_to(v, jnp.shape(form.get_path(params, path))))
+        sol = form.solve(p, config)
+        absent = [k for k in keys if k not in sol.summary]
+        if outputs is not None and absent:
+            raise KeyError(f"outputs {absent}: not in this case's summary (it has {sorted(sol.summary)})")
+        out = {k: sol.summary[k] for k in keys if k in sol.summary}
         out["ok"] = sol.ok
         return out
 
     return fn
+
+
+def formulation_batch(form, params, config, outputs=None):
+    """``(fn, batched)`` for :func:`run_batch` over a case of formulation ``form``: ``fn`` from
+    :func:`simulation_fn`; ``batched`` ``None`` for a formulation whose members vmap (``form.batch == "vmap"``:
+    Phase I, Phase III; :func:`run_batch` compiles ``jit(vmap(fn))`` and shards it over the devices), else one
+    compiled ``lax.map`` of ``fn`` over a chunk (Phase II: its members run in sequence, as in ``sweep``; one
+    device)."""
+    fn = simulation_fn(params, config, outputs, form)
+    if form.batch == "vmap":
+        return fn, None
+    return fn, jax.jit(lambda chunk: jax.lax.map(fn, chunk))

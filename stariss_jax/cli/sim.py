@@ -108,12 +108,7 @@ def cmd_sweep(args) -> int:
     values, shown, shown_unit = _parse_values(args.values, spec.unit)
     leaf_shape = np.shape(form.get_path(params, args.param))
     batch = np.broadcast_to(np.reshape(values, (-1,) + (1,) * len(leaf_shape)), (len(values),) + leaf_shape)
-    if form.name == "phase1":
-        from stariss_jax.analysis.sweep import sweep
-
-        res = sweep(params, config, args.param, batch)
-    else:
-        res = F.sweep(form, params, config, args.param, batch)
+    res = F.sweep(form, params, config, args.param, batch)
     rows = []
     for i, v in enumerate(values):
         row = {"value": v, "ok": bool(res["ok"][i])}
@@ -145,12 +140,7 @@ def cmd_sensitivity(args) -> int:
 
     form, case, params, config = _load(args)
     units = {p: F.spec_of(form, params, p, "--wrt").unit for p in args.wrt}  # against the loaded case's declarations
-    if form.name == "phase1":
-        from stariss_jax.analysis.sensitivity import sensitivity
-
-        val, grads = sensitivity(params, config, args.objective, args.wrt)
-    else:
-        val, grads = F.sensitivity(form, params, config, args.objective, args.wrt)
+    val, grads = F.sensitivity(form, params, config, args.objective, args.wrt)
     print(json.dumps({"objective": args.objective, "value": float(val),
                       "gradient": {k: np.asarray(g).tolist() for k, g in grads.items()},
                       "wrt_unit": units}, indent=2))  # gradient: objective units per SI unit of the path

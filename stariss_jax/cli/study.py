@@ -74,36 +74,35 @@ def _init_distributed(args) -> None:
 
 def cmd_batch(args) -> int:
     _init_distributed(args)  # before the case is loaded (which starts JAX's backend)
-    from stariss_jax.analysis.batch import grid_inputs, open_results, run_batch, simulation_fn, write_summary
+    from stariss_jax.analysis.batch import formulation_batch, grid_inputs, open_results, run_batch, write_summary
     from stariss_jax.cli.sim import _load
-    from stariss_jax.sim.case import CaseError, spec_of
-    from stariss_jax.sim.stability import check_step
+    from stariss_jax.sim import formulations as F
 
-    form, case, params, config = _load(args)
-    if form.name != "phase1":
-        raise CaseError(f"stariss-jax batch: '{args.case}' is a {form.name} case; the batch runner takes Phase I "
-                        "cases (use 'stariss-jax sweep' for the other formulations)")
+    form, case, params, config = _load(args)  # any registered formulation (its solve, summary keys and paths)
     axes = _parse_grid(args.grid)
     for path in axes:
-        spec_of(params, path, "--grid")  # unknown path -> a clear error naming it
+        F.spec_of(form, params, path, "--grid")  # unknown path -> a clear error naming it
     inputs, grid_axes = grid_inputs(axes)
     outputs = [k.strip() for k in args.outputs.split(",")] if args.outputs else None
-    if config.solver == "rk4":
-        from stariss_jax.sim.model import set_path
+    if form.check_step is not None:
+        import numpy as np
 
         # the step must be stable for every configuration: check the extremes of each axis
         for path, vals in axes.items():
+            shape = np.shape(form.get_path(params, path))
             for v in (min(vals), max(vals)):
-                check_step(set_path(params, path, v), config)
-    fn = simulation_fn(params, config, outputs)
+                form.check_step(form.set_path(params, path, np.broadcast_to(v, shape) if shape else v), config)
+    fn, batched = formulation_batch(form, params, config, outputs)
+    base = form.base_config(config)
     out = Path(args.out)
     store = out / "results.zarr"
     with _interruptible():
         try:
             report = run_batch(fn, inputs, store, chunk_size=args.chunk, grid_axes=grid_axes,
                                resume=not args.fresh, progress=not args.no_progress, throttle_s=args.throttle,
+                               batched=batched,
                                attrs={"case": case.name, "case_sha256": case.sha256, "overrides": list(args.sets),
-                                      "t_end": config.t_end, "dt": config.dt})
+                                      "t_end": base.t_end, "dt": base.dt})
         except KeyboardInterrupt:
             from stariss_jax.analysis.batch import chunk_status
 

@@ -53,6 +53,27 @@ config is ``(base: Config, <static choices>)`` as in Phase II: path mapping and 
 ``--set config.KEY`` (applied to ``config.base``), the run (one compiled whole run, :func:`run_whole`) and the
 writer (Phase I's :func:`stariss_jax.sim.run.write_outputs`, every channel the run has). A formulation of another
 shape passes its own ``tree_path``, ``schema``, ``base_config``/``with_base_config``, ``run`` or ``write``.
+
+Hooks, not names (issue 10: a new formulation is data plus one module)
+----------------------------------------------------------------------
+No code outside a registration compares with a formulation's name (tests/test_layering.py greps the package;
+the one-formulation design studies of ``analysis/studies/`` excepted). What differs between formulations is a
+field of its :class:`Formulation`; Phase I, whose params and config are the Phase I trees themselves, passes its
+own: ``configure`` (``--set config.KEY``: the case loader's ``[config]`` reader), ``times`` (``--t-end``/``--dt``,
+validated), ``overrides`` (``--set``: :func:`stariss_jax.sim.case.apply_overrides`), ``write`` (its writer, no
+``formulation`` key), ``run`` (the chunked :func:`stariss_jax.sim.run.run_case` with its progress bar),
+``sweep``/``sensitivity`` (the programs of :mod:`stariss_jax.analysis.sweep`/:mod:`~stariss_jax.analysis.sensitivity`,
+written out in the registration because ``sim`` does not import ``analysis``) and ``check_step``.
+
+The step check and failed runs: :func:`run` calls the formulation's ``check_step`` before running (Phase I: RK4's
+limit of the declared modes and lags, :func:`stariss_jax.sim.stability.check_step`, for ``solver = "rk4"``;
+Phase III: :func:`~stariss_jax.sim.stability.check_step_phase3`, station and appendage modes with the geometric
+stiffness at the spin rate, the wobble damper's motor lag and steering gain, the spin; Phase II: none), and
+``stariss-jax batch`` calls it at the extremes of every grid axis. A failed :func:`run_whole` (Phase II and III)
+keeps the finite output rows, summarises them with the formulation's ``summarize`` and reports the end of the
+first non-finite step with its ``failure_time`` (Phase III; Phase II: the first non-finite output row), as Phase
+I's chunked run does. ``stariss-jax batch`` runs any formulation (:func:`stariss_jax.analysis.batch.
+formulation_batch`: its ``solve``, its public paths, its scalar keys, ``vmap`` or ``lax.map`` by ``batch``).
 """
 
 from __future__ import annotations
@@ -122,6 +143,21 @@ class Formulation:
         default_objective: summary keys ``sweep`` prints when no ``--objective`` is given (the first present).
         own_objectives: the objectives are :attr:`scalar_keys` only (the summary does not extend Phase I's).
         sweep_plot: summary keys that ``sweep`` plots against the swept value (``sweep.png``), when present.
+        overrides: ``overrides(params, config, assignments) -> (params, config)``: its own ``--set PATH=VALUE``
+            (replaces :func:`apply_overrides`' generic route; Phase I).
+        sweep: ``sweep(params, config, path, values) -> dict`` (batched summaries and ``"ok"``): its own batched
+            run (replaces :func:`sweep`'s; Phase I: :func:`stariss_jax.analysis.sweep.sweep`).
+        sensitivity: ``sensitivity(params, config, objective, paths) -> (value, {path: gradient})`` (replaces
+            :func:`sensitivity`'s; Phase I: :func:`stariss_jax.analysis.sensitivity.sensitivity`).
+        check_step: ``check_step(params, config)``: raises
+            :class:`~stariss_jax.sim.stability.StepTooLargeError` (naming the mode, its frequency and the largest
+            safe step) for a fixed step above RK4's stability limit; :func:`run` calls it before every run and
+            ``stariss-jax batch`` at the extremes of every grid axis. ``None``: no check (Phase II).
+        summarize: ``summarize(ts, channels, config) -> dict``: the summary of a run's channels, so that
+            :func:`run_whole` summarises the finite part of a failed run (``None``: the solve's summary is kept).
+        failure_time: ``failure_time(params, config, y, t) -> float``: the end time [s] of the first non-finite
+            step after the last finite saved state ``y`` at ``t`` (:func:`run_whole` reports a failure to one step;
+            ``None``: to one output interval).
     """
 
     name: str
@@ -147,6 +183,12 @@ class Formulation:
     default_objective: tuple = ("max_pointing_error_deg",)
     own_objectives: bool = False
     sweep_plot: tuple = ()
+    overrides: Callable | None = None
+    sweep: Callable | None = None
+    sensitivity: Callable | None = None
+    check_step: Callable | None = None
+    summarize: Callable | None = None
+    failure_time: Callable | None = None
 
     # ---- paths
     def path_in_tree(self, path: str) -> str:
@@ -333,9 +375,8 @@ def describe_params(form: Formulation, params) -> list[tuple[str, object, ParamS
 
 
 def set_config(form: Formulation, config, table: dict):
-    """``config`` with the Phase I ``[config]`` keys of ``table`` applied (checked as in a case file)."""
-    if form.name == "phase1":
-        return case_mod._config_from(table, config)
+    """``config`` with the ``[config]`` keys of ``table`` applied (checked as in a case file): the formulation's
+    :attr:`~Formulation.configure`, or its :attr:`~Formulation.config_keys` and the Phase I keys of its base."""
     if form.configure is not None:
         return form.configure(config, table)
     own = {k: v for k, v in table.items() if k in form.config_keys}
@@ -350,9 +391,10 @@ def set_config(form: Formulation, config, table: dict):
 
 
 def apply_overrides(form: Formulation, params, config, assignments: list[str]):
-    """``--set PATH=VALUE`` for any formulation (as :func:`stariss_jax.sim.case.apply_overrides`)."""
-    if form.name == "phase1":
-        return case_mod.apply_overrides(params, config, assignments)
+    """``--set PATH=VALUE`` for any formulation (as :func:`stariss_jax.sim.case.apply_overrides`; a formulation
+    with :attr:`~Formulation.overrides` applies them itself)."""
+    if form.overrides is not None:
+        return form.overrides(params, config, assignments)
     for item in assignments:
         if "=" not in item:
             raise CaseError(f"--set '{item}': expected PATH=VALUE")
@@ -379,10 +421,6 @@ def with_times(form: Formulation, config, t_end: float | None = None, dt: float 
         return config
     if form.times is not None:
         return form.times(config, kw.get("t_end"), kw.get("dt"))
-    if form.name == "phase1":
-        new = config.replace(**kw)
-        case_mod._validate_config(new)
-        return new
     base = form.base_config(config).replace(**kw)
     case_mod._validate_config(base)
     return form.with_base_config(config, base)
@@ -423,7 +461,11 @@ def compiled_solve(form: Formulation, params, config) -> Callable:
 def run_whole(form: Formulation, params, config, progress: bool = True):
     """The whole run as one compiled program (compiled ahead of time so that the compilation is timed apart).
 
-    Returns ``(ts, channels, summary, ok)`` with NumPy arrays, as :func:`stariss_jax.sim.run.run_case` does.
+    Returns ``(ts, channels, summary, ok)`` with NumPy arrays, as :func:`stariss_jax.sim.run.run_case` does. A
+    failed run (a non-finite state) keeps the output rows before the first non-finite one; ``failure_time_s`` is
+    the end of the first non-finite step when the formulation has :attr:`~Formulation.failure_time` (else the
+    time of the first non-finite output row), and the summary is that of the finite part when it has
+    :attr:`~Formulation.summarize` (as Phase I's :func:`~stariss_jax.sim.run.run_case`).
     """
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress else (lambda msg: None)
     start = time.perf_counter()
@@ -444,7 +486,13 @@ def run_whole(form: Formulation, params, config, progress: bool = True):
         bad = np.flatnonzero(~rows)
         keep = int(bad[0]) if bad.size else len(ts)
         t_fail = float(ts[min(keep, len(ts) - 1)])
+        if form.failure_time is not None and 0 < keep:
+            y_last = jax.tree_util.tree_map(lambda a: a[keep - 1], sol.states)
+            if all(bool(jnp.all(jnp.isfinite(a))) for a in jax.tree_util.tree_leaves(y_last)):
+                t_fail = float(form.failure_time(params, config, y_last, float(ts[keep - 1])))
         ts, ch = ts[:keep], {k: v[:keep] for k, v in ch.items()}
+        if form.summarize is not None:
+            summ = ({k: np.asarray(v) for k, v in form.summarize(ts, ch, config).items()} if keep else {})
     summ["wall_time_s"] = time.perf_counter() - start
     summ["compile_time_s"] = compile_s
     summ["solver_ok"] = ok
@@ -453,7 +501,10 @@ def run_whole(form: Formulation, params, config, progress: bool = True):
 
 
 def run(form: Formulation, params, config, progress: bool = True):
-    """Run a loaded case as ``stariss-jax run`` does: ``(ts, channels, summary, ok)``."""
+    """Run a loaded case as ``stariss-jax run`` does: ``(ts, channels, summary, ok)``; the step is checked first
+    (:attr:`Formulation.check_step`: a too-large fixed step is refused before anything is compiled)."""
+    if form.check_step is not None:
+        form.check_step(params, config)
     if form.run is not None:
         return form.run(params, config, progress)
     return run_whole(form, params, config, progress)
@@ -464,20 +515,20 @@ def write_outputs(form: Formulation, out_dir, case_name: str, config, ts, ch: di
     """summary.json, timeseries.npz/.csv (every channel of the run) and plots, atomically."""
     if form.write is not None:
         return form.write(out_dir, case_name, config, ts, ch, summ, plots, **kw)
+    from stariss_jax.outputs import write_json_atomic
     from stariss_jax.sim.run import write_outputs as write_phase1
 
-    base = config if form.name == "phase1" else form.base_config(config)
-    summary = write_phase1(out_dir, case_name, base, ts, ch, summ, plots, **kw)
-    if form.name != "phase1":
-        summary["formulation"] = form.name
-        from stariss_jax.outputs import write_json_atomic
-
-        write_json_atomic(Path(out_dir) / "summary.json", summary)
+    summary = write_phase1(out_dir, case_name, form.base_config(config), ts, ch, summ, plots, **kw)
+    summary["formulation"] = form.name
+    write_json_atomic(Path(out_dir) / "summary.json", summary)
     return summary
 
 
 def sweep(form: Formulation, params, config, path: str, values) -> dict:
-    """One compiled run over ``values`` of public ``path`` (batched summaries and ``"ok"``), any formulation."""
+    """One compiled run over ``values`` of public ``path`` (batched summaries and ``"ok"``), any formulation (its
+    own :attr:`Formulation.sweep` when it has one)."""
+    if form.sweep is not None:
+        return form.sweep(params, config, path, values)
     values = jnp.asarray(values, dtype=jnp.float64)
     static, traced = form.split(config)
 
@@ -498,7 +549,10 @@ def sweep(form: Formulation, params, config, path: str, values) -> dict:
 
 
 def sensitivity(form: Formulation, params, config, objective: str, paths: list[str]):
-    """``(value, {path: gradient})`` of a scalar summary key by reverse-mode AD, any formulation."""
+    """``(value, {path: gradient})`` of a scalar summary key by reverse-mode AD, any formulation (its own
+    :attr:`Formulation.sensitivity` when it has one)."""
+    if form.sensitivity is not None:
+        return form.sensitivity(params, config, objective, paths)
     if objective not in form.objectives():
         raise KeyError(f"objective '{objective}' is not a scalar summary key (one of {list(form.objectives())})")
 
@@ -528,27 +582,88 @@ def _phase1_solve(params, config):
 def _phase1_run(params, config, progress):
     from stariss_jax.sim.run import run_case
 
-    return run_case(params, config, progress=progress)
+    return run_case(params, config, progress=progress, check=False)  # checked by run() (_phase1_check_step)
 
 
-def _phase2_solve(params, config):
+def _phase1_check_step(params, config):
+    """RK4's step check of the declared rates (:func:`stariss_jax.sim.stability.check_step`), for the fixed-step
+    solver only (the adaptive solvers choose their own step)."""
+    from stariss_jax.sim.stability import check_step
+
+    if config.solver == "rk4":
+        check_step(params, config)
+
+
+def _phase1_times(config, t_end, dt):
+    new = config.replace(**{k: v for k, v in (("t_end", t_end), ("dt", dt)) if v is not None})
+    case_mod._validate_config(new)
+    return new
+
+
+def _phase1_write(out_dir, case_name: str, config, ts, ch: dict, summ: dict, plots: bool = True, **kw) -> dict:
+    from stariss_jax.sim.run import write_outputs
+
+    return write_outputs(out_dir, case_name, config, ts, ch, summ, plots, **kw)
+
+
+def _phase1_sweep(params, config, path, values):
+    """Phase I's sweep: the program of :func:`stariss_jax.analysis.sweep.sweep` (a ``vmap`` over the jitted
+    :func:`~stariss_jax.sim.simulate.simulate`, written out here: ``sim`` does not import ``analysis``)."""
+    from stariss_jax.sim.model import set_path
+    from stariss_jax.sim.simulate import simulate
+
+    values = jnp.asarray(values, dtype=jnp.float64)
+    sols = jax.vmap(lambda v: simulate(set_path(params, path, v), config))(values)
+    out = dict(sols.summary)
+    out["ok"] = sols.ok
+    return out
+
+
+def _phase1_sensitivity(params, config, objective, paths):
+    """Phase I's sensitivity: the program of :func:`stariss_jax.analysis.sensitivity.sensitivity` (reverse mode
+    through the jitted :func:`~stariss_jax.sim.simulate.simulate`, written out here as :func:`_phase1_sweep`)."""
+    from stariss_jax.sim.model import get_path, set_path
+    from stariss_jax.sim.simulate import simulate
+    from stariss_jax.sim.summary import SCALAR_KEYS
+
+    if objective not in SCALAR_KEYS:
+        raise KeyError(f"objective '{objective}' is not a scalar summary key (one of {list(SCALAR_KEYS)})")
+
+    def f(values):
+        p = params
+        for path, v in zip(paths, values):
+            p = set_path(p, path, v)
+        return simulate(p, config).summary[objective]
+
+    val, grads = jax.value_and_grad(f)([get_path(params, p) for p in paths])
+    return val, dict(zip(paths, grads))
+
+
+def _phase2_summarize(ts, ch, config):
     from stariss_jax.sim import phase2
 
-    return phase2.solve(params, config)
+    return _jitted_summary(phase2.summary)(jnp.asarray(ts), {k: jnp.asarray(v) for k, v in ch.items()},
+                                            jnp.asarray(config.base.t_acquire, dtype=jnp.float64))
 
 
-def _phase2_load(path: Path) -> Case:
-    from stariss_jax.sim import phase2
+_SUMMARIES: dict = {}
 
-    case = nested_loader(phase2.load_phase2_case)(path)
-    case_mod.check_consistent(case.params.base, case.config.base)
-    return case
+
+def _jitted_summary(fn: Callable) -> Callable:
+    """``jax.jit(fn)``, kept per function (a failed run's summary of its finite part: one program, not one
+    dispatch per operation)."""
+    if fn not in _SUMMARIES:
+        _SUMMARIES[fn] = jax.jit(fn)
+    return _SUMMARIES[fn]
 
 
 register(Formulation(
     name="phase1", description="rigid station, arrays on 2-DOF drivers (report 4.1)", load=_phase1_load,
     solve=_phase1_solve, tree_path=lambda p: p, schema=case_mod.schema_for, base_config=lambda c: c,
     with_base_config=lambda c, base: base, run=_phase1_run, batch="vmap",
+    configure=lambda config, table: case_mod._config_from(table, config), times=_phase1_times, write=_phase1_write,
+    overrides=case_mod.apply_overrides, sweep=_phase1_sweep, sensitivity=_phase1_sensitivity,
+    check_step=_phase1_check_step,
 ))
 register(Formulation(
     name="phase2", description="flexible modal station, arrays on drivers at nodes (report 4.2)",
@@ -557,7 +672,7 @@ register(Formulation(
                  "max_sensed_pointing_error_after_acquisition_deg", "max_station_modal_coordinate"),
     owned_groups=("station", "fixed_flex"),
     headline=("max_sensed_pointing_error_deg", "rms_sensed_pointing_error_deg", "max_station_modal_coordinate"),
-    config_keys={"modal_solver": ("rk4", "nastran3")},
+    config_keys={"modal_solver": ("rk4", "nastran3")}, summarize=_phase2_summarize,
 ))
 
 
@@ -670,6 +785,40 @@ def _phase3_write(out_dir, case_name: str, config, ts, ch: dict, summ: dict, plo
     return write_run_files(out, ts, ch, summary, summ, write_phase3_plots if plots else None)
 
 
+def _phase3_summarize(ts, ch, config):
+    from stariss_jax.sim import phase3
+
+    return _jitted_summary(phase3.summary)(jnp.asarray(ts), {k: jnp.asarray(v) for k, v in ch.items()},
+                                            jnp.asarray(0.0))
+
+
+def _phase3_failure_time(params, config, y, t):
+    """End time [s] of the first non-finite RK4 step after the finite saved state ``y`` at ``t`` [s]: the output
+    interval that follows is integrated again from ``y`` with every step saved (the vector field does not depend
+    on time, so the re-integration starts at 0). ``t + save_every * dt`` when every step of it is finite."""
+    from stariss_jax.sim import phase3
+
+    static, traced = config.split()
+
+    @jax.jit
+    def steps(p, y0, tr):
+        c = static.merge(tr)
+        return phase3.simulate(p, c, y0=y0, n_steps=c.save_every, save_every=1, with_channels=False)[1]
+
+    ys = steps(params, y, traced)
+    rows = np.ones(config.save_every + 1, dtype=bool)
+    for a in jax.tree_util.tree_leaves(ys):
+        rows &= np.all(np.isfinite(np.asarray(a).reshape(config.save_every + 1, -1)), axis=1)
+    bad = np.flatnonzero(~rows)
+    return t + float(config.dt) * (int(bad[0]) if bad.size else config.save_every)
+
+
+def _phase3_check_step(params, config):
+    from stariss_jax.sim.stability import check_step_phase3
+
+    check_step_phase3(params, config)
+
+
 def _phase3_scalar_keys():
     from stariss_jax.sim.phase3 import SCALAR_KEYS
 
@@ -685,5 +834,6 @@ register(Formulation(
               "spin_rate_min_rpm", "spin_rate_max_rpm", "g_level_min", "g_level_max", "momentum_drift"),
     configure=_phase3_configure, times=_phase3_times, split_config=lambda c: c.split(), batch="vmap",
     default_objective=("peak_root_moment_Nm", "max_coning_angle_deg"), own_objectives=True,
-    sweep_plot=("peak_root_moment_Nm", "max_coning_angle_deg"),
+    sweep_plot=("peak_root_moment_Nm", "max_coning_angle_deg"), check_step=_phase3_check_step,
+    summarize=_phase3_summarize, failure_time=_phase3_failure_time,
 ))

@@ -13,6 +13,12 @@ the step, not about the physics.
 A step above the limit is refused before the run (:class:`StepTooLargeError`) with the state component that
 dominates the fastest eigenvector, its frequency and the largest safe step; a margin (default 0.9) keeps clear of
 the boundary, since the linearisation holds at the initial state only.
+
+Phase III (:mod:`stariss_jax.sim.phase3`) has its own declared rates (:func:`phase3_declared_rates`: station and
+flexible-appendage modes, the latter with the geometric stiffness of the spin pre-load, the wobble damper's motor
+lag and steering gain, the spin) and check (:func:`check_step_phase3`), with the same message and margin; the
+formulation registry (:mod:`stariss_jax.sim.formulations`, ``Formulation.check_step``) calls the one of the
+case's formulation.
 """
 
 from __future__ import annotations
@@ -193,13 +199,7 @@ def declared_rates(params, config) -> list[tuple[str, complex]]:
 
 def fastest_declared(params, config) -> FastestMode:
     """The entry of :func:`declared_rates` that limits the RK4 step, as a :class:`FastestMode`."""
-    rates = declared_rates(params, config)
-    if not rates:
-        return FastestMode(eigenvalue=0j, frequency_rad_s=0.0, component="(none)", dt_max=float("inf"))
-    h = rk4_max_step(np.array([lam for _, lam in rates]))
-    k = int(np.argmin(h))
-    return FastestMode(eigenvalue=complex(rates[k][1]), frequency_rad_s=float(abs(rates[k][1])),
-                       component=rates[k][0], dt_max=float(h[k]))
+    return _fastest_of(declared_rates(params, config))
 
 
 def check_step(params, config, margin: float = 0.9, linearise: bool = False) -> FastestMode:
@@ -215,10 +215,125 @@ def check_step(params, config, margin: float = 0.9, linearise: bool = False) -> 
         StepTooLargeError: naming the mode, its frequency and the largest safe step.
     """
     mode = fastest_mode(params, config) if linearise else fastest_declared(params, config)
+    return _refuse_above(mode, config.dt, margin)
+
+
+def _fastest_of(rates: list[tuple[str, complex]]) -> FastestMode:
+    """The entry of ``rates`` (``(label, eigenvalue)``) with the smallest RK4 step limit."""
+    if not rates:
+        return FastestMode(eigenvalue=0j, frequency_rad_s=0.0, component="(none)", dt_max=float("inf"))
+    h = rk4_max_step(np.array([lam for _, lam in rates]))
+    k = int(np.argmin(h))
+    return FastestMode(eigenvalue=complex(rates[k][1]), frequency_rad_s=float(abs(rates[k][1])),
+                       component=rates[k][0], dt_max=float(h[k]))
+
+
+def _refuse_above(mode: FastestMode, dt: float, margin: float) -> FastestMode:
+    """Raise :class:`StepTooLargeError` when ``dt`` [s] exceeds ``margin * mode.dt_max``; else return ``mode``."""
     safe = margin * mode.dt_max
-    if config.dt > safe:
+    if dt > safe:
         raise StepTooLargeError(
-            f"field 'config.dt' = {config.dt:g} s is above RK4's stability limit for this case: the fastest "
+            f"field 'config.dt' = {dt:g} s is above RK4's stability limit for this case: the fastest "
             f"{mode.describe()} allows dt <= {mode.dt_max:.4g} s; use dt <= {safe:.4g} s (margin {margin:g})"
         )
     return mode
+
+
+# ------------------------------------------------------------------------------------------------ Phase III
+def _damped(w, z):
+    """Eigenvalue ``-z w + i w sqrt(1 - z^2)`` of a mode of frequency ``w`` [rad/s] and damping ratio ``z``."""
+    z = min(max(float(z), 0.0), 0.999999)
+    return complex(-z * w, w * np.sqrt(1.0 - z * z))
+
+
+def phase3_declared_rates(params, config) -> list[tuple[str, complex]]:
+    """The fastest dynamics of a Phase III case (:mod:`stariss_jax.sim.phase3`) read off its parameters, without
+    compiling anything: ``(label, eigenvalue [1/s])``.
+
+    - every station mode: ``omega_k sqrt(station.stiffness_scale)`` with its damping ratio;
+    - every flexible-appendage mode: the eigenvalues of ``M eta'' + C eta' + (K + K_g) eta = 0`` per appendage,
+      ``M`` the modal mass of its mass points (``sum_k m_k Phi_k^T Phi_k``), ``K = diag(mu omega^2 s)`` and ``C =
+      diag(2 zeta omega mu sqrt(s))`` as :func:`stariss_jax.multibody.modal_station.fixed_flex_stack` forms them
+      (``mu = diag M``, ``s = fixed_flex.stiffness_scale``) and, with ``config.geometric_stiffness``, the
+      geometric stiffness ``K_g(w) = sum_b c_b(w) geometric[f, b]`` of the spin pre-load at the initial rate ``w
+      = initial.spin_rate e_x + initial.transverse_rate`` (node-frame components = station components of the
+      undeformed station). The centrifugal softening and the Coriolis coupling of the exact kinematics are left
+      out: the stiffened frequency is an upper bound, so the step limit errs on the safe side;
+    - with the wobble damper (``config.wobble``, :mod:`stariss_jax.control.wobble`): the gimbal motor's lag
+      ``-k_motor / j_gimbal`` (``J alpha'' = k_motor (alpha'_cmd - alpha') + ...``) and the steering rate gain
+      ``-k_lag`` (``alpha'_cmd = k_lag sin(alpha_d - alpha) |w_T| / sqrt(|w_T|^2 + eps^2)``: its linearised rate
+      is at most ``k_lag``);
+    - the spin itself, ``i |w|``: the body-frame components of inertial vectors turn at the spin rate (the
+      nutation of a rigid body is slower, ``|(I_x - I_T) / I_T| <= 1`` times it).
+    """
+    out: list[tuple[str, complex]] = []
+    st = params.station
+    w = np.atleast_1d(np.asarray(st.frequency, dtype=float)) * np.sqrt(float(np.asarray(st.stiffness_scale)))
+    z = np.broadcast_to(np.asarray(st.damping, dtype=float), w.shape)
+    for k in range(w.size):
+        out.append((f"station mode {k + 1} (station.frequency)", _damped(w[k], z[k])))
+    spin = np.array([float(np.asarray(params.initial.spin_rate)), 0.0, 0.0]) + np.broadcast_to(
+        np.asarray(params.initial.transverse_rate, dtype=float), (3,))
+    ff = params.fixed_flex
+    if ff is not None and config.fixed_flex_nodes:
+        out += _appendage_rates(ff, params.geometric if config.geometric_stiffness else None, spin)
+    if config.wobble:
+        wp = params.wobble
+        lag = float(np.asarray(wp.k_motor)) / float(np.asarray(wp.j_gimbal))
+        out.append(("wobble.k_motor / wobble.j_gimbal (gimbal motor lag)", complex(-lag)))
+        k_lag = abs(float(np.asarray(wp.k_lag)))
+        if k_lag > 0:
+            out.append(("wobble.k_lag (steering rate gain)", complex(-k_lag)))
+    w_spin = float(np.linalg.norm(spin))
+    if w_spin > 0:
+        out.append(("initial.spin_rate (the spin)", complex(0.0, w_spin)))
+    return out
+
+
+def _appendage_rates(ff, geometric, spin) -> list[tuple[str, complex]]:
+    """The modes of each flexible appendage (:func:`phase3_declared_rates`), fastest first per appendage."""
+    from stariss_jax.structures.spin_stiffening import spin_tensor_coefficients
+
+    out = []
+    mass = np.asarray(ff.point_mass, dtype=float)  # (F, n)
+    shapes = np.asarray(ff.shapes, dtype=float)  # (F, n, 3, N)
+    freq = np.asarray(ff.frequency, dtype=float)  # (F, N)
+    zeta = np.broadcast_to(np.asarray(ff.damping, dtype=float), freq.shape)
+    s = float(np.asarray(ff.stiffness_scale))
+    coef = np.asarray(spin_tensor_coefficients(spin)) if geometric is not None else None
+    for f in range(freq.shape[0]):
+        n = freq.shape[1]
+        if n == 0:
+            continue
+        M = np.einsum("k,kai,kaj->ij", mass[f], shapes[f], shapes[f])
+        mu = np.diag(M)
+        K = np.diag(mu * freq[f] ** 2 * s)
+        C = np.diag(2.0 * zeta[f] * freq[f] * mu * np.sqrt(s))
+        if coef is not None:
+            K = K + np.einsum("b,bnm->nm", coef, np.asarray(geometric, dtype=float)[f])
+        Minv = np.linalg.inv(M)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
+        lam = np.linalg.eigvals(A)
+        lam = lam[lam.imag >= 0.0]
+        lam = lam[np.argsort(-np.abs(lam))]
+        note = f", with the geometric stiffness at {np.linalg.norm(spin):.4g} rad/s" if coef is not None else ""
+        for j, l in enumerate(lam):
+            out.append((f"fixed_flex mode {len(lam) - j} of appendage {f + 1} (fixed_flex.frequency{note})",
+                        complex(l)))
+    return out
+
+
+def fastest_phase3(params, config) -> FastestMode:
+    """The entry of :func:`phase3_declared_rates` that limits the RK4 step."""
+    return _fastest_of(phase3_declared_rates(params, config))
+
+
+def check_step_phase3(params, config, margin: float = 0.9) -> FastestMode:
+    """Refuse a Phase III ``config.dt`` [s] above ``margin`` times RK4's stability limit of the fastest declared
+    rate (:func:`phase3_declared_rates`: station and appendage modes, the wobble damper's lags, the spin), as
+    :func:`check_step` does for Phase I; returns the limiting :class:`FastestMode` when accepted.
+
+    Raises:
+        StepTooLargeError: naming the mode, its frequency and the largest safe step.
+    """
+    return _refuse_above(fastest_phase3(params, config), float(config.dt), margin)

@@ -201,7 +201,12 @@ def is_phase3_case(case: str) -> bool:
             doc = tomllib.loads(path.read_text())
         except (tomllib.TOMLDecodeError, UnicodeDecodeError):
             return False
-        return doc.get("case", {}).get("formulation") == "phase3"
+        from stariss_jax.sim.formulations import CaseError, formulation_of
+
+        try:  # the registry's rule (key, folder, detect), as `stariss-jax run` decides; this study serves Phase III
+            return formulation_of(doc, path).name == "phase3"
+        except CaseError:
+            return False
     return False
 
 
