@@ -59,8 +59,9 @@ def test_command_line_is_its_own_package():
     assert not (PKG / "structures" / "cli_modes.py").exists()
 
 
-def _formulation_name_comparisons(path: Path, names: set[str]) -> list[str]:
-    """``x == "NAME"`` / ``x != "NAME"`` / ``x in ("NAME", ...)`` with NAME a registered formulation, in ``path``."""
+def _formulation_name_comparisons(path: Path, tree: ast.AST, names: set[str]) -> list[str]:
+    """``x == "NAME"`` / ``x != "NAME"`` / ``x in ("NAME", ...)`` with NAME a registered formulation, in ``tree``
+    (the parsed ``path``)."""
 
     def literals(node):
         if isinstance(node, ast.Constant) and isinstance(node.value, str):
@@ -70,7 +71,7 @@ def _formulation_name_comparisons(path: Path, names: set[str]) -> list[str]:
         return []
 
     bad = []
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in ast.walk(tree):
         if isinstance(node, ast.Compare):
             hit = {s for n in [node.left, *node.comparators] for s in literals(n)} & names
             if hit:
@@ -83,13 +84,15 @@ def test_no_code_branches_on_a_formulation_name():
     one-formulation design studies of ``analysis/studies/``, which may serve one formulation only) never compares
     with a formulation's name: what differs is a hook of the formulation's registration
     (``stariss_jax/sim/formulations.py``: ``configure``, ``times``, ``write``, ``overrides``, ``sweep``, ...)."""
-    from stariss_jax.sim.formulations import formulations
-
-    names = set(formulations())
+    trees = {path: ast.parse(path.read_text()) for path in sorted(PKG.rglob("*.py"))}
+    names = set()  # the registered names, read from the Formulation(name="...") calls (nothing imported)
+    for tree in trees.values():
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "Formulation":
+                names |= {k.value.value for k in node.keywords if k.arg == "name" and isinstance(k.value, ast.Constant)}
     assert {"phase1", "phase2", "phase3"} <= names
     bad = []
-    for path in sorted(PKG.rglob("*.py")):
-        if (PKG / "analysis" / "studies") in path.parents:
-            continue
-        bad += _formulation_name_comparisons(path, names)
+    for path, tree in trees.items():
+        if (PKG / "analysis" / "studies") not in path.parents:
+            bad += _formulation_name_comparisons(path, tree, names)
     assert bad == []

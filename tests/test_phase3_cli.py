@@ -240,8 +240,8 @@ def test_wobble_damper_gain_linearisation():
 # ------------------------------------------------------------------------------------------------ RK4 step check
 def _rk4_limits():
     """RK4's stability limits from its amplification polynomial, with NumPy only: the negative real axis ends
-    where R(-x) = -1 (x^4/24 - x^3/6 + x^2/2 - x + 2 = 0), the imaginary axis where |R(iy)| = 1 (y^2 = 8)."""
-    roots = np.roots([1 / 24, -1 / 6, 1 / 2, -1.0, 2.0])
+    where R(-x) = 1 again (x^3/24 - x^2/6 + x/2 - 1 = 0), the imaginary axis where |R(iy)| = 1 (y^2 = 8)."""
+    roots = np.roots([1 / 24, -1 / 6, 1 / 2, -1.0])
     real = float(min(r.real for r in roots if abs(r.imag) < 1e-9 and r.real > 0))
     return real, np.sqrt(8.0)
 
@@ -263,7 +263,7 @@ def test_step_check_refuses_naming_the_mode_and_accepts_just_below(tmp_path, cap
     The limits are computed here with NumPy from the case data: (1) phase3-rigid with two undamped station modes
     (frequencies read from the raw modes.npz): the fastest is station mode 2, limit sqrt(8) / omega_2; (2)
     phase3-rigid with the wobble damper: the gimbal motor lag k_motor / J (400 slug ft^2/s over 8 slug ft^2 in
-    data/control/constants.toml: 50 1/s), limit 2.7853 / 50 s (the real root of R(-x) = -1). The check's
+    data/control/constants.toml: 50 1/s), limit 2.7853 / 50 s (the real root of R(-x) = 1). The check's
     bisection resolves the limit to < 1e-12 relative; the printed step has 4 significant digits."""
     real_limit, imag_limit = _rk4_limits()
     # (1) a station mode

@@ -639,6 +639,20 @@ def _phase1_sensitivity(params, config, objective, paths):
     return val, dict(zip(paths, grads))
 
 
+def _phase2_solve(params, config):
+    from stariss_jax.sim import phase2
+
+    return phase2.solve(params, config)
+
+
+def _phase2_load(path: Path) -> Case:
+    from stariss_jax.sim import phase2
+
+    case = nested_loader(phase2.load_phase2_case)(path)
+    case_mod.check_consistent(case.params.base, case.config.base)
+    return case
+
+
 def _phase2_summarize(ts, ch, config):
     from stariss_jax.sim import phase2
 
