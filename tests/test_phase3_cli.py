@@ -330,21 +330,28 @@ def test_appendage_modes_with_geometric_stiffness(small_baseline):
 
 
 def test_failed_run_reports_the_first_nonfinite_step_and_summarises_the_finite_part(tmp_path):
-    """phase3-rigid with the wobble damper at 0.2 s, 4x its motor lag's RK4 limit (|R(-10)| = 291 per step),
-    run past the check (run_whole): the state overflows; the run reports the end of the first non-finite step
-    (a whole number of steps, inside the output interval after the last row kept), keeps only finite rows and
-    the summary written is that of the kept channels (recomputed here with NumPy, 1e-12: round-off)."""
+    """phase3-rigid with the wobble damper at 60 ms, 1.08x its motor lag's RK4 limit (|R(-3)| = 1.375 per step),
+    run past the check (run_whole): the state overflows at step 49 (t = 2.94 s, inside the output interval
+    after the fifth row); the run reports the end of the first non-finite step, keeps only the finite rows and
+    the summary written is that of the kept channels (recomputed here with NumPy, 1e-12: round-off). The failure
+    time equals the first non-finite state of the same run with every step saved (one step: 1e-12 relative)."""
     form, case = F.load("phase3-rigid")
     _, c = F.apply_overrides(form, case.params, case.config, ["config.wobble=true"])
-    c = c.with_horizon(t_end=60.0, dt=0.2)
+    c = c.with_horizon(t_end=18.0, dt=0.06)
     assert (c.n_steps, c.save_every) == (300, 10)
     ts, ch, summ, ok = F.run_whole(form, case.params, c, progress=False)
     assert not ok
     t_fail = summ["failure_time_s"]
-    assert abs(t_fail / 0.2 - round(t_fail / 0.2)) < 1e-9
-    assert ts[-1] < t_fail <= ts[-1] + 10 * 0.2 + 1e-12 and t_fail < 60.0
+    assert abs(t_fail / 0.06 - round(t_fail / 0.06)) < 1e-9
+    assert ts[-1] < t_fail <= ts[-1] + 10 * 0.06 + 1e-12 and len(ts) > 2
     for v in ch.values():
         assert np.all(np.isfinite(v))
+    # the same run with every step saved (another program, no channels): its first non-finite state
+    c1 = c.with_horizon(save_every=1)
+    ts1, ys1, _ = jax.jit(lambda p: p3.simulate(p, c1, with_channels=False))(case.params)
+    rows = np.all(np.concatenate([np.isfinite(np.asarray(a)).reshape(len(ts1), -1)
+                                  for a in jax.tree_util.tree_leaves(ys1)], axis=1), axis=1)
+    assert t_fail == pytest.approx(float(ts1[np.argmin(rows)]), rel=1e-12)
     s = F.write_outputs(form, tmp_path, "x", c, ts, ch, summ, plots=False)
     disk = json.loads((tmp_path / "summary.json").read_text())
     assert disk["failure_time_s"] == pytest.approx(t_fail, rel=1e-15) and disk["solver_ok"] is False
@@ -358,7 +365,8 @@ def test_batch_grid_of_spin_rate_and_damper_gain_equals_separate_runs(tmp_path, 
     steps of 10 ms): a 2 x 2 grid in one vmapped program, every Phase III scalar key the case has (no root loads:
     no appendage), the store unstacked into (spin rate, gain); each cell equals a separate `run` of the same
     configuration (the registry's unbatched program): 1e-9 relative (round-off of the vmapped vs unbatched
-    program over 300 RK4 steps). The spin rates move the spin-rate extremes, the gains the nutation."""
+    program over 300 RK4 steps), the momentum drift (itself round-off, ~1e-9) to 1e-13 absolute (observed
+    3e-18). The spin rates move the spin-rate extremes, the gains the nutation."""
     from stariss_jax.analysis.batch import open_results
     from stariss_jax.sim.phase3 import SCALAR_KEYS
 
@@ -381,8 +389,11 @@ def test_batch_grid_of_spin_rate_and_damper_gain_equals_separate_runs(tmp_path, 
                 f"initial.spin_rate={w!r}", f"wobble.k_lag={k!r}", "config.wobble=true"])
             c = F.with_times(form, c, t_end=3.0, dt=0.01)
             one = F.run(form, p, c, progress=False)[2]
-            for key in present - {"ok"}:
+            for key in present - {"ok", "momentum_drift"}:
                 np.testing.assert_allclose(ds[key].values[i, j], float(one[key]), rtol=1e-9, err_msg=key)
+            # the drift (~1e-9) is itself round-off: |H - H0| / |H0| agrees to ~1e-15 absolute, not relative
+            np.testing.assert_allclose(ds["momentum_drift"].values[i, j], float(one["momentum_drift"]), rtol=0,
+                                       atol=1e-13)
     rpm = ds["spin_rate_max_rpm"].values
     assert rpm[1, 0] > rpm[0, 0] * 1.5  # 5 rpm vs 3 rpm
     nut = ds["final_nutation_angle_deg"].values
