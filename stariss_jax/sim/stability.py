@@ -257,8 +257,10 @@ def phase3_declared_rates(params, config) -> list[tuple[str, complex]]:
       (``mu = diag M``, ``s = fixed_flex.stiffness_scale``) and, with ``config.geometric_stiffness``, the
       geometric stiffness ``K_g(w) = sum_b c_b(w) geometric[f, b]`` of the spin pre-load at the initial rate ``w
       = initial.spin_rate e_x + initial.transverse_rate`` (node-frame components = station components of the
-      undeformed station). The centrifugal softening and the Coriolis coupling of the exact kinematics are left
-      out: the stiffened frequency is an upper bound, so the step limit errs on the safe side;
+      undeformed station). ``K_g`` is indefinite (it raises some modes and lowers others: on phase3-baseline at
+      4 rpm the array's modes move by -3 % to +15 %). The centrifugal softening of the exact kinematics (negative
+      semi-definite) is left out, which errs on the high, safe side; the Coriolis coupling, which splits the
+      frequencies by up to about the spin rate, is left out too;
     - with the wobble damper (``config.wobble``, :mod:`stariss_jax.control.wobble`): the gimbal motor's lag
       ``-k_motor / j_gimbal`` (``J alpha'' = k_motor (alpha'_cmd - alpha') + ...``) and the steering rate gain
       ``-k_lag`` (``alpha'_cmd = k_lag sin(alpha_d - alpha) |w_T| / sqrt(|w_T|^2 + eps^2)``: its linearised rate
