@@ -288,7 +288,11 @@ def test_step_check_refuses_naming_the_mode_and_accepts_just_below(tmp_path, cap
     assert not out.exists()  # refused before anything ran
 
     # (2) the wobble damper's motor lag, refused and accepted through the command line
-    lag = (400.0 * 1.3558179483314004) / (8.0 * 1.3558179483314004)  # slug ft^2/s over slug ft^2 -> 1/s
+    from stariss_jax.sim.formulations import tomllib  # tomllib, or tomli on Python 3.10
+
+    wob = tomllib.loads((data_dir() / "control/constants.toml").read_text())["wobble"]
+    assert (wob["k_motor"]["unit"], wob["j_gimbal"]["unit"]) == ("slug*ft^2/s", "slug*ft^2")  # the ratio is 1/s
+    lag = wob["k_motor"]["value"] / wob["j_gimbal"]["value"]
     safe = 0.9 * real_limit / lag
     argv = ["run", "phase3-rigid", "--set", "config.wobble=true", "--no-progress", "--no-plots"]
     assert main(argv + ["--dt", f"{1.01 * safe:.6g}", "--out", str(out)]) == 2
