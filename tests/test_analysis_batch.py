@@ -94,6 +94,17 @@ def _runs(out):
     return np.asarray(g["chunk_done"][...]), np.asarray(g["chunk_run"][...])
 
 
+def test_one_axis_grid_is_labelled_by_its_values(tmp_path):
+    """A grid of one axis (``--grid PATH=...`` once) opens with that axis as its dimension (it used to fail:
+    ``unstack`` needs a multi-index); values by hand, exact."""
+    ins, axes = grid_inputs({"a": [3.0, 0.5, 2.0]})
+    run_batch(lambda x: {"f": x["a"] ** 2}, ins, tmp_path / "s.zarr", chunk_size=2, grid_axes=axes, progress=False)
+    ds = open_results(tmp_path / "s.zarr")
+    assert ds["f"].dims == ("a",)
+    np.testing.assert_array_equal(ds["a"].values, [3.0, 0.5, 2.0])
+    np.testing.assert_array_equal(ds["f"].values, [9.0, 0.25, 4.0])
+
+
 def test_batch_resumes_after_sigint_and_sigterm_and_equals_an_uninterrupted_run(tmp_path):
     """A real `stariss-jax batch` process is interrupted by SIGINT once its first chunk is on disk, resumed and
     interrupted again by SIGTERM, then resumed to the end. The chunks finished before an interruption are not

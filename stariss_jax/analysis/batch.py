@@ -318,7 +318,10 @@ def open_results(store, unstack: bool = True):
     ds = ds.set_coords(ins)
     grid = ds.attrs.get("grid_axes") or {}
     if unstack and grid and set(grid) <= set(ins) and all(ds[k].ndim == 1 for k in grid):
-        ds = ds.set_index({CONFIG_DIM: list(grid)}).unstack(CONFIG_DIM)
+        if len(grid) == 1:  # one axis: a plain index (unstack needs a multi-index)
+            ds = ds.swap_dims({CONFIG_DIM: next(iter(grid))})
+        else:
+            ds = ds.set_index({CONFIG_DIM: list(grid)}).unstack(CONFIG_DIM)
         ds = ds.reindex({k: np.asarray(v) for k, v in grid.items()}).transpose(*grid, ...)
     return ds
 
