@@ -10,6 +10,12 @@ NumPy, separate unbatched library runs, the NumPy linearisation of tests/test_ph
 CPU seconds (cold, STARISS_JAX_CACHE=off): 0.4, 5.0, 67, 5.3. The sweep test's 67 s are the array's FE modal
 analysis and pre-stress basis at load (~12 s) and two compilations (the vmapped batch and the unbatched library
 program it is compared with); fewer modes (1 + 2) do not make it cheaper (the array's mass points set the size).
+
+Session 8 (RK4 step check, failed run, batch): each alone, cold, pytest's start (4.5 s) taken off: step check
+6.9, appendage modes 11.8 (the small baseline's load; 0.2 s after the sweep test, which shares the fixture),
+failed run 10.8 (a second program: every step saved), batch grid 13.2 CPU s. The step check's accepted run, the
+failed run and the batch's separate runs share one compiled program (300 steps, saved every 10, damper on; the
+step is traced), so in one session they cost less than the sum.
 """
 
 from __future__ import annotations
