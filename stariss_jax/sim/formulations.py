@@ -607,36 +607,17 @@ def _phase1_write(out_dir, case_name: str, config, ts, ch: dict, summ: dict, plo
 
 
 def _phase1_sweep(params, config, path, values):
-    """Phase I's sweep: the program of :func:`stariss_jax.analysis.sweep.sweep` (a ``vmap`` over the jitted
-    :func:`~stariss_jax.sim.simulate.simulate`, written out here: ``sim`` does not import ``analysis``)."""
-    from stariss_jax.sim.model import set_path
-    from stariss_jax.sim.simulate import simulate
+    """Phase I's sweep: :func:`stariss_jax.sim.param_sweep.sweep` (one ``vmap`` over the jitted simulation)."""
+    from stariss_jax.sim.param_sweep import sweep as phase1_sweep
 
-    values = jnp.asarray(values, dtype=jnp.float64)
-    sols = jax.vmap(lambda v: simulate(set_path(params, path, v), config))(values)
-    out = dict(sols.summary)
-    out["ok"] = sols.ok
-    return out
+    return phase1_sweep(params, config, path, values)
 
 
 def _phase1_sensitivity(params, config, objective, paths):
-    """Phase I's sensitivity: the program of :func:`stariss_jax.analysis.sensitivity.sensitivity` (reverse mode
-    through the jitted :func:`~stariss_jax.sim.simulate.simulate`, written out here as :func:`_phase1_sweep`)."""
-    from stariss_jax.sim.model import get_path, set_path
-    from stariss_jax.sim.simulate import simulate
-    from stariss_jax.sim.summary import SCALAR_KEYS
+    """Phase I's sensitivity: :func:`stariss_jax.sim.param_sweep.sensitivity` (reverse mode)."""
+    from stariss_jax.sim.param_sweep import sensitivity as phase1_sensitivity
 
-    if objective not in SCALAR_KEYS:
-        raise KeyError(f"objective '{objective}' is not a scalar summary key (one of {list(SCALAR_KEYS)})")
-
-    def f(values):
-        p = params
-        for path, v in zip(paths, values):
-            p = set_path(p, path, v)
-        return simulate(p, config).summary[objective]
-
-    val, grads = jax.value_and_grad(f)([get_path(params, p) for p in paths])
-    return val, dict(zip(paths, grads))
+    return phase1_sensitivity(params, config, objective, paths)
 
 
 def _phase2_solve(params, config):
