@@ -19,10 +19,14 @@ what a linear modal model misses is the geometric stiffness of the centrifugal p
 1987). With ``config.geometric_stiffness`` (default) the appendages get the modal generalised force
 ``-K_g(w) eta_f``, ``K_g(w) = sum_b c_b(w) B_b`` the modal geometric stiffness of the steady pre-stress of their FE
 model (:mod:`stariss_jax.structures.spin_stiffening`), evaluated with the CURRENT angular velocity ``w`` of the
-appendage's node frame (quasi-static pre-stress). The station's own pre-stress is not included (a free-free
-structure; see docs/phase3.md). Off, the model is the report's mass-only one.
+appendage's node frame (quasi-static pre-stress). The station gets the same kind of force, ``-K_gs(w_s) eta_s`` on its free-free modes,
+``K_gs`` the modal geometric stiffness of the station FE model's steady-spin pre-stress by inertia relief
+(:mod:`stariss_jax.structures.free_prestress`: the station's node masses and inertias and the appendages' undeformed
+masses reacted at their nodes, balanced by the system's rigid-body d'Alembert loads), evaluated with the current
+station rate ``w_s``; it is built at load when the case names the station's FE model (``[station_modes] structure``)
+and is on with the same switch. Off, the model is the report's mass-only one.
 
-Conserved quantities: the pre-stress force acts on modal coordinates only, so linear and angular momentum are
+Conserved quantities: the pre-stress forces act on modal coordinates only, so linear and angular momentum are
 conserved exactly with or without it; the energy ``T + U`` (kinetic + modal strain) is conserved with the
 geometric stiffness off (with it on, ``eta^T K_g(w) eta / 2`` depends on ``w``, and is not a potential).
 
@@ -110,6 +114,9 @@ class Phase3Params(eqx.Module):
         initial: spin rate and disturbance.
         geometric: (F, 6, N_f, N_f) modal geometric stiffness of each flexible appendage's spin pre-load per unit
             spin tensor (node-frame coefficients ``spin_tensor_coefficients(w_node)``), or ``None``.
+        station_geometric: (6, N, N) modal geometric stiffness of the station's own spin pre-stress (free-free,
+            inertia relief: :func:`station_geometric_basis`) per unit spin tensor, station-axes coefficients
+            ``spin_tensor_coefficients(w_s)``, on the station's modes as stored (``station.shapes``), or ``None``.
     """
 
     station: ms.StationModesParams
@@ -121,6 +128,10 @@ class Phase3Params(eqx.Module):
         "kg*m^2", ("n_fixed_flex", 6, "n_modes", "n_modes"), "modal geometric stiffness of each flexible "
         "appendage's spin pre-load per unit spin tensor, node-frame coefficients (from its FE model at load)",
         source="data", default=None)
+    station_geometric: jax.Array | None = param(
+        "kg*m^2", (6, "n_station_modes", "n_station_modes"), "modal geometric stiffness of the station's own "
+        "steady-spin pre-stress (free-free, inertia relief) per unit spin tensor, station-axes coefficients "
+        "(from the station FE model at load)", source="data", default=None)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -297,6 +308,14 @@ def _geometric_force(params, config, frames, eta_f):
     return -jnp.einsum("fnm,fm->fn", Kg, eta_f), Kg
 
 
+def _station_geometric_force(params, w_s, eta_s):
+    """``-K_gs(w_s) eta_s`` (N,): the station's own pre-stress, ``w_s`` the station rate (station axes)."""
+    from stariss_jax.structures.spin_stiffening import spin_tensor_coefficients
+
+    Kg = jnp.tensordot(spin_tensor_coefficients(w_s), params.station_geometric, axes=1)
+    return -Kg @ eta_s
+
+
 def evaluate(t, state: Phase3State, params: Phase3Params, config: Phase3Config, prep: Prepared3 | None = None):
     """The model at one instant: ``(state_dot, channels)`` (see the module docstring)."""
     prep = prepare(params, config) if prep is None else prep
@@ -316,6 +335,10 @@ def evaluate(t, state: Phase3State, params: Phase3Params, config: Phase3Config, 
                                           config.smooth)
         torque, h_dev = wo["torque_on_station_s"], wo["momentum_s"]
     q_app = jnp.zeros(system.n_speeds)
+    if config.geometric_stiffness and params.station_geometric is not None and N:
+        # the station's own pre-stress: -K_gs(w_s) eta_s on its modal coordinates only (momentum stays exact)
+        nr = system.n_rigid_speeds
+        q_app = q_app.at[nr:nr + N].add(_station_geometric_force(params, state.w_s, state.eta_s))
     node_wrench = (config.slot(k_w), jnp.zeros(3), torque)
 
     q_ff, Kg = None, None
@@ -557,12 +580,76 @@ def geometric_basis_node(s, res, frame, point):
     return jnp.stack(diag + off)
 
 
+def station_geometric_basis(s, st: ms.StationModesParams, P, centre, attached=None):
+    """(6, N, N) modal geometric stiffness of the station's own steady-spin pre-stress per unit spin tensor,
+    station-axes coefficients (``Phase3Params.station_geometric``), on the station's modes as stored.
+
+    Args:
+        s: the station's free-free FE model (its structure axes and origin; node rows = the modal data's rows).
+        st: the station modal data in station axes about its reference point (``_rotate_station`` applied).
+        P: (3, 3) structure axes -> station axes (``Z_TO_X`` or the identity).
+        centre: (3,) [m] the spin point (the undeformed SYSTEM mass centre [C1]), station axes from the reference.
+        attached: ``None`` or ``(node_rows (P,), mass (P,) [kg], position (P, 3) [m] station axes from the reference,
+            inertia (P, 3, 3) [kg m^2] station axes)``: the appendages' undeformed lumped masses, reacted at their
+            station nodes (:class:`stariss_jax.structures.free_prestress.AttachedMasses`).
+
+    Raises:
+        ValueError: the FE nodes are not the modal data's nodes (rows, positions up to the reference shift).
+    """
+    from stariss_jax.structures import free_prestress as fp
+
+    P = np.asarray(P, dtype=float)
+    X, q = np.asarray(s.nodes), np.asarray(st.node_position)
+    if X.shape != q.shape:
+        raise ValueError(f"the station FE model has {X.shape[0]} nodes, the modal data {q.shape[0]}")
+    off = X - q @ P  # x_structure = P^T x_station + ref
+    ref = off.mean(axis=0)
+    if np.max(np.abs(off - ref)) > 1e-9 * max(1.0, np.max(np.abs(X))):
+        raise ValueError("the station FE model's node positions are not the modal data's (same rows, station "
+                         f"axes from the reference): largest mismatch {np.max(np.abs(off - ref)):.3e} m")
+    to_fe = lambda x: np.asarray(x) @ P + ref  # noqa: E731
+    sh = np.asarray(st.shapes)
+    shapes = np.concatenate([np.einsum("ba,kbn->kan", P, sh[:, :3]), np.einsum("ba,kbn->kan", P, sh[:, 3:])], 1)
+    att = None
+    if attached is not None and len(attached[0]):
+        nodes, mass, pos, J = attached
+        att = fp.AttachedMasses.of(nodes, mass, to_fe(pos), np.einsum("ba,kbc,cd->kad", P, np.asarray(J), P))
+    g = eqx.filter_jit(fp.modal_free_geometric_stiffness)(s, jnp.asarray(shapes), jnp.asarray(to_fe(centre)), att)
+    return fp.basis_in_axes(g, P)
+
+
+def _check_station_structure(s, st_file, field):
+    """The station FE model ``s`` must be the one the modal data came from (structure axes, file coordinates):
+    same node positions, the same lumped masses and inertias, and every kept shape an eigenvector of its
+    ``K phi = w^2 M phi`` (relative residual 1e-6). Raises :class:`~stariss_jax.sim.case.CaseError`."""
+    from stariss_jax.sim.case import CaseError
+    from stariss_jax.structures import assembly as asm
+
+    with np.load(st_file) as d:
+        xyz, mass, J, shapes, omega = (d[k] for k in ("node_xyz", "node_mass", "node_inertia", "shapes", "omega"))
+    X = np.asarray(s.nodes)
+    if X.shape != xyz.shape or np.max(np.abs(X - xyz)) > 1e-9 * max(1.0, np.max(np.abs(xyz))):
+        raise CaseError(f"field '{field}': its nodes are not the modal data's (count or positions differ)")
+    m, Jf = (np.asarray(a) for a in asm.node_lumped_masses(s))
+    if np.max(np.abs(m - mass)) > 1e-9 * np.max(mass) or np.max(np.abs(Jf - J)) > 1e-9 * max(1.0, np.max(np.abs(J))):
+        raise CaseError(f"field '{field}': its lumped masses/inertias are not the modal data's")
+    K, M = (np.asarray(a) for a in asm.assemble(s))
+    Phi = shapes.reshape(X.size * 2, -1)
+    r = K @ Phi - (M @ Phi) * omega**2
+    scale = np.max(np.abs(K @ Phi)) + 1e-300
+    if np.max(np.abs(r)) > 1e-6 * scale:
+        raise CaseError(f"field '{field}': the modal data's shapes are not modes of this FE model (relative "
+                        f"residual {np.max(np.abs(r)) / scale:.2e})")
+
+
 def load_phase3_case(name_or_path):
     """Load a Phase III case file (``data/cases/phase3/<name>.toml`` or a path): ``(name, params, config, doc)``.
 
     Sections: ``[case]``; ``[config]`` (``dt``, ``t_end``, ``save_every``, ``wobble``, ``geometric_stiffness``,
     ``smooth``); ``[station_modes]`` (``modal_data``, ``n_modes``/``max_frequency_hz``, ``damping``,
-    ``stiffness_scale``, ``reference``, ``axes`` = ``"z_to_x"`` or ``"identity"``) with ``[station_modes.nodes]``
+    ``stiffness_scale``, ``reference``, ``axes`` = ``"z_to_x"`` or ``"identity"``, ``structure`` (the station's
+    free-free FE model TOML the modal data came from: its pre-stress basis ``station_geometric`` is built when
+    ``geometric_stiffness`` is on; checked against the modal data)) with ``[station_modes.nodes]``
     (``crew``, ``wobble``); ``[[fixed_flex]]`` (``structure`` (an FE model TOML of the cantilevered appendage),
     ``node``, ``root``, ``frame`` (3x3, appendage structure axes -> station data axes), ``n_modes``, ``damping``,
     ``stiffness_scale``); ``[[fixed]]`` rigid (``node``, ``root``, ``mass``, ``cg``, ``inertia``); ``[wobble]``
@@ -603,7 +690,7 @@ def load_phase3_case(name_or_path):
         raise CaseError(f"{path}: field 'station_modes' is missing")
     nodes = dict(sm.pop("nodes", {}))
     _check_keys(sm, {"modal_data", "max_frequency_hz", "n_modes", "damping", "stiffness_scale", "reference",
-                     "rigid_below_hz", "axes"}, "station_modes")
+                     "rigid_below_hz", "axes", "structure"}, "station_modes")
     _check_keys(nodes, {"crew", "wobble"}, "station_modes.nodes")
     if "modal_data" not in sm:
         raise CaseError("field 'station_modes.modal_data' is missing")
@@ -721,6 +808,31 @@ def load_phase3_case(name_or_path):
             point = r["R"].T @ (np.asarray(c) - r_root)
             basis.append(geometric_basis_node(r["s"], r["res"], r["R"], point))
         params = eqx.tree_at(lambda p: p.geometric, params, jnp.stack(basis), is_leaf=lambda v: v is None)
+    if "structure" in sm and config.geometric_stiffness and st.frequency.shape[0]:
+        # the station's own pre-stress (free-free, inertia relief), spin about the same centre [C1]
+        from stariss_jax.structures import io
+
+        s_st, _ = io.load_structure(data_path(sm["structure"]))
+        _check_station_structure(s_st, f, "station_modes.structure")
+        _, c, _ = rigid_totals(params, config)
+        q = np.asarray(st.node_position)
+        att = [[], [], [], []]
+        for r in ff_rows:
+            pos = q[r["node"]] + r["root"] + r["pos"]
+            att[0] += [r["node"]] * len(r["mass"])
+            att[1] += list(r["mass"])
+            att[2] += list(pos)
+            att[3] += [np.zeros((3, 3))] * len(r["mass"])
+        for r in rows:
+            att[0].append(r[0])
+            att[1].append(r[2])
+            att[2].append(q[r[0]] + r[1] + r[3])
+            att[3].append(r[4])
+        attached = None if not att[0] else (tuple(att[0]), np.asarray(att[1]), np.asarray(att[2]),
+                                            np.asarray(att[3]))
+        params = eqx.tree_at(lambda p: p.station_geometric, params,
+                             station_geometric_basis(s_st, st, P, np.asarray(c), attached),
+                             is_leaf=lambda v: v is None)
     name = doc.get("case", {}).get("name", path.stem)
     doc["sha256"] = hashlib.sha256(raw).hexdigest()
     return name, params, config, doc
