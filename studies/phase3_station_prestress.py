@@ -74,7 +74,8 @@ def main():
             lam = np.linalg.eigvals(A)
             f = np.sort(np.abs(lam.imag[lam.imag > 0])) / (2 * np.pi)
             out[on, r] = f[f > 1.0][:N]
-            print(f"prestress={on} {r:g} rpm: {time.time() - t1:.1f} s; station modes [Hz] {np.round(out[on, r][:6], 5)}")
+            print(f"prestress={on} {r:g} rpm: {time.time() - t1:.1f} s; station modes [Hz] "
+                  f"{np.round(out[on, r][:6], 5)}")
     print("\n| mode | 0 rpm | " + " | ".join(f"{r:g} rpm without / with / change" for r in RPM[1:]) + " |")
     for k in range(N):
         row = [f"{out[False, 0.0][k]:.5f}"]

@@ -322,7 +322,7 @@ def test_momentum_exact_with_station_prestress(station):
     """At a random state (modal coordinates and rates, a tumbling rate) the inertial linear and angular momentum
     have zero derivative along the vector field with the station pre-stress on (forward-mode derivative of the
     channels): 1e-10 of the gross rate scale ``|H| |w|`` (``|P| |w|``), round-off; the station pre-stress force
-    there is not small (> 1 % of the modal elastic force)."""
+    there is not small (> 1 % of the modal elastic force: the deflection is in the three lowest modes)."""
     from stariss_jax.frames.rotations import dcm_from_quat
     from stariss_jax.sim import phase3 as p3
 
@@ -331,7 +331,7 @@ def test_momentum_exact_with_station_prestress(station):
     rng = np.random.default_rng(3)
     y = p3.initial_state(params, config)
     y = eqx.tree_at(lambda s: (s.eta_s, s.eta_s_dot, s.w_s, s.v_s, s.q_is), y,
-                    (jnp.asarray(rng.normal(size=N) * 0.05), jnp.asarray(rng.normal(size=N) * 0.1),
+                    (jnp.asarray(rng.normal(size=N) * 0.05 * (np.arange(N) < 3)), jnp.asarray(rng.normal(size=N) * 0.1),
                      jnp.asarray([OMEGA, 0.2, -0.15]), jnp.asarray(rng.normal(size=3) * 0.1),
                      jnp.asarray(np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2]))))
 

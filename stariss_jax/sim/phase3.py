@@ -19,8 +19,8 @@ what a linear modal model misses is the geometric stiffness of the centrifugal p
 1987). With ``config.geometric_stiffness`` (default) the appendages get the modal generalised force
 ``-K_g(w) eta_f``, ``K_g(w) = sum_b c_b(w) B_b`` the modal geometric stiffness of the steady pre-stress of their FE
 model (:mod:`stariss_jax.structures.spin_stiffening`), evaluated with the CURRENT angular velocity ``w`` of the
-appendage's node frame (quasi-static pre-stress). The station gets the same kind of force, ``-K_gs(w_s) eta_s`` on its free-free modes,
-``K_gs`` the modal geometric stiffness of the station FE model's steady-spin pre-stress by inertia relief
+appendage's node frame (quasi-static pre-stress). The station gets the same kind of force, ``-K_gs(w_s) eta_s``
+on its free-free modes, ``K_gs`` the modal geometric stiffness of the station FE model's steady-spin pre-stress by inertia relief
 (:mod:`stariss_jax.structures.free_prestress`: the station's node masses and inertias and the appendages' undeformed
 masses reacted at their nodes, balanced by the system's rigid-body d'Alembert loads), evaluated with the current
 station rate ``w_s``; it is built at load when the case names the station's FE model (``[station_modes] structure``)
@@ -642,13 +642,36 @@ def _check_station_structure(s, st_file, field):
                         f"residual {np.max(np.abs(r)) / scale:.2e})")
 
 
+def _modes_source(npz):
+    """The FE model a ``modes.npz`` came from: the ``source`` of the ``modes.json`` beside it (``stariss-jax
+    modes`` writes it, repository-relative, e.g. ``data/structures/artificial-g-station/model.toml``), if that file
+    exists; else ``None``."""
+    import json
+
+    from stariss_jax.paths import data_dir
+
+    meta = Path(npz).with_suffix(".json")
+    if not meta.is_file():
+        return None
+    src = str(json.loads(meta.read_text()).get("source") or "")
+    if not src:
+        return None
+    p = Path(src)
+    tail = Path(*p.parts[1:]) if len(p.parts) > 1 and p.parts[0] == "data" else p
+    for c in (p, data_dir().parent / p, data_dir() / tail):
+        if c.is_file():
+            return c
+    return None
+
+
 def load_phase3_case(name_or_path):
     """Load a Phase III case file (``data/cases/phase3/<name>.toml`` or a path): ``(name, params, config, doc)``.
 
     Sections: ``[case]``; ``[config]`` (``dt``, ``t_end``, ``save_every``, ``wobble``, ``geometric_stiffness``,
     ``smooth``); ``[station_modes]`` (``modal_data``, ``n_modes``/``max_frequency_hz``, ``damping``,
     ``stiffness_scale``, ``reference``, ``axes`` = ``"z_to_x"`` or ``"identity"``, ``structure`` (the station's
-    free-free FE model TOML the modal data came from: its pre-stress basis ``station_geometric`` is built when
+    free-free FE model TOML the modal data came from; default: the ``source`` of the ``modes.json`` beside the
+    modal data, when that file exists; ``""``: none. Its pre-stress basis ``station_geometric`` is built when
     ``geometric_stiffness`` is on; checked against the modal data)) with ``[station_modes.nodes]``
     (``crew``, ``wobble``); ``[[fixed_flex]]`` (``structure`` (an FE model TOML of the cantilevered appendage),
     ``node``, ``root``, ``frame`` (3x3, appendage structure axes -> station data axes), ``n_modes``, ``damping``,
@@ -808,11 +831,15 @@ def load_phase3_case(name_or_path):
             point = r["R"].T @ (np.asarray(c) - r_root)
             basis.append(geometric_basis_node(r["s"], r["res"], r["R"], point))
         params = eqx.tree_at(lambda p: p.geometric, params, jnp.stack(basis), is_leaf=lambda v: v is None)
-    if "structure" in sm and config.geometric_stiffness and st.frequency.shape[0]:
+    st_fe = data_path(sm["structure"]) if sm.get("structure") else (
+        _modes_source(f) if "structure" not in sm else None)
+    if st_fe is not None and config.geometric_stiffness and st.frequency.shape[0]:
         # the station's own pre-stress (free-free, inertia relief), spin about the same centre [C1]
         from stariss_jax.structures import io
 
-        s_st, _ = io.load_structure(data_path(sm["structure"]))
+        if not st_fe.is_file():
+            raise CaseError(f"field 'station_modes.structure': {st_fe} is not a file")
+        s_st, _ = io.load_structure(st_fe)
         _check_station_structure(s_st, f, "station_modes.structure")
         _, c, _ = rigid_totals(params, config)
         q = np.asarray(st.node_position)

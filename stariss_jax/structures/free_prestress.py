@@ -215,14 +215,12 @@ def free_geometric_stiffness_basis(s: "asm.Structure", point=(0.0, 0.0, 0.0), at
                                    support: int | None = None):
     """(6, 6n, 6n) unit matrices ``B_b`` with ``B(w) = sum_b spin_tensor_coefficients(w)_b B_b`` (structure axes)
     of :func:`free_centrifugal_prestress` (polarisation: ``S(e_i + e_j) = E_ii + E_jj + E_ij``)."""
-    e = jnp.eye(3)
-
-    def B(w):
-        return free_centrifugal_prestress(s, w, point, attached, support)[0]
-
-    diag = [B(e[i]) for i in range(3)]
-    off = [B(e[i] + e[j]) - diag[i] - diag[j] for i, j in _PAIRS[3:]]
-    return jnp.stack(diag + off)
+    e = np.eye(3)
+    spins = jnp.asarray(np.stack([e[i] for i in range(3)] + [e[i] + e[j] for i, j in _PAIRS[3:]]))
+    # one vmapped pre-stress over the six spins (one compiled solve, not six)
+    Bs = jax.vmap(lambda w: free_centrifugal_prestress(s, w, point, attached, support)[0])(spins)
+    off = [Bs[3 + k] - Bs[i] - Bs[j] for k, (i, j) in enumerate(_PAIRS[3:])]
+    return jnp.concatenate([Bs[:3], jnp.stack(off)])
 
 
 def modal_free_geometric_stiffness(s: "asm.Structure", shapes, point=(0.0, 0.0, 0.0),
