@@ -658,7 +658,7 @@ def _modes_source(npz):
         return None
     p = Path(src)
     tail = Path(*p.parts[1:]) if len(p.parts) > 1 and p.parts[0] == "data" else p
-    for c in (p, data_dir().parent / p, data_dir() / tail):
+    for c in ((p,) if p.is_absolute() else (data_dir().parent / p, data_dir() / tail)):
         if c.is_file():
             return c
     return None
