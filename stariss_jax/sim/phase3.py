@@ -20,11 +20,12 @@ what a linear modal model misses is the geometric stiffness of the centrifugal p
 ``-K_g(w) eta_f``, ``K_g(w) = sum_b c_b(w) B_b`` the modal geometric stiffness of the steady pre-stress of their FE
 model (:mod:`stariss_jax.structures.spin_stiffening`), evaluated with the CURRENT angular velocity ``w`` of the
 appendage's node frame (quasi-static pre-stress). The station gets the same kind of force, ``-K_gs(w_s) eta_s``
-on its free-free modes, ``K_gs`` the modal geometric stiffness of the station FE model's steady-spin pre-stress by inertia relief
-(:mod:`stariss_jax.structures.free_prestress`: the station's node masses and inertias and the appendages' undeformed
-masses reacted at their nodes, balanced by the system's rigid-body d'Alembert loads), evaluated with the current
-station rate ``w_s``; it is built at load when the case names the station's FE model (``[station_modes] structure``)
-and is on with the same switch. Off, the model is the report's mass-only one.
+on its free-free modes, ``K_gs`` the modal geometric stiffness of the station FE model's steady-spin pre-stress
+by inertia relief (:mod:`stariss_jax.structures.free_prestress`: the station's node masses and inertias and the
+appendages' undeformed masses reacted at their nodes, balanced by the system's rigid-body d'Alembert loads),
+evaluated with the current station rate ``w_s``; it is built at load when the station's FE model is known
+(``[station_modes] structure``, by default the ``source`` in the modal data's ``modes.json``) and is on with the
+same switch. Off, the model is the report's mass-only one.
 
 Conserved quantities: the pre-stress forces act on modal coordinates only, so linear and angular momentum are
 conserved exactly with or without it; the energy ``T + U`` (kinetic + modal strain) is conserved with the
@@ -631,7 +632,8 @@ def _check_station_structure(s, st_file, field):
     if X.shape != xyz.shape or np.max(np.abs(X - xyz)) > 1e-9 * max(1.0, np.max(np.abs(xyz))):
         raise CaseError(f"field '{field}': its nodes are not the modal data's (count or positions differ)")
     m, Jf = (np.asarray(a) for a in asm.node_lumped_masses(s))
-    if np.max(np.abs(m - mass)) > 1e-9 * np.max(mass) or np.max(np.abs(Jf - J)) > 1e-9 * max(1.0, np.max(np.abs(J))):
+    bad_j = np.max(np.abs(Jf - J)) > 1e-9 * max(1.0, np.max(np.abs(J)))
+    if np.max(np.abs(m - mass)) > 1e-9 * np.max(mass) or bad_j:
         raise CaseError(f"field '{field}': its lumped masses/inertias are not the modal data's")
     K, M = (np.asarray(a) for a in asm.assemble(s))
     Phi = shapes.reshape(X.size * 2, -1)
