@@ -290,7 +290,7 @@ def test_phase3_steady_deflection_vs_fe_static(station):
     ``sum u_i x F_i`` (a rotation multiplier ``a_rot`` appears, and the solution is off by 5e-4 relative here),
     which the geometric stiffness of the balanced pre-stress supplies (``R_rot^T B u``), exactly for rods and up
     to the beam elements' rotation coupling here: the FE's own ``a_rot`` (relative to ``Omega^2``) is the size of
-    the remaining difference. Tolerance 1e-7 (observed 1e-8, with ``|a_rot| / Omega^2`` ~ 1e-9). The stiffening
+    the remaining difference. Tolerance 1e-7 (observed 1e-8, with ``|a_rot| / Omega^2`` 8e-9). The stiffening
     changes the deflection by > 1e-2 (the model with the station pre-stress zeroed is 0.12 away); against the
     uncondensed solve the difference is the condensation's (B couples the condensed rotations): 1e-4."""
     from stariss_jax.sim import phase3 as p3
