@@ -58,6 +58,45 @@ if _cache is not None:
 
 import pytest  # noqa: E402
 
+from jax._src import compiler as _jax_compiler  # noqa: E402
+
+#: XLA backend optimisation level of the programs compiled in this process while a test marked
+#: ``@pytest.mark.xla_full_opt`` runs (XLA's default, 3), over the suite's level 0 (``XLA_FLAGS`` above): a test
+#: whose cost is running a long compiled program (thousands of steps) rather than compiling it. The level is set
+#: on the compile options of each compilation (``debug_options.xla_backend_optimization_level``, which the
+#: flags only initialise); the persistent cache keys on those options, so a program compiled at one level is
+#: never loaded for the other. A test-only hook on JAX's private ``compiler.get_compile_options``; where JAX
+#: no longer has it the marker does nothing (the tests still pass, only slower).
+XLA_FULL_OPT_LEVEL = 3
+#: ``STARISS_TEST_XLA_FULL_OPT=0`` ignores the marker (every test at the suite's level: for measuring the marker).
+XLA_FULL_OPT_ENV = "STARISS_TEST_XLA_FULL_OPT"
+_xla_level_override: list[int] = []
+_get_compile_options = getattr(_jax_compiler, "get_compile_options", None)
+
+
+def _compile_options_with_level(*args, **kwargs):
+    options = _get_compile_options(*args, **kwargs)
+    if _xla_level_override:
+        options.executable_build_options.debug_options.xla_backend_optimization_level = _xla_level_override[-1]
+    return options
+
+
+if _get_compile_options is not None:
+    _jax_compiler.get_compile_options = _compile_options_with_level
+
+
+@pytest.fixture(autouse=True)
+def _xla_level_for_marked_tests(request):
+    """Compile at :data:`XLA_FULL_OPT_LEVEL` during a test marked ``xla_full_opt`` (setup, call, teardown)."""
+    if request.node.get_closest_marker("xla_full_opt") is None or os.environ.get(XLA_FULL_OPT_ENV) == "0":
+        yield
+        return
+    _xla_level_override.append(XLA_FULL_OPT_LEVEL)
+    try:
+        yield
+    finally:
+        _xla_level_override.pop()
+
 
 #: Resident memory [bytes] above which a finished test module drops JAX's in-memory compilation caches.
 #: Below it the compiled programs stay, so that the modules of a worker that simulate the same structure (a

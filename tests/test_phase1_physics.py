@@ -11,6 +11,7 @@ from stariss_jax.frames.rotations import dcm_from_quat
 ALL_LOCKED = ((True, True), (True, True))
 
 
+@pytest.mark.xla_full_opt  # 200000 RK4 steps: running the program, not compiling it, is the cost
 def test_free_conservation_1000s():
     # phase1-free: no control, no external torque. Angular momentum about the system CM is a first integral;
     # RK4 at dt = 0.005 s conserves it to round-off accumulation (2e5 steps x 1e-16 ~ 1e-13): bound 1e-10.

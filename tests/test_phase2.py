@@ -201,6 +201,7 @@ def test_stiff_station_tends_to_phase1():
 
 
 # ------------------------------------------------------------------------------------------------ conservation
+@pytest.mark.xla_full_opt  # 40000 RK4 steps: running the program, not compiling it, is the cost
 def test_phase2_free_conserves_momentum_and_energy():
     """``phase2-free`` (undamped station, arrays and a flexible appendage fixed at node 3, no control, nonzero
     rates; the station starts undeformed and is excited by the centrifugal and Coriolis loads) over 200 s: angular
