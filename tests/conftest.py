@@ -17,6 +17,14 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 XLA_OPT0_ENV = "STARISS_TEST_XLA_OPT0"
 if os.environ.get(XLA_OPT0_ENV, "1") not in ("", "0"):
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
+#: ``--xla_cpu_use_fusion_emitters=false`` unless ``STARISS_TEST_XLA_LEGACY_EMITTERS=0``: XLA:CPU then emits the
+#: fused loops with its older elemental IR emitters instead of the MLIR fusion emitters, which halved the CPU time
+#: of a closed-loop test that is one compilation (test_sim_actuators.py cmg3pm: 27.8 -> 14.0 CPU s, session 8,
+#: docs/testing.md). The same HLO and arithmetic, other code generation (and possibly other rounding: every
+#: tolerance of the suite holds for any rounding). Reaches the subprocesses through XLA_FLAGS, as level 0 does.
+XLA_LEGACY_EMITTERS_ENV = "STARISS_TEST_XLA_LEGACY_EMITTERS"
+if os.environ.get(XLA_LEGACY_EMITTERS_ENV, "1") not in ("", "0"):
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_cpu_use_fusion_emitters=false").strip()
 # One BLAS thread per process. The NumPy references (stariss_jax/reference/) multiply many small matrices
 # (34 x 570 per Kane evaluation); with OpenBLAS's default of one thread per core, two xdist workers (and the
 # XLA threads beside them) oversubscribe the two cores and each small product waits for spinning threads:
@@ -148,7 +156,7 @@ HEAVY_FIRST = (
     "test_phase1_physics.py",
     "test_analysis_batch.py",  # subprocesses: batch runs, two of them under jax.distributed
     "test_studies_phase3.py",  # session 7: Phase III map forward-mode batch (~119 CPU s cold) + MC layouts (~35)
-    "test_phase2.py",  # its 200-s phase2-free conservation run (42.6 CPU s), gradients, N = 0 checks
+    "test_phase2.py",  # its 200-s phase2-free conservation run (43 CPU s at level 3: xla_full_opt), N = 0 checks
     "test_flexible_reference.py",
     "test_structural_design.py",
     "test_phase3_cli.py",  # session 7: ~78 CPU s cold (the spin-rate sweep batch and its unbatched runs)
