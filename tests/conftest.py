@@ -156,7 +156,7 @@ HEAVY_FIRST = (
     "test_phase1_physics.py",
     "test_analysis_batch.py",  # subprocesses: batch runs, two of them under jax.distributed
     "test_studies_phase3.py",  # session 7: Phase III map forward-mode batch (~119 CPU s cold) + MC layouts (~35)
-    "test_phase2.py",  # its 200-s phase2-free conservation run (43 CPU s at level 3: xla_full_opt), N = 0 checks
+    "test_phase2.py",  # its 200-s phase2-free conservation run (24 CPU s: xla_full_opt, legacy emitters), N = 0 checks
     "test_flexible_reference.py",
     "test_structural_design.py",
     "test_phase3_cli.py",  # session 7: ~78 CPU s cold (the spin-rate sweep batch and its unbatched runs)
