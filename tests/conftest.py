@@ -17,6 +17,14 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 XLA_OPT0_ENV = "STARISS_TEST_XLA_OPT0"
 if os.environ.get(XLA_OPT0_ENV, "1") not in ("", "0"):
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
+#: ``--xla_cpu_use_fusion_emitters=false`` unless ``STARISS_TEST_XLA_LEGACY_EMITTERS=0``: XLA:CPU then emits the
+#: fused loops with its older elemental IR emitters instead of the MLIR fusion emitters, which halved the CPU time
+#: of a closed-loop test that is one compilation (test_sim_actuators.py cmg3pm: 27.8 -> 14.0 CPU s, session 8,
+#: docs/testing.md). The same HLO and arithmetic, other code generation (and possibly other rounding: every
+#: tolerance of the suite holds for any rounding). Reaches the subprocesses through XLA_FLAGS, as level 0 does.
+XLA_LEGACY_EMITTERS_ENV = "STARISS_TEST_XLA_LEGACY_EMITTERS"
+if os.environ.get(XLA_LEGACY_EMITTERS_ENV, "1") not in ("", "0"):
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_cpu_use_fusion_emitters=false").strip()
 # One BLAS thread per process. The NumPy references (stariss_jax/reference/) multiply many small matrices
 # (34 x 570 per Kane evaluation); with OpenBLAS's default of one thread per core, two xdist workers (and the
 # XLA threads beside them) oversubscribe the two cores and each small product waits for spinning threads:
@@ -57,6 +65,45 @@ if _cache is not None:
 
 
 import pytest  # noqa: E402
+
+from jax._src import compiler as _jax_compiler  # noqa: E402
+
+#: XLA backend optimisation level of the programs compiled in this process while a test marked
+#: ``@pytest.mark.xla_full_opt`` runs (XLA's default, 3), over the suite's level 0 (``XLA_FLAGS`` above): a test
+#: whose cost is running a long compiled program (thousands of steps) rather than compiling it. The level is set
+#: on the compile options of each compilation (``debug_options.xla_backend_optimization_level``, which the
+#: flags only initialise); the persistent cache keys on those options, so a program compiled at one level is
+#: never loaded for the other. A test-only hook on JAX's private ``compiler.get_compile_options``; where JAX
+#: no longer has it the marker does nothing (the tests still pass, only slower).
+XLA_FULL_OPT_LEVEL = 3
+#: ``STARISS_TEST_XLA_FULL_OPT=0`` ignores the marker (every test at the suite's level: for measuring the marker).
+XLA_FULL_OPT_ENV = "STARISS_TEST_XLA_FULL_OPT"
+_xla_level_override: list[int] = []
+_get_compile_options = getattr(_jax_compiler, "get_compile_options", None)
+
+
+def _compile_options_with_level(*args, **kwargs):
+    options = _get_compile_options(*args, **kwargs)
+    if _xla_level_override:
+        options.executable_build_options.debug_options.xla_backend_optimization_level = _xla_level_override[-1]
+    return options
+
+
+if _get_compile_options is not None:
+    _jax_compiler.get_compile_options = _compile_options_with_level
+
+
+@pytest.fixture(autouse=True)
+def _xla_level_for_marked_tests(request):
+    """Compile at :data:`XLA_FULL_OPT_LEVEL` during a test marked ``xla_full_opt`` (setup, call, teardown)."""
+    if request.node.get_closest_marker("xla_full_opt") is None or os.environ.get(XLA_FULL_OPT_ENV) == "0":
+        yield
+        return
+    _xla_level_override.append(XLA_FULL_OPT_LEVEL)
+    try:
+        yield
+    finally:
+        _xla_level_override.pop()
 
 
 #: Resident memory [bytes] above which a finished test module drops JAX's in-memory compilation caches.
@@ -109,7 +156,7 @@ HEAVY_FIRST = (
     "test_phase1_physics.py",
     "test_analysis_batch.py",  # subprocesses: batch runs, two of them under jax.distributed
     "test_studies_phase3.py",  # session 7: Phase III map forward-mode batch (~119 CPU s cold) + MC layouts (~35)
-    "test_phase2.py",  # its 200-s phase2-free conservation run (42.6 CPU s), gradients, N = 0 checks
+    "test_phase2.py",  # its 200-s phase2-free conservation run (24 CPU s: xla_full_opt, legacy emitters), N = 0 checks
     "test_flexible_reference.py",
     "test_structural_design.py",
     "test_phase3_cli.py",  # session 7: ~78 CPU s cold (the spin-rate sweep batch and its unbatched runs)
