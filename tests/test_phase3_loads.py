@@ -211,3 +211,35 @@ def test_gradient_peak_root_moment_stiffness(beam, modes):
     for i in range(2):
         fd = (vals[1 + 2 * i] - vals[2 + 2 * i]) / (2 * h[i])
         np.testing.assert_allclose(g[i], fd, rtol=1e-5)
+
+
+def test_string_slack_limit_closed_form():
+    """``phase3.string_slack_limit`` on a two-member line: node 0 clamped on the spin axis, node 1 (mass m) at
+    radius L held by a beam 0-1 (EA_b), and a pre-tensioned string 1-2 (EA_s, T0) to node 2 clamped at 2L. The
+    centrifugal load m Omega^2 L moves node 1 outward by u = m Omega^2 L / (EA_b / L + EA_s / L), which shortens the
+    string: its force is T0 - EA_s u / L, slack at Omega^2 = T0 (EA_b + EA_s) / (m L EA_s) (by hand). Tolerance
+    1e-10 relative: a linear solve of a 2-DOF axial problem (round-off)."""
+    L, m, EA_b, EA_s, T0 = 3.0, 40.0, 2.0e6, 5.0e5, 300.0
+    X = np.array([[0.0, 0.0, 0.0], [L, 0.0, 0.0], [2 * L, 0.0, 0.0]])
+    s = asm.make_structure(X, beams=asm.Beams([(0, 1)], EA=EA_b, EIy=1e5, EIz=1e5, GJ=1e5, ref=(0.0, 0.0, 1.0)),
+                           rods=asm.Rods([(1, 2)], EA=EA_s, tension=T0), masses=asm.PointMasses([1], m),
+                           fixed=[(0, "all"), (2, "all")])
+    rate, why = p3.string_slack_limit(s, np.array([0.0, 0.0, 1.0]), np.zeros(3))
+    expect = np.sqrt(T0 * (EA_b + EA_s) / (m * L * EA_s))
+    assert abs(rate / expect - 1.0) < 1e-10, (rate, expect)
+    assert "string 1-2" in why or "string 2-3" in why, why
+    # a string that gains tension (the spin axis at node 2: node 1 is pulled towards node 0's side) is never slack
+    rate_far, _ = p3.string_slack_limit(s, np.array([0.0, 0.0, 1.0]), np.array([2 * L, 0.0, 0.0]))
+    assert rate_far == np.inf
+
+
+def test_spin_validity_names_the_limit():
+    """``phase3.spin_validity``: None below ``config.spin_limit`` or with the stiffening off; past it, a sentence
+    with the rate, the reason and the switch (host-side check used by run/batch and marked in sweeps)."""
+    params = p3.Phase3Params(station=None, fixed_flex=None, fixed=None, wobble=None,
+                             initial=p3.Phase3Initial(jnp.asarray(1.0), jnp.zeros(3)))
+    cfg = p3.Phase3Config(spin_limit=0.9, spin_limit_reason="fixed_flex[0]: string 8-16 goes slack")
+    why = p3.spin_validity(params, cfg)
+    assert why is not None and "string 8-16" in why and "geometric_stiffness=false" in why
+    assert p3.spin_validity(params, cfg.replace(spin_limit=1.5)) is None
+    assert p3.spin_validity(params, cfg.replace(geometric_stiffness=False)) is None

@@ -112,6 +112,11 @@ def cmd_sweep(args) -> int:
     rows = []
     for i, v in enumerate(values):
         row = {"value": v, "ok": bool(res["ok"][i])}
+        if form.member_note is not None:  # outside the model's validity: run, but marked (Formulation.member_note)
+            note = form.member_note(form.set_path(params, args.param, np.asarray(batch[i])), config)
+            row["valid"] = note is None
+            if note is not None:
+                row["note"] = note
         for k, arr in res.items():
             if k != "ok":
                 row[k] = np.asarray(arr[i]).tolist()
@@ -130,7 +135,11 @@ def cmd_sweep(args) -> int:
             written.append(str(png))
     key = args.objective or next((k for k in form.default_objective if k in rows[0]), None)
     for r, v in zip(rows, shown):
-        print(f"{args.param} = {v:<10g} {shown_unit:<6} " + (f"{key} = {r[key]}" if key else f"ok = {r['ok']}"))
+        print(f"{args.param} = {v:<10g} {shown_unit:<6} " + (f"{key} = {r[key]}" if key else f"ok = {r['ok']}")
+              + ("" if r.get("valid", True) else "   NOT VALID (see below)"))
+    for r, v in zip(rows, shown):
+        if not r.get("valid", True):
+            print(f"warning: {args.param} = {v:g} {shown_unit}: {r['note']}")
     print(f"written {', '.join(written)}")
     return 0 if all(r["ok"] for r in rows) else 3
 

@@ -62,8 +62,8 @@ field of its :class:`Formulation`; Phase I, whose params and config are the Phas
 own: ``configure`` (``--set config.KEY``: the case loader's ``[config]`` reader), ``times`` (``--t-end``/``--dt``,
 validated), ``overrides`` (``--set``: :func:`stariss_jax.sim.case.apply_overrides`), ``write`` (its writer, no
 ``formulation`` key), ``run`` (the chunked :func:`stariss_jax.sim.run.run_case` with its progress bar),
-``sweep``/``sensitivity`` (the programs of :mod:`stariss_jax.analysis.sweep`/:mod:`~stariss_jax.analysis.sensitivity`,
-written out in the registration because ``sim`` does not import ``analysis``) and ``check_step``.
+``sweep``/``sensitivity`` (:mod:`stariss_jax.sim.param_sweep`, the one implementation, which
+:mod:`stariss_jax.analysis.sweep`/:mod:`~stariss_jax.analysis.sensitivity` re-export) and ``check_step``.
 
 The step check and failed runs: :func:`run` calls the formulation's ``check_step`` before running (Phase I: RK4's
 limit of the declared modes and lags, :func:`stariss_jax.sim.stability.check_step`, for ``solver = "rk4"``;
@@ -152,7 +152,12 @@ class Formulation:
         check_step: ``check_step(params, config)``: raises
             :class:`~stariss_jax.sim.stability.StepTooLargeError` (naming the mode, its frequency and the largest
             safe step) for a fixed step above RK4's stability limit; :func:`run` calls it before every run and
-            ``stariss-jax batch`` at the extremes of every grid axis. ``None``: no check (Phase II).
+            ``stariss-jax batch`` at the extremes of every grid axis. ``None``: no check (Phase II). Phase III's
+            also refuses a spin rate past the validity limit of its linear pre-stress
+            (:func:`stariss_jax.sim.phase3.spin_validity`).
+        member_note: ``member_note(params, config) -> str | None``: why one member of a ``sweep`` is outside the
+            model's validity (``None``: valid); ``stariss-jax sweep`` runs every member and marks those rows
+            ``"valid": false`` with the note (Phase III: a string of an appendage slack at that spin rate).
         summarize: ``summarize(ts, channels, config) -> dict``: the summary of a run's channels, so that
             :func:`run_whole` summarises the finite part of a failed run (``None``: the solve's summary is kept).
         failure_time: ``failure_time(params, config, y, t) -> float``: the end time [s] of the first non-finite
@@ -187,6 +192,7 @@ class Formulation:
     sweep: Callable | None = None
     sensitivity: Callable | None = None
     check_step: Callable | None = None
+    member_note: Callable | None = None
     summarize: Callable | None = None
     failure_time: Callable | None = None
 
@@ -809,9 +815,19 @@ def _phase3_failure_time(params, config, y, t):
 
 
 def _phase3_check_step(params, config):
+    from stariss_jax.sim.phase3 import spin_validity
     from stariss_jax.sim.stability import check_step_phase3
 
     check_step_phase3(params, config)
+    why = spin_validity(params, config)
+    if why is not None:
+        raise CaseError(why)
+
+
+def _phase3_member_note(params, config):
+    from stariss_jax.sim.phase3 import spin_validity
+
+    return spin_validity(params, config)
 
 
 def _phase3_scalar_keys():
@@ -829,6 +845,6 @@ register(Formulation(
               "spin_rate_min_rpm", "spin_rate_max_rpm", "g_level_min", "g_level_max", "momentum_drift"),
     configure=_phase3_configure, times=_phase3_times, split_config=lambda c: c.split(), batch="vmap",
     default_objective=("peak_root_moment_Nm", "max_coning_angle_deg"), own_objectives=True,
-    sweep_plot=("peak_root_moment_Nm", "max_coning_angle_deg"), check_step=_phase3_check_step,
+    sweep_plot=("peak_root_moment_Nm", "max_coning_angle_deg"), check_step=_phase3_check_step, member_note=_phase3_member_note,
     summarize=_phase3_summarize, failure_time=_phase3_failure_time,
 ))

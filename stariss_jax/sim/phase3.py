@@ -147,6 +147,9 @@ class Phase3Config:
         wobble: the damper is in the loop. geometric_stiffness: add the spin pre-load stiffness.
         smooth: smooth form of the damper's rate limiter (differentiable).
         node_ids: the data's node labels.
+        spin_limit [rad/s], spin_limit_reason: the spin rate from which the linear pre-stress model is not valid
+            (a pre-tensioned string of a flexible appendage goes slack: :func:`string_slack_limit`; ``inf`` when
+            none), derived at load, and what gives it; :func:`spin_validity` reads them.
     """
 
     dt: float = 0.005
@@ -161,6 +164,8 @@ class Phase3Config:
     geometric_stiffness: bool = True
     smooth: bool = True
     node_ids: tuple = ()
+    spin_limit: float = float("inf")
+    spin_limit_reason: str = ""
 
     @property
     def node_frames(self) -> tuple:
@@ -666,6 +671,49 @@ def _modes_source(npz):
     return None
 
 
+def string_slack_limit(s, axis, point) -> tuple[float, str]:
+    """The spin rate [rad/s] at which the first pre-tensioned string (rod with ``tension > 0``) of the FE model
+    ``s`` goes slack under the linear centrifugal pre-stress, spinning about the unit ``axis`` (3,) through
+    ``point`` (3,) (structure axes and coordinates), and a sentence naming the segment; ``(inf, "")`` if none.
+
+    The pre-stress is linear in ``Omega^2``: a string's force is ``T_0 + Omega^2 N_1`` with ``N_1`` its force at
+    1 rad/s (:func:`stariss_jax.structures.gyroscopic.centrifugal_prestress`), so a string that unloads
+    (``N_1 < 0``) is slack from ``Omega = sqrt(T_0 / -N_1)``. Past it the linear model gives the slack string a
+    negative lateral stiffness (a real string has none): the pre-stressed stiffness of the rebuilt artificial-G
+    array turns indefinite soon after (8.59 rpm slack, 9.20 rpm indefinite; verify case ``phase3-rebuilt-loads``,
+    docs/phase3-complex.md), so the model's results are not valid there. Guy wires (no pre-tension) are the
+    report's tension-compression members (line 4768) and are not checked.
+    """
+    from stariss_jax.structures import gyroscopic
+
+    if s.rods is None or not len(s.rods.conn):
+        return float("inf"), ""
+    T0 = np.asarray(s.rods.tension, dtype=float)
+    N1 = np.asarray(eqx.filter_jit(gyroscopic.centrifugal_prestress)(s, jnp.asarray(axis, dtype=float),
+                                                                     jnp.asarray(point, dtype=float))[1]["rods"])
+    unload = (T0 > 0) & (N1 < 0)
+    if not unload.any():
+        return float("inf"), ""
+    rate = np.where(unload, np.sqrt(np.where(unload, T0, 1.0) / np.where(unload, -N1, 1.0)), np.inf)
+    k = int(np.argmin(rate))
+    ids = np.asarray(s.node_ids)
+    a, b = (int(ids[i]) for i in s.rods.conn[k])
+    rpm = rate[k] * 60 / (2 * np.pi)
+    return float(rate[k]), (f"string {a}-{b} (pre-tension {T0[k]:.4g} N) goes slack at {rate[k]:.6g} rad/s "
+                            f"({rpm:.4g} rpm) under the linear centrifugal pre-stress")
+
+
+def spin_validity(params: "Phase3Params", config: Phase3Config) -> str | None:
+    """``None`` if the steady spin rate ``params.initial.spin_rate`` is below ``config.spin_limit``, else a sentence
+    saying why the linear pre-stress model is not valid there (host-side, concrete values only)."""
+    spin = float(np.asarray(params.initial.spin_rate))
+    if not config.geometric_stiffness or spin < config.spin_limit:
+        return None
+    return (f"initial.spin_rate = {spin:.6g} rad/s ({spin * 60 / (2 * np.pi):.4g} rpm) is at or above the limit of "
+            f"the linear pre-stress model: {config.spin_limit_reason}; its results are not valid there (set "
+            f"config.geometric_stiffness=false for the report's mass-only model)")
+
+
 def load_phase3_case(name_or_path):
     """Load a Phase III case file (``data/cases/phase3/<name>.toml`` or a path): ``(name, params, config, doc)``.
 
@@ -832,6 +880,9 @@ def load_phase3_case(name_or_path):
             r_root = np.asarray(st.node_position)[r["node"]] + r["root"]
             point = r["R"].T @ (np.asarray(c) - r_root)
             basis.append(geometric_basis_node(r["s"], r["res"], r["R"], point))
+            lim, why = string_slack_limit(r["s"], r["R"].T @ np.array([1.0, 0.0, 0.0]), point)
+            if lim < config.spin_limit:
+                config = config.replace(spin_limit=lim, spin_limit_reason=f"fixed_flex[{len(basis) - 1}]: {why}")
         params = eqx.tree_at(lambda p: p.geometric, params, jnp.stack(basis), is_leaf=lambda v: v is None)
     st_fe = data_path(sm["structure"]) if sm.get("structure") else (
         _modes_source(f) if "structure" not in sm else None)
