@@ -16,6 +16,38 @@ from pathlib import Path
 ENV_VAR = "STARISS_JAX_CACHE"
 _DISABLED = {"", "0", "off", "false", "no", "none"}
 
+#: ``STARISS_XLA_LEGACY_EMITTERS=0`` turns off the command line's compile option below.
+LEGACY_EMITTERS_ENV = "STARISS_XLA_LEGACY_EMITTERS"
+#: XLA:CPU option of the command line's compiled programs: the fused loops emitted by XLA's elemental IR emitters
+#: instead of its MLIR fusion emitters. Same HLO and arithmetic, other code generation: ``phase1-baseline``'s
+#: first call (trace + compile + one run) 17.9 -> 10.3 s, its RK4 step 69.4 -> 69.0 us (session 8, one pair,
+#: BENCHMARKS.md). Passed per compilation (``compile(compiler_options=...)``), so an XLA that does not know it
+#: raises a catchable error and the program is compiled without it (:func:`compile_lowered`).
+CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+
+
+def compiler_options() -> dict:
+    """The compile options of the command line's programs on the current backend (empty off the CPU, or with
+    ``STARISS_XLA_LEGACY_EMITTERS=0``)."""
+    import jax
+
+    if os.environ.get(LEGACY_EMITTERS_ENV, "1") in ("", "0") or jax.default_backend() != "cpu":
+        return {}
+    return dict(CPU_COMPILER_OPTIONS)
+
+
+def compile_lowered(lowered):
+    """``lowered.compile()`` with :func:`compiler_options`; an option this XLA does not know (a JAX error naming
+    it) falls back to the plain compilation."""
+    opts = compiler_options()
+    if opts:
+        try:
+            return lowered.compile(compiler_options=opts)
+        except Exception as err:  # e.g. "No such compile option" from another jaxlib
+            if "compile option" not in str(err):
+                raise
+    return lowered.compile()
+
 
 def default_cache_dir() -> Path:
     """``$XDG_CACHE_HOME/stariss-jax/xla`` (``~/.cache`` when ``XDG_CACHE_HOME`` is unset)."""
@@ -154,7 +186,7 @@ def compile_exported(name: str, fn, args: tuple, static=None):
         return run, loaded
 
     def plain():
-        compiled = jax.jit(flat).lower(*leaves).compile()
+        compiled = compile_lowered(jax.jit(flat).lower(*leaves))
         return wrap(compiled, out_box["tree"], False)
 
     folder = jax.config.jax_compilation_cache_dir
@@ -175,7 +207,7 @@ def compile_exported(name: str, fn, args: tuple, static=None):
             if record.get("format") != _EXPORT_FORMAT:
                 raise ValueError(f"record format {record.get('format')!r}")
             exported = export.deserialize(bytearray(record["exported"]))
-            compiled = jax.jit(exported.call).lower(*leaves).compile()
+            compiled = compile_lowered(jax.jit(exported.call).lower(*leaves))
             return wrap(compiled, record["out_tree"], True)
         except Exception as err:  # a damaged or foreign record: trace again and replace it
             warnings.warn(f"stored program {path} unreadable ({err!r}); tracing again", RuntimeWarning,
@@ -200,5 +232,5 @@ def compile_exported(name: str, fn, args: tuple, static=None):
 
     _atomic_write_bytes(path, record)
     # compile what was stored, so that the persistent cache holds the executable a later load looks up
-    compiled = jax.jit(exported.call).lower(*leaves).compile()
+    compiled = compile_lowered(jax.jit(exported.call).lower(*leaves))
     return wrap(compiled, out_box["tree"], False)

@@ -46,6 +46,9 @@ if os.environ.get(XLA_LEGACY_EMITTERS_ENV, "") == "":  # not decided yet: probe 
     os.environ[XLA_LEGACY_EMITTERS_ENV] = "1" if _xla_accepts(_LEGACY_FLAG) else "0"
 if os.environ[XLA_LEGACY_EMITTERS_ENV] != "0" and _LEGACY_FLAG not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + _LEGACY_FLAG).strip()
+# the command line's per-compilation option (stariss_jax.compilation_cache.compiler_options) follows the suite's
+# choice, so that its programs and the library's jitted ones are compiled alike (bitwise comparisons hold)
+os.environ.setdefault("STARISS_XLA_LEGACY_EMITTERS", os.environ[XLA_LEGACY_EMITTERS_ENV])
 # One BLAS thread per process. The NumPy references (stariss_jax/reference/) multiply many small matrices
 # (34 x 570 per Kane evaluation); with OpenBLAS's default of one thread per core, two xdist workers (and the
 # XLA threads beside them) oversubscribe the two cores and each small product waits for spinning threads:

@@ -111,3 +111,20 @@ def test_compiled_simulation_stored_and_loaded_equals_simulate(export_dir):
         for a, b in zip(jax.tree_util.tree_leaves((sol.ts, sol.states, sol.channels, sol.summary)),
                         jax.tree_util.tree_leaves((ref.ts, ref.states, ref.channels, ref.summary))):
             np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_compile_lowered_options_and_fallback(monkeypatch):
+    """``compile_lowered``: with the command line's CPU option the program computes what the plain compilation
+    computes (same HLO, other code generation: 1e-14 relative, round-off of a few elementwise operations), and an
+    option this XLA does not know falls back to the plain compilation instead of failing."""
+    f = lambda x: jnp.sin(x) * jnp.exp(0.3 * x) + jnp.sum(x**2)  # noqa: E731
+    x = jnp.linspace(0.0, 2.0, 7)
+    lowered = jax.jit(f).lower(x)
+    ref = np.asarray(lowered.compile()(x))
+    monkeypatch.setenv(cc.LEGACY_EMITTERS_ENV, "1")
+    assert cc.compiler_options() == (cc.CPU_COMPILER_OPTIONS if jax.default_backend() == "cpu" else {})
+    np.testing.assert_allclose(np.asarray(cc.compile_lowered(lowered)(x)), ref, rtol=1e-14, atol=0)
+    monkeypatch.setattr(cc, "CPU_COMPILER_OPTIONS", {"xla_cpu_no_such_option_anywhere": True})
+    np.testing.assert_array_equal(np.asarray(cc.compile_lowered(lowered)(x)), ref)
+    monkeypatch.setenv(cc.LEGACY_EMITTERS_ENV, "0")
+    assert cc.compiler_options() == {}

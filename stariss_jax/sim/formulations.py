@@ -459,7 +459,9 @@ def compiled_solve(form: Formulation, params, config) -> Callable:
     leaves, tree = jax.tree_util.tree_flatten(params)
     key = (form.name, static, tree, tuple((np.shape(a), str(jnp.asarray(a).dtype)) for a in leaves))
     if key not in _COMPILED:
-        _COMPILED[key] = jitted_solve(form).lower(params, traced, static).compile()
+        from stariss_jax.compilation_cache import compile_lowered
+
+        _COMPILED[key] = compile_lowered(jitted_solve(form).lower(params, traced, static))
     compiled = _COMPILED[key]
     return lambda p: compiled(p, traced)
 
