@@ -42,7 +42,10 @@ def rk4_step(f, t, y, dt, env=None):
     return unravel(x + dt * acc)
 
 
-def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0, env_fn=None,
+CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none")
+
+
+def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = True, t0=0.0, env_fn=None,
               discrete=None):
     """Integrate from ``t0`` and return the states at ``t = t0 + k * save_every * dt``, k = 0..n_save.
 
@@ -85,10 +88,15 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool = True, 
         t_fail = jnp.where(finite | jnp.isfinite(t_fail), t_fail, t + dt)
         return (t + dt, y_new, t_fail), None
 
-    def block(carry, env):
-        return jax.lax.scan(inner, carry, env, length=save_every)[0]
+    schedule = _schedule(checkpoint)
+    step = inner
+    if schedule in ("step", "step+block"):
+        step = jax.checkpoint(inner, prevent_cse=False)  # inside a scan: no CSE barrier needed
 
-    if checkpoint:
+    def block(carry, env):
+        return jax.lax.scan(step, carry, env, length=save_every)[0]
+
+    if schedule in ("block", "step+block"):
         block = jax.checkpoint(block)
 
     def outer(carry, env):
@@ -99,3 +107,13 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool = True, 
     ys = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), y0, ys)
     ts = t0 + jnp.arange(n_save + 1, dtype=float) * (save_every * dt)
     return ts, ys, t_fail
+
+
+def _schedule(checkpoint) -> str:
+    if checkpoint is True:
+        return "block"
+    if checkpoint is False or checkpoint is None:
+        return "none"
+    if checkpoint not in CHECKPOINT_SCHEDULES:
+        raise ValueError(f"checkpoint = {checkpoint!r}: expected a bool or one of {CHECKPOINT_SCHEDULES}")
+    return checkpoint
