@@ -16,6 +16,11 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.integrate.rk4 import rk4_solve
+
+#: Checkpoint schedule of the RK4 path in reverse mode (:func:`stariss_jax.integrate.rk4.rk4_solve`; docs/numerics.md,
+#: "Reverse-mode checkpointing"). Read when :func:`simulate` is traced; plain forward runs, ``jvp`` and ``vmap`` do not
+#: depend on it. Benchmarks set it before the first call to compare schedules.
+RK4_CHECKPOINT = "step"
 from stariss_jax.orbit.sampled import sampled_fn
 from stariss_jax.sim.discrete import discrete_update, has_updates
 from stariss_jax.sim.dynamics import derivative, diagnostics, orbit_frame, prepare
@@ -68,7 +73,8 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
             n_int = -(-(n_save * config.save_every) // m)  # static count of sample intervals
             frame_fn = sampled_fn(frame_fn, t0, n_int, m * config.dt)
         ts, ys, t_fail = rk4_solve(
-            f, y0, config.dt, n_save, config.save_every, t0=t0, env_fn=frame_fn, discrete=discrete
+            f, y0, config.dt, n_save, config.save_every, checkpoint=RK4_CHECKPOINT, t0=t0, env_fn=frame_fn,
+            discrete=discrete,
         )
         return ts, ys, jnp.asarray(0), t_fail
     term = diffrax.ODETerm(lambda t, y, args: derivative(t, y, params, config, None, prep))

@@ -3,10 +3,12 @@
 Usage:
   python studies/benchmarks/bench_flexible.py single [--steps 4000] [--orbit brouwer|circular] [--case phase1-baseline]
   python studies/benchmarks/bench_flexible.py batch  [--batch 1024] [--steps 1000]
-  python studies/benchmarks/bench_flexible.py grad   [--steps 100000]
+  python studies/benchmarks/bench_flexible.py grad   [--steps 100000] [--checkpoint step|block|step+block|none]
 Prints one JSON line. Timings are the best of repeated calls of an already compiled function; ``grad`` reports the
 forward time, the reverse-mode gradient time (value and gradient of ``rms_root_moment_Nm`` with respect to
 ``arrays.stiffness_scale``) and the process's peak resident memory (``ru_maxrss``), which includes compilation.
+``--checkpoint`` picks the reverse-mode checkpoint schedule of the RK4 path (``stariss_jax.sim.simulate.RK4_CHECKPOINT``;
+default: the package's); run one process per schedule to compare them (compilation and peak memory included).
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ import jax.numpy as jnp
 import stariss_jax  # noqa: F401
 from stariss_jax.sim.case import load_case
 from stariss_jax.sim.model import set_path
+from stariss_jax.integrate.rk4 import CHECKPOINT_SCHEDULES
+from stariss_jax.sim import simulate as simulate_module
 from stariss_jax.sim.simulate import simulate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -40,14 +44,17 @@ def main():
     ap.add_argument("--batch", type=int, default=1024)
     ap.add_argument("--orbit", default="brouwer")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--checkpoint", choices=CHECKPOINT_SCHEDULES, default=None)
     a = ap.parse_args()
+    if a.checkpoint is not None:
+        simulate_module.RK4_CHECKPOINT = a.checkpoint  # read when simulate is first traced (below)
     c = load_case(a.case)
     steps = a.steps or {"single": 4000, "batch": 1000, "grad": 100000}[a.mode]
     save_every = 100 if a.mode != "grad" else 1000
     cfg = c.config.replace(t_end=steps * c.config.dt, save_every=save_every, orbit_model=a.orbit)
     p = c.params
     res = {"mode": a.mode, "case": a.case, "orbit_model": a.orbit, "steps": steps, "dt_s": cfg.dt,
-           "array_model": cfg.array_model, "n_modes": int(p.arrays.frequency.shape[1]) if cfg.array_model != "rigid" else 0}
+           "checkpoint": simulate_module.RK4_CHECKPOINT, "array_model": cfg.array_model, "n_modes": int(p.arrays.frequency.shape[1]) if cfg.array_model != "rigid" else 0}
     if a.mode == "single":
         run = jax.jit(lambda q: simulate(q, cfg).summary["rms_root_moment_Nm"])
         res["compile_s"] = _timed_first(lambda: run(p))
