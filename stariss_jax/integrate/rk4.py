@@ -60,8 +60,18 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = 
     within a step, so RK4 keeps its order between events; switching instants are quantised to the step. Saved
     states are those before the update of the step that starts there.
 
-    The inner loop over ``save_every`` steps is rematerialised in reverse mode (``jax.checkpoint``), so the
-    memory of a gradient scales with the number of saved points, not of steps.
+    ``checkpoint`` sets what reverse mode stores and recomputes (``jax.checkpoint``; docs/numerics.md,
+    "Reverse-mode checkpointing"); forward runs, ``jvp`` and ``vmap`` do not depend on it:
+
+    - ``"block"`` (or ``True``, the default): the carry at each saved point; the reverse pass recomputes each
+      interval of ``save_every`` steps storing every stage intermediate of the interval, then transposes it.
+      Gradient memory scales with the saved points and the interval, not with the steps.
+    - ``"step"``: the carry of every step (``n_save * save_every`` states); the reverse pass recomputes one step
+      at a time. Faster (one step's residuals stay in cache) and a smaller reverse program, for states small
+      enough to store once per step.
+    - ``"step+block"``: the carry at each saved point; each interval is recomputed storing its step carries,
+      then one step at a time (one more forward sweep than ``"block"``; memory of one interval of carries).
+    - ``"none"`` (or ``False``): no rematerialisation; every stage intermediate of every step is stored.
 
     Returns:
         ``(ts (n_save + 1,), ys, t_fail)`` with every leaf of ``ys`` stacked along a new leading axis, and
