@@ -7,8 +7,9 @@ Usage:
 Prints one JSON line. Timings are the best of repeated calls of an already compiled function; ``grad`` reports the
 forward time, the reverse-mode gradient time (value and gradient of ``rms_root_moment_Nm`` with respect to
 ``arrays.stiffness_scale``) and the process's peak resident memory (``ru_maxrss``), which includes compilation.
-``--checkpoint`` picks the reverse-mode checkpoint schedule of the RK4 path (``stariss_jax.sim.simulate.RK4_CHECKPOINT``;
-default: the package's); run one process per schedule to compare them (compilation and peak memory included).
+``--checkpoint`` picks the reverse-mode checkpoint schedule of the RK4 path
+(``stariss_jax.sim.simulate.RK4_CHECKPOINT``; default: the package's); run one process per schedule to compare them
+(compilation and peak memory included).
 """
 
 from __future__ import annotations
@@ -54,7 +55,8 @@ def main():
     cfg = c.config.replace(t_end=steps * c.config.dt, save_every=save_every, orbit_model=a.orbit)
     p = c.params
     res = {"mode": a.mode, "case": a.case, "orbit_model": a.orbit, "steps": steps, "dt_s": cfg.dt,
-           "checkpoint": simulate_module.RK4_CHECKPOINT, "array_model": cfg.array_model, "n_modes": int(p.arrays.frequency.shape[1]) if cfg.array_model != "rigid" else 0}
+           "checkpoint": simulate_module.RK4_CHECKPOINT,
+           "array_model": cfg.array_model, "n_modes": int(p.arrays.frequency.shape[1]) if cfg.array_model != "rigid" else 0}
     if a.mode == "single":
         run = jax.jit(lambda q: simulate(q, cfg).summary["rms_root_moment_Nm"])
         res["compile_s"] = _timed_first(lambda: run(p))
