@@ -42,7 +42,10 @@ def rk4_step(f, t, y, dt, env=None):
     return unravel(x + dt * acc)
 
 
-def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool = True, t0=0.0, env_fn=None,
+CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none")
+
+
+def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = True, t0=0.0, env_fn=None,
               discrete=None):
     """Integrate from ``t0`` and return the states at ``t = t0 + k * save_every * dt``, k = 0..n_save.
 
@@ -57,8 +60,18 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool = True, 
     within a step, so RK4 keeps its order between events; switching instants are quantised to the step. Saved
     states are those before the update of the step that starts there.
 
-    The inner loop over ``save_every`` steps is rematerialised in reverse mode (``jax.checkpoint``), so the
-    memory of a gradient scales with the number of saved points, not of steps.
+    ``checkpoint`` sets what reverse mode stores and recomputes (``jax.checkpoint``; docs/numerics.md,
+    "Reverse-mode checkpointing"); forward runs, ``jvp`` and ``vmap`` do not depend on it:
+
+    - ``"block"`` (or ``True``, the default): the carry at each saved point; the reverse pass recomputes each
+      interval of ``save_every`` steps storing every stage intermediate of the interval, then transposes it.
+      Gradient memory scales with the saved points and the interval, not with the steps.
+    - ``"step"``: the carry of every step (``n_save * save_every`` states); the reverse pass recomputes one step
+      at a time. Faster (one step's residuals stay in cache) and a smaller reverse program, for states small
+      enough to store once per step.
+    - ``"step+block"``: the carry at each saved point; each interval is recomputed storing its step carries,
+      then one step at a time (one more forward sweep than ``"block"``; memory of one interval of carries).
+    - ``"none"`` (or ``False``): no rematerialisation; every stage intermediate of every step is stored.
 
     Returns:
         ``(ts (n_save + 1,), ys, t_fail)`` with every leaf of ``ys`` stacked along a new leading axis, and
@@ -85,10 +98,15 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool = True, 
         t_fail = jnp.where(finite | jnp.isfinite(t_fail), t_fail, t + dt)
         return (t + dt, y_new, t_fail), None
 
-    def block(carry, env):
-        return jax.lax.scan(inner, carry, env, length=save_every)[0]
+    schedule = _schedule(checkpoint)
+    step = inner
+    if schedule in ("step", "step+block"):
+        step = jax.checkpoint(inner, prevent_cse=False)  # inside a scan: no CSE barrier needed
 
-    if checkpoint:
+    def block(carry, env):
+        return jax.lax.scan(step, carry, env, length=save_every)[0]
+
+    if schedule in ("block", "step+block"):
         block = jax.checkpoint(block)
 
     def outer(carry, env):
@@ -99,3 +117,13 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool = True, 
     ys = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), y0, ys)
     ts = t0 + jnp.arange(n_save + 1, dtype=float) * (save_every * dt)
     return ts, ys, t_fail
+
+
+def _schedule(checkpoint) -> str:
+    if checkpoint is True:
+        return "block"
+    if checkpoint is False or checkpoint is None:
+        return "none"
+    if checkpoint not in CHECKPOINT_SCHEDULES:
+        raise ValueError(f"checkpoint = {checkpoint!r}: expected a bool or one of {CHECKPOINT_SCHEDULES}")
+    return checkpoint
