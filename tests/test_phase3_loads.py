@@ -76,18 +76,9 @@ def _model(s, modes, n_modes):
     """Phase III params/config of the two-beam spinner with the first ``n_modes`` cantilever modes per beam."""
     res, basis = modes
     app = export.appendage_modal_data(s, res, modes=np.arange(n_modes))
-    pos, sh, m = np.asarray(app.positions), np.asarray(app.shapes), np.asarray(app.masses)
     root1 = np.array([0.0, RADIUS, 0.0])
-    frames, roots = (np.eye(3), R2), (root1, R2 @ root1)
-    ff = ms.FixedFlexParams(
-        root=jnp.asarray(np.stack(roots)), point_position=jnp.asarray(np.stack([pos @ R.T for R in frames])),
-        point_mass=jnp.asarray(np.stack([m, m])),
-        shapes=jnp.asarray(np.stack([np.einsum("ab,kbn->kan", R, sh) for R in frames])),
-        frequency=jnp.asarray(np.stack([np.asarray(app.omega)] * 2)), damping=jnp.zeros((2, n_modes)),
-        stiffness_scale=jnp.asarray(1.0))
-    st = ms.StationModesParams(node_position=jnp.zeros((1, 3)), node_mass=jnp.array([M_ST]),
-                               node_inertia=jnp.asarray(J_ST)[None], shapes=jnp.zeros((1, 6, 0)),
-                               frequency=jnp.zeros(0), damping=jnp.zeros(0), stiffness_scale=jnp.asarray(1.0))
+    ff = ms.copies_of_appendage(app, (np.eye(3), R2), (root1, R2 @ root1))
+    st = ms.rigid_one_node_station(M_ST, J_ST)
     params = p3.Phase3Params(station=st, fixed_flex=ff, fixed=no_fixed_appendages(), wobble=W.WobbleParams(),
                              initial=p3.Phase3Initial(jnp.asarray(OMEGA), jnp.zeros(3)))
     config = p3.Phase3Config(fixed_flex_nodes=(0, 0), inertia_nodes=(0,), wobble_node=0, geometric_stiffness=True)

@@ -286,6 +286,36 @@ class FixedFlexParams(eqx.Module):
                                        case_default=1.0)
 
 
+def copies_of_appendage(app, frames, roots, stiffness_scale=1.0) -> FixedFlexParams:
+    """``F`` copies of one appendage's cantilever modal data, each turned into its node frame.
+
+    Args:
+        app: :class:`stariss_jax.structures.export.AppendageModes` in the appendage's structure axes
+            (``positions`` (n, 3) [m], ``masses`` (n,) [kg], ``shapes`` (n, 3, N_f), ``omega`` (N_f,) [rad/s]).
+        frames: F rotations (3, 3), appendage structure axes -> node frame.
+        roots: F attachment points (3,) from their nodes, node frame [m].
+        stiffness_scale: ``FixedFlexParams.stiffness_scale``.
+    Returns: :class:`FixedFlexParams` with zero modal damping.
+    """
+    pos, sh, m = np.asarray(app.positions), np.asarray(app.shapes), np.asarray(app.masses)
+    omega = np.asarray(app.omega)
+    F = len(frames)
+    return FixedFlexParams(
+        root=jnp.asarray(np.stack([np.asarray(r, dtype=float) for r in roots])),
+        point_position=jnp.asarray(np.stack([pos @ np.asarray(R).T for R in frames])),
+        point_mass=jnp.asarray(np.stack([m] * F)),
+        shapes=jnp.asarray(np.stack([np.einsum("ab,kbn->kan", np.asarray(R), sh) for R in frames])),
+        frequency=jnp.asarray(np.stack([omega] * F)), damping=jnp.zeros((F, omega.shape[0])),
+        stiffness_scale=jnp.asarray(float(stiffness_scale)))
+
+
+def rigid_one_node_station(mass, inertia) -> StationModesParams:
+    """A rigid station of one node at the reference point: ``mass`` [kg], ``inertia`` (3, 3) [kg m^2], no modes."""
+    return StationModesParams(node_position=jnp.zeros((1, 3)), node_mass=jnp.array([float(mass)]),
+                              node_inertia=jnp.asarray(inertia, dtype=float)[None], shapes=jnp.zeros((1, 6, 0)),
+                              frequency=jnp.zeros(0), damping=jnp.zeros(0), stiffness_scale=jnp.asarray(1.0))
+
+
 def _integrals_one(m, r, Phi, w, zeta):
     """Modal integrals of one mass-point body (the fields :func:`~stariss_jax.bodies.flexible.appendage_terms_one`
     reads; the synthetic-model fields are zeros)."""

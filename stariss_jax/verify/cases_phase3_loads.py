@@ -94,20 +94,11 @@ def _model(n_modes: int, omega: float, geometric: bool):
 
     s, res, p, R, basis = _setup()
     app = export.appendage_modal_data(s, res, modes=np.arange(n_modes))
-    pos, sh, m = np.asarray(app.positions), np.asarray(app.shapes), np.asarray(app.masses)
     frames = (R, R2 @ R)
     r1 = R @ (-p)  # root from the station node (origin = spin point): the array's baseline radius
-    roots = (r1, R2 @ r1)
-    ff = ms.FixedFlexParams(
-        root=jnp.asarray(np.stack(roots)), point_position=jnp.asarray(np.stack([pos @ F.T for F in frames])),
-        point_mass=jnp.asarray(np.stack([m, m])),
-        shapes=jnp.asarray(np.stack([np.einsum("ab,kbn->kan", F, sh) for F in frames])),
-        frequency=jnp.asarray(np.stack([np.asarray(app.omega)] * 2)), damping=jnp.zeros((2, n_modes)),
-        stiffness_scale=jnp.asarray(1.0))
+    ff = ms.copies_of_appendage(app, frames, (r1, R2 @ r1))
     m_st, J_st = _station()
-    st = ms.StationModesParams(node_position=jnp.zeros((1, 3)), node_mass=jnp.array([m_st]),
-                               node_inertia=jnp.asarray(J_st)[None], shapes=jnp.zeros((1, 6, 0)),
-                               frequency=jnp.zeros(0), damping=jnp.zeros(0), stiffness_scale=jnp.asarray(1.0))
+    st = ms.rigid_one_node_station(m_st, J_st)
     params = p3.Phase3Params(station=st, fixed_flex=ff, fixed=no_fixed_appendages(), wobble=W.WobbleParams(),
                              initial=p3.Phase3Initial(jnp.asarray(omega), jnp.zeros(3)))
     config = p3.Phase3Config(fixed_flex_nodes=(0, 0), inertia_nodes=(0,), wobble_node=0, geometric_stiffness=True)
