@@ -575,8 +575,9 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
         eta, eta_dot: pairs ``(eta_s (N,), eta_arrays (A, N_a))`` of the station's and the arrays' modal
             coordinates, and of their rates.
         q_app: applied generalised forces on the core speeds (10 + N,) (e.g. the drive torques on the joints).
-        node_wrench: ``None`` or ``(frame, f (3,), T (3,))``: a force at the origin of node frame ``frame`` and a
-            couple, both in that frame's axes [N, N m]; adds ``(C JV_o)^T f + JO^T T`` to the generalised forces.
+        node_wrench: ``None``, ``(frame, f (3,), T (3,))`` or a list of them: a force at the origin of node frame
+            ``frame`` and a couple, both in that frame's axes [N, N m]; adds ``(C JV_o)^T f + JO^T T`` to the
+            generalised forces.
         ffx, eta_f, eta_f_dot: flexible fixed appendages (:func:`fixed_flex_stack`) and their modal coordinates
             and rates (F, N_f) (``system.fixed_flex_frames``; ``None`` when there are none).
         q_fixed_flex: ``None`` or applied generalised forces on the flexible fixed appendages' modal coordinates
@@ -612,9 +613,9 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
     pm, st, bias_r, B, M = a["pm"], a["st"], a["bias_r"], a["B"], a["M"]
     rhs = (q_app - a["q_bias"]).at[ms].add(-st.elastic)
     if node_wrench is not None:
-        k, f, T = node_wrench
         fr = a["fr"]
-        rhs = rhs + (fr.C[k] @ fr.JVo[k]).T @ f + fr.JO[k].T @ T
+        for k, f, T in (node_wrench if isinstance(node_wrench, list) else [node_wrench]):
+            rhs = rhs + (fr.C[k] @ fr.JVo[k]).T @ f + fr.JO[k].T @ T
     strain_s = 0.5 * body.stiffness_scale * jnp.sum(body.integrals.stiffness * eta_s**2)
     mass, first, inertia = [rig.mass], [rig.first], [rig.inertia]
     energy = strain_s

@@ -104,6 +104,30 @@ class Phase3Initial(eqx.Module):
                                        "station axes", case_default=0.0, broadcast=True)
 
 
+class Phase3Disturbance(eqx.Module):
+    """Disturbances on top of the steady spin (issue 12; report 4.3: crew motion, docking, jet firings), at station
+    nodes (``Phase3Config.impulse_node`` / ``jet_node``), in the node's frame axes (station axes when undeformed).
+
+    impulse (3,) [N s]: an impulse at t = 0 (a docking contact or a crew push-off, short against every kept mode:
+    applied as a jump of the generalised speeds, ``M dnu = B^T impulse``, ``B`` the node point's partial
+    velocities). jet_force (3,) [N]: a body-fixed jet at its node, on for ``jet_start <= t < jet_start +
+    jet_duration`` [s] (a rectangular pulse; the switching instants fall on the RK4 step grid: differentiable in
+    the force, not in the timing)."""
+
+    impulse: jax.Array = param("N*s", (3,), "impulse at t = 0 at config.impulse_node (docking / crew push-off), "
+                               "node-frame axes", case_default=0.0, broadcast=True)
+    jet_force: jax.Array = param("N", (3,), "jet force at config.jet_node, node-frame axes, during the firing",
+                                 case_default=0.0, broadcast=True)
+    jet_start: jax.Array = param("s", (), "start of the jet firing", interval=(0.0, np.inf), case_default=0.0)
+    jet_duration: jax.Array = param("s", (), "duration of the jet firing", interval=(0.0, np.inf),
+                                    case_default=0.0)
+
+
+def no_disturbance() -> Phase3Disturbance:
+    """Zero impulse, no jet firing."""
+    return Phase3Disturbance(jnp.zeros(3), jnp.zeros(3), jnp.asarray(0.0), jnp.asarray(0.0))
+
+
 class Phase3Params(eqx.Module):
     """Parameters of a Phase III case (every leaf traced: vmap/grad friendly).
 
@@ -115,6 +139,7 @@ class Phase3Params(eqx.Module):
         initial: spin rate and disturbance.
         geometric: (F, 6, N_f, N_f) modal geometric stiffness of each flexible appendage's spin pre-load per unit
             spin tensor (node-frame coefficients ``spin_tensor_coefficients(w_node)``), or ``None``.
+        disturbance: impulse and jet firing on top of the steady spin (:class:`Phase3Disturbance`), or ``None``.
         station_geometric: (6, N, N) modal geometric stiffness of the station's own spin pre-stress (free-free,
             inertia relief: :func:`station_geometric_basis`) per unit spin tensor, station-axes coefficients
             ``spin_tensor_coefficients(w_s)``, on the station's modes as stored (``station.shapes``), or ``None``.
@@ -133,6 +158,7 @@ class Phase3Params(eqx.Module):
         "kg*m^2", (6, "n_station_modes", "n_station_modes"), "modal geometric stiffness of the station's own "
         "steady-spin pre-stress (free-free, inertia relief) per unit spin tensor, station-axes coefficients "
         "(from the station FE model at load)", source="data", default=None)
+    disturbance: Phase3Disturbance | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,6 +173,8 @@ class Phase3Config:
         wobble: the damper is in the loop. geometric_stiffness: add the spin pre-load stiffness.
         smooth: smooth form of the damper's rate limiter (differentiable).
         node_ids: the data's node labels.
+        impulse_node, jet_node: node rows of the disturbance impulse and of the jet (``None``: no such
+            disturbance; ``params.disturbance``).
         spin_limit [rad/s], spin_limit_reason: the spin rate from which the linear pre-stress model is not valid
             (a pre-tensioned string of a flexible appendage goes slack: :func:`string_slack_limit`; ``inf`` when
             none), derived at load, and what gives it; :func:`spin_validity` reads them.
@@ -166,10 +194,13 @@ class Phase3Config:
     node_ids: tuple = ()
     spin_limit: float = float("inf")
     spin_limit_reason: str = ""
+    impulse_node: int | None = None
+    jet_node: int | None = None
 
     @property
     def node_frames(self) -> tuple:
         used = set(self.fixed_nodes) | set(self.fixed_flex_nodes) | set(self.inertia_nodes) | {self.wobble_node}
+        used |= {k for k in (self.impulse_node, self.jet_node) if k is not None}
         return tuple(sorted(used))
 
     def slot(self, node: int) -> int:
@@ -345,7 +376,12 @@ def evaluate(t, state: Phase3State, params: Phase3Params, config: Phase3Config, 
         # the station's own pre-stress: -K_gs(w_s) eta_s on its modal coordinates only (momentum stays exact)
         nr = system.n_rigid_speeds
         q_app = q_app.at[nr:nr + N].add(_station_geometric_force(params, state.w_s, state.eta_s))
-    node_wrench = (config.slot(k_w), jnp.zeros(3), torque)
+    node_wrench = [(config.slot(k_w), jnp.zeros(3), torque)]
+    if config.jet_node is not None and params.disturbance is not None:
+        d = params.disturbance
+        on = (t >= d.jet_start) & (t < d.jet_start + d.jet_duration)
+        node_wrench.append((config.slot(config.jet_node), jnp.where(on, d.jet_force, 0.0 * d.jet_force),
+                            jnp.zeros(3)))
 
     q_ff, Kg = None, None
     if has_ff and config.geometric_stiffness and params.geometric is not None:
@@ -470,7 +506,32 @@ def initial_state(params: Phase3Params, config: Phase3Config, prep: Prepared3 | 
         # residual ~1e-14 for phase3-free), each a linear solve, so the start is differentiable in Omega
         y = _with_eta(y, jax.lax.fori_loop(0, NEWTON_STEPS, newton, jnp.zeros(n_eta)), N)
     y = eqx.tree_at(lambda s: s.w_s, y, y.w_s + params.initial.transverse_rate)
-    return _at_rest_centre(y, params, config, prep)
+    y = _at_rest_centre(y, params, config, prep)
+    if config.impulse_node is not None and params.disturbance is not None:
+        y = apply_impulse(y, params, config, prep)
+    return y
+
+
+def apply_impulse(state: Phase3State, params: Phase3Params, config: Phase3Config, prep: Prepared3 | None = None):
+    """``state`` after the impulse ``params.disturbance.impulse`` (3,) [N s] at node ``config.impulse_node``
+    (node-frame axes): the generalised speeds jump by ``dnu = M^-1 B^T P`` (``B`` the node point's partial
+    velocities ``C JV_o``), which changes the linear momentum by ``P`` and the angular momentum about the mass
+    centre by ``(x_k - c) x P`` (tests/test_phase3_disturbance.py)."""
+    prep = prepare(params, config) if prep is None else prep
+    system, body = prep.system, prep.body
+    N = system.n_station_modes
+    nu = jnp.concatenate([state.v_s, state.w_s, state.eta_s_dot])
+    fr = ms.modal_frames(system, body, jnp.zeros((0, 3)), jnp.zeros((0, 2)), nu, state.eta_s)
+    k = config.slot(config.impulse_node)
+    Q = (fr.C[k] @ fr.JVo[k]).T @ params.disturbance.impulse
+    M, nu_all = generalised_mass(state, params, config, prep)
+    Q = jnp.concatenate([Q, jnp.zeros(nu_all.shape[0] - Q.shape[0])])
+    dnu = jnp.linalg.solve(M, Q)
+    new = Phase3State(q_is=state.q_is, r_i=state.r_i, v_s=state.v_s + dnu[0:3], w_s=state.w_s + dnu[3:6],
+                      eta_s=state.eta_s, eta_s_dot=state.eta_s_dot + dnu[6:6 + N], eta_f=state.eta_f,
+                      eta_f_dot=None if state.eta_f is None else
+                      state.eta_f_dot + dnu[6 + N:].reshape(state.eta_f_dot.shape), wobble=state.wobble)
+    return new
 
 
 def simulate(params: Phase3Params, config: Phase3Config, y0: Phase3State | None = None, n_steps: int | None = None,
@@ -726,7 +787,9 @@ def load_phase3_case(name_or_path):
     (``crew``, ``wobble``); ``[[fixed_flex]]`` (``structure`` (an FE model TOML of the cantilevered appendage),
     ``node``, ``root``, ``frame`` (3x3, appendage structure axes -> station data axes), ``n_modes``, ``damping``,
     ``stiffness_scale``); ``[[fixed]]`` rigid (``node``, ``root``, ``mass``, ``cg``, ``inertia``); ``[wobble]``
-    overrides; ``[initial]`` (``spin_rate`` e.g. ``"4 rpm"``, ``transverse_rate``). Errors name the field.
+    overrides; ``[initial]`` (``spin_rate`` e.g. ``"4 rpm"``, ``transverse_rate``); ``[disturbance]`` (optional:
+    ``impulse`` + ``impulse_node``, ``jet_force`` + ``jet_node``, ``jet_start``, ``jet_duration``:
+    :class:`Phase3Disturbance`). Errors name the field.
     """
     from stariss_jax.paths import cases_dir, data_dir
     from stariss_jax.sim.case import CaseError
@@ -739,7 +802,8 @@ def load_phase3_case(name_or_path):
             raise FileNotFoundError(f"Phase III case '{name_or_path}' is neither a file nor a built-in ({names})")
     raw = path.read_bytes()
     doc = tomllib.loads(raw.decode("utf-8"))
-    _check_keys(doc, {"case", "config", "station_modes", "fixed_flex", "fixed", "wobble", "initial"}, str(path.name))
+    _check_keys(doc, {"case", "config", "station_modes", "fixed_flex", "fixed", "wobble", "initial", "disturbance"},
+                str(path.name))
 
     def data_path(p):
         f = Path(p)
@@ -866,13 +930,32 @@ def load_phase3_case(name_or_path):
 
     J = np.asarray(st.node_inertia)
     inertia_nodes = tuple(int(k) for k in np.nonzero(np.abs(J).reshape(J.shape[0], -1).max(1) > 0)[0])
+    # disturbances (units and shapes from the Phase3Disturbance declarations; nodes by the data's labels)
+    dist = dict(doc.get("disturbance", {}))
+    dspec = declared(Phase3Disturbance)
+    _check_keys(dist, set(dspec) | {"impulse_node", "jet_node"}, "disturbance")
+    dvals = {}
+    for k, spec in dspec.items():
+        v = dist.get(k, {"value": [0.0] * 3, "unit": spec.unit} if spec.shape == (3,) else f"0 {spec.unit}")
+        arr = _q(v, f"disturbance.{k}", spec.unit).reshape(spec.shape)
+        check_value(f"disturbance.{k}", arr, spec)
+        dvals[k] = jnp.asarray(arr)
+    disturbance = Phase3Disturbance(**dvals)
+    node_of = {k: (_node_row(ids, dist[k], f"disturbance.{k}") if k in dist else None)
+               for k in ("impulse_node", "jet_node")}
+    if np.any(np.asarray(dvals["impulse"]) != 0) and node_of["impulse_node"] is None:
+        raise CaseError("field 'disturbance.impulse_node' is missing (the node of disturbance.impulse)")
+    if np.any(np.asarray(dvals["jet_force"]) != 0) and node_of["jet_node"] is None:
+        raise CaseError("field 'disturbance.jet_node' is missing (the node of disturbance.jet_force)")
+
     config = Phase3Config(dt=dt, n_steps=n_steps, save_every=save_every, fixed_nodes=fixed_nodes,
                           fixed_flex_nodes=ff_nodes, inertia_nodes=inertia_nodes, crew_nodes=crew,
                           wobble_node=wob_node, wobble=bool(cfg.get("wobble", False)),
                           geometric_stiffness=bool(cfg.get("geometric_stiffness", True)),
-                          smooth=bool(cfg.get("smooth", True)), node_ids=ids)
+                          smooth=bool(cfg.get("smooth", True)), node_ids=ids, **node_of)
     params = Phase3Params(station=st, fixed_flex=ff, fixed=fixed, wobble=wp,
-                          initial=Phase3Initial(jnp.asarray(spin), jnp.asarray(tr)))
+                          initial=Phase3Initial(jnp.asarray(spin), jnp.asarray(tr)),
+                          disturbance=disturbance if any(v is not None for v in node_of.values()) else None)
     if ff_rows and config.geometric_stiffness:  # the pre-stress: spin about the undeformed system mass centre [C1]
         _, c, _ = rigid_totals(params, config)
         basis = []
