@@ -42,3 +42,69 @@ def case_phase3_euler(reduced: bool = False) -> list[Row]:
     wn = float(np.linalg.norm(w0))
     return [Row("phase3-euler", f"max |w - w_Euler| over {float(ts[-1]):g} s [rad/s]", err, 0.0, 1e-9, scale=wn),
             Row("phase3-euler", "relative angular-momentum drift [-]", drift, 0.0, 1e-10, scale=1.0)]
+
+
+#: ``phase3-gradients``: the objectives (Phase III summary keys) and the parameters (public paths).
+GRADIENT_OBJECTIVES = ("peak_root_moment_Nm", "final_coning_angle_deg")
+GRADIENT_PARAMETERS = ("initial.spin_rate", "fixed_flex.stiffness_scale", "wobble.k_lag")
+#: relative round-off bound of one objective evaluation (the difference quotient's round-off term)
+EPS_F = 1e-12
+
+
+@register("phase3-gradients", "Phase III gradients of peak root moment and coning angle w.r.t. spin rate, "
+          "appendage stiffness and wobble-damper gain vs central differences", expected_s=60.0)
+def case_phase3_gradients(reduced: bool = False) -> list[Row]:
+    """Forward-mode gradients (``jax.jvp`` through :func:`stariss_jax.sim.phase3.simulate` and its summary, the
+    steady-spin Newton start included) of the peak array root moment and the coning angle at the end of the run
+    (its maximum is the start's, which the damper gain does not reach) with respect
+    to the spin rate, the array's ``stiffness_scale`` and the wobble damper's steering gain ``k_lag``, against
+    central differences with ``h = 2e-4 x`` (issue 12, "gradients ... agree with central differences").
+
+    Model: ``phase3-free`` (4 + 4 modes) with the wobble damper in the loop at ``eps_rate = 1 rad/s`` [C8], a
+    2 s run (1 s reduced), outputs every 0.1 s. Tolerance as ``phase2-gradients`` (the same derivation):
+    ``|J - D| <= 3 (h^2 / 6 |f'''| + EPS_F |f| / h)`` with ``f'''`` from the +-2h points, each entry on the scale
+    of its objective's largest entry; the bound must be below 1e-5 of that scale (a sharp check) and no entry may
+    be zero. The objectives are maxima over the saved samples: smooth while the maximising sample does not
+    change within +-2h (a change would show as a large ``f'''`` and fail the sharpness row)."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.sim import phase3 as p3
+
+    _, P, C, _ = p3.load_phase3_case("phase3-free")
+    C = C.replace(wobble=True, n_steps=200 if reduced else 400, save_every=20)
+    P = eqx.tree_at(lambda p: p.wobble.eps_rate, P, jnp.asarray(1.0))
+    get = (lambda p: p.initial.spin_rate, lambda p: p.fixed_flex.stiffness_scale, lambda p: p.wobble.k_lag)
+    x0 = jnp.stack([jnp.asarray(g(P), dtype=jnp.float64) for g in get])
+
+    def objective(x):
+        p = eqx.tree_at(lambda q: tuple(g(q) for g in get), P, tuple(x[i] for i in range(3)))
+        ts, _, ch = p3.simulate(p, C)
+        s = p3.summary(ts, ch)
+        return jnp.stack([s[k] for k in GRADIENT_OBJECTIVES])
+
+    n = x0.shape[0]
+    h = 2e-4 * x0
+    offs = jnp.asarray([-2.0, -1.0, 1.0, 2.0])
+    X = x0[None, None, :] + offs[None, :, None] * (h[:, None, None] * jnp.eye(n)[:, None, :])  # (n, 4, n)
+    pts = jnp.concatenate([jnp.broadcast_to(x0, (n, n)), X.reshape(-1, n)])
+    tan = jnp.concatenate([jnp.eye(n), jnp.zeros((4 * n, n))])
+    f, df = jax.jit(lambda p, t: jax.lax.map(lambda xe: jax.jvp(objective, (xe[0],), (xe[1],)), (p, t)))(pts, tan)
+    f, df, h = np.asarray(f), np.asarray(df), np.asarray(h)
+    f0, J, F = f[0], df[:n].T, f[n:].reshape(n, 4, -1)
+    D = ((F[:, 2] - F[:, 1]) / (2 * h[:, None])).T  # (objective, param)
+    d3 = (F[:, 3] - 2 * F[:, 2] + 2 * F[:, 1] - F[:, 0]) / (2 * h[:, None] ** 3)
+    bound = (3.0 * (h[:, None] ** 2 / 6.0 * np.abs(d3) + EPS_F * np.abs(f0)[None, :] / h[:, None])).T
+    scale = np.max(np.abs(D), axis=1)
+    cid, rows = "phase3-gradients", []
+    for i, obj in enumerate(GRADIENT_OBJECTIVES):
+        for j, par in enumerate(GRADIENT_PARAMETERS):
+            rows.append(Row(cid, f"d({obj}) / d({par})  (relative to the objective's largest entry)",
+                            float(J[i, j]), float(D[i, j]), float(bound[i, j] / scale[i]), scale=float(scale[i])))
+        rows.append(Row(cid, f"{obj}: largest difference error bound / largest entry (sharp check) [-]",
+                        float(np.max(bound[i]) / scale[i]), 0.0, 1e-5, scale=1.0))
+    rows.append(Row(cid, "gradient entries with |J| <= 1e-14 of their objective's largest (each parameter reaches "
+                    "each objective) [count]", float(np.sum(np.abs(J) <= 1e-14 * scale[:, None])), 0.0, 0.0,
+                    scale=1.0))
+    return rows
