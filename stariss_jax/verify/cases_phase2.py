@@ -455,7 +455,6 @@ def gradients_and_differences(P, C, x0, set_x, h_rel=2e-4):
     ``x0 +- h e_i``, ``x0 +- 2 h e_i`` (``h = h_rel x0_i``), all in one compiled call: ``jax.jvp`` mapped (``lax.map``) over
     20 (point, tangent) pairs (the 4 unit tangents at ``x0``, the 16 difference points with zero tangents). Returns ``(f0 (3,), J (3, 4), F (4, 4, 3), h (4,))``
     with ``F[i]`` the objective at ``x0 + (-2, -1, 1, 2) h_i e_i``."""
-    import jax
     import jax.numpy as jnp
 
     from stariss_jax.sim import phase2
@@ -465,18 +464,9 @@ def gradients_and_differences(P, C, x0, set_x, h_rel=2e-4):
         return jnp.stack([jnp.sum(ch["root_moment"] ** 2), jnp.sum(ch["sensed_attitude_error"] ** 2),
                           jnp.sum(ch["fixed_flex_root_moment"] ** 2)])
 
-    h = h_rel * x0
-    offs = jnp.asarray([-2.0, -1.0, 1.0, 2.0])
-    X = x0[None, None, :] + offs[None, :, None] * (h[:, None, None] * jnp.eye(4)[:, None, :])  # (4, 4, 4)
+    from stariss_jax.verify.gradient_check import jvp_and_differences
 
-    # one program and one call: the jvp of the objective mapped over 20 (point, tangent) pairs, the 4 unit tangents
-    # at x0 and the 16 difference points (zero tangents). lax.map rather than vmap: the batched program took 1.3x
-    # the CPU time to trace and compile here (36 s against 28 s at the reduced size), and its run time is < 1 s
-    pts = jnp.concatenate([jnp.broadcast_to(x0, (4, 4)), X.reshape(-1, 4)])
-    tan = jnp.concatenate([jnp.eye(4), jnp.zeros((16, 4))])
-    f, df = jax.jit(lambda p, t: jax.lax.map(lambda xe: jax.jvp(objective, (xe[0],), (xe[1],)), (p, t)))(pts, tan)
-    f0, J, F = f[0], df[:4].T, f[4:].reshape(4, 4, -1)
-    return np.asarray(f0), np.asarray(J), np.asarray(F), np.asarray(h)
+    return jvp_and_differences(objective, x0, h_rel)
 
 
 @register("phase2-gradients", "Phase II gradients of root moment and sensed pointing error w.r.t. station and "
@@ -500,20 +490,6 @@ def case_phase2_gradients(reduced: bool = False) -> list[Row]:
     sharp) and every entry is nonzero (each parameter reaches each objective)."""
     P, C, x0, set_x = gradients_model(reduced)
     f0, J, F, h = gradients_and_differences(P, C, x0, set_x)
-    cid = "phase2-gradients"
-    rows = []
-    D = (F[:, 2] - F[:, 1]) / (2 * h[:, None])  # (param, objective)
-    d3 = (F[:, 3] - 2 * F[:, 2] + 2 * F[:, 1] - F[:, 0]) / (2 * h[:, None] ** 3)
-    bound = 3.0 * (h[:, None] ** 2 / 6.0 * np.abs(d3) + EPS_F * np.abs(f0)[None, :] / h[:, None])
-    D, bound = D.T, bound.T  # (objective, param)
-    scale = np.max(np.abs(D), axis=1)
-    for i, obj in enumerate(GRADIENT_OBJECTIVES):
-        for j, par in enumerate(GRADIENT_PARAMETERS):
-            rows.append(Row(cid, f"d({obj}) / d({par})  (relative to the objective's largest entry)",
-                            float(J[i, j]), float(D[i, j]), float(bound[i, j] / scale[i]), scale=float(scale[i])))
-        rows.append(Row(cid, f"{obj}: largest difference error bound / largest entry (sharp check) [-]",
-                        float(np.max(bound[i]) / scale[i]), 0.0, 1e-5, scale=1.0))
-    rows.append(Row(cid, "gradient entries with |J| <= 1e-12 of their objective's largest (each parameter reaches "
-                    "each objective) [count]", float(np.sum(np.abs(J) <= 1e-12 * scale[:, None])), 0.0, 0.0,
-                    scale=1.0))
-    return rows
+    from stariss_jax.verify.gradient_check import gradient_rows
+
+    return gradient_rows("phase2-gradients", GRADIENT_OBJECTIVES, GRADIENT_PARAMETERS, f0, J, F, h, EPS_F, 1e-12)

@@ -67,7 +67,6 @@ def case_phase3_gradients(reduced: bool = False) -> list[Row]:
     be zero. The objectives are maxima over the saved samples: smooth while the maximising sample does not
     change within +-2h (a change would show as a large ``f'''`` and fail the sharpness row)."""
     import equinox as eqx
-    import jax
     import jax.numpy as jnp
 
     from stariss_jax.sim import phase3 as p3
@@ -84,27 +83,7 @@ def case_phase3_gradients(reduced: bool = False) -> list[Row]:
         s = p3.summary(ts, ch)
         return jnp.stack([s[k] for k in GRADIENT_OBJECTIVES])
 
-    n = x0.shape[0]
-    h = 2e-4 * x0
-    offs = jnp.asarray([-2.0, -1.0, 1.0, 2.0])
-    X = x0[None, None, :] + offs[None, :, None] * (h[:, None, None] * jnp.eye(n)[:, None, :])  # (n, 4, n)
-    pts = jnp.concatenate([jnp.broadcast_to(x0, (n, n)), X.reshape(-1, n)])
-    tan = jnp.concatenate([jnp.eye(n), jnp.zeros((4 * n, n))])
-    f, df = jax.jit(lambda p, t: jax.lax.map(lambda xe: jax.jvp(objective, (xe[0],), (xe[1],)), (p, t)))(pts, tan)
-    f, df, h = np.asarray(f), np.asarray(df), np.asarray(h)
-    f0, J, F = f[0], df[:n].T, f[n:].reshape(n, 4, -1)
-    D = ((F[:, 2] - F[:, 1]) / (2 * h[:, None])).T  # (objective, param)
-    d3 = (F[:, 3] - 2 * F[:, 2] + 2 * F[:, 1] - F[:, 0]) / (2 * h[:, None] ** 3)
-    bound = (3.0 * (h[:, None] ** 2 / 6.0 * np.abs(d3) + EPS_F * np.abs(f0)[None, :] / h[:, None])).T
-    scale = np.max(np.abs(D), axis=1)
-    cid, rows = "phase3-gradients", []
-    for i, obj in enumerate(GRADIENT_OBJECTIVES):
-        for j, par in enumerate(GRADIENT_PARAMETERS):
-            rows.append(Row(cid, f"d({obj}) / d({par})  (relative to the objective's largest entry)",
-                            float(J[i, j]), float(D[i, j]), float(bound[i, j] / scale[i]), scale=float(scale[i])))
-        rows.append(Row(cid, f"{obj}: largest difference error bound / largest entry (sharp check) [-]",
-                        float(np.max(bound[i]) / scale[i]), 0.0, 1e-5, scale=1.0))
-    rows.append(Row(cid, "gradient entries with |J| <= 1e-14 of their objective's largest (each parameter reaches "
-                    "each objective) [count]", float(np.sum(np.abs(J) <= 1e-14 * scale[:, None])), 0.0, 0.0,
-                    scale=1.0))
-    return rows
+    from stariss_jax.verify.gradient_check import gradient_rows, jvp_and_differences
+
+    f0, J, F, h = jvp_and_differences(objective, x0)
+    return gradient_rows("phase3-gradients", GRADIENT_OBJECTIVES, GRADIENT_PARAMETERS, f0, J, F, h, EPS_F, 1e-14)
