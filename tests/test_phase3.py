@@ -14,6 +14,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from stariss_jax.paths import data_dir
+from stariss_jax.reference.phase3_damper import damper_linearisation, nutation_mode
 from stariss_jax.sim import phase3 as p3
 from stariss_jax.sim.case import CaseError
 from tests.helpers import phase3_rigid_damped_source
@@ -197,35 +198,6 @@ def test_builtin_cases_listed():
     assert Path(data_dir() / "stations/artificial-g/README.md").is_file()
 
 
-def _damper_linearisation(I, h, Jg, km, klag, eps, Om):
-    """NumPy model of a rigid station with the wobble damper (written here from the law's description in
-    control/wobble.py: Euler's equations with the device momentum h_s = h (0, cos a, sin a) + J a' x, gimbal servo
-    T_M = k_motor (a'_cmd - a'), a'_cmd = k_lag sin(a_d - a) |w_T| / sqrt(|w_T|^2 + eps^2) about the tilted steady
-    spin) linearised by central differences about that steady spin. Returns (A (5, 5), x0 (5,)) for the state
-    (w (3), alpha, alpha')."""
-    di = np.diag(I)
-    ex = np.array([1.0, 0.0, 0.0])
-
-    def f(x):
-        w, a, ad = x[:3], x[3], x[4]
-        hw = h * np.array([0.0, np.cos(a), np.sin(a)])
-        wy, wz = w[1] + hw[1] / (di[1] - di[0]), w[2] + hw[2] / (di[2] - di[0])
-        cmd = klag * (-(np.cos(a) * wy + np.sin(a) * wz)) / np.sqrt(wy**2 + wz**2 + eps**2)
-        add = (km * (cmd - ad) - np.cross(w, hw)[0]) / Jg
-        H = hw + Jg * ad * ex
-        T = -(ad * np.cross(ex, hw) + Jg * add * ex + np.cross(w, H))
-        return np.concatenate([np.linalg.solve(I, T - np.cross(w, I @ w)), [ad, add]])
-
-    x0 = np.array([Om, 0.0, h / (di[2] - di[0]), -np.pi / 2, 0.0])
-    A = np.zeros((5, 5))
-    for i in range(5):
-        dx = np.zeros(5)
-        dx[i] = 1e-7 * max(1.0, abs(x0[i]))
-        A[:, i] = (f(x0 + dx) - f(x0 - dx)) / (2 * dx[i])
-    assert np.max(np.abs(f(x0))) < 1e-15
-    return A, x0
-
-
 def test_wobble_damper_decay_rate(tmp_path):
     """Rigid station + wobble damper in its linear regime (eps_rate = 1 rad/s >> the 1e-4 rad/s disturbance, exact
     rate limiter): the modal coordinate of the nutation pair, z = l^T (x - x0) with l the left eigenvector of the
@@ -238,16 +210,15 @@ def test_wobble_damper_decay_rate(tmp_path):
     name, params, config, _ = p3.load_phase3_case(f)
     ts, ys, ch = jax.jit(lambda p: p3.simulate(p, config))(params)
     wp = params.wobble
-    A, x0 = _damper_linearisation(_inertia_numpy(), float(wp.h), float(wp.j_gimbal), float(wp.k_motor),
-                                  float(wp.k_lag), float(wp.eps_rate), 4 * RPM)
-    lam, L = np.linalg.eig(A.T)  # left eigenvectors
-    k = int(np.argmin(np.abs(lam - (-0.0096 + 0.454j))))  # the nutation pair (|Im| ~ the nutation frequency)
-    assert abs(lam[k].imag) > 0.3 and lam[k].real < 0
+    A, x0 = damper_linearisation(_inertia_numpy(), float(wp.h), float(wp.j_gimbal), float(wp.k_motor),
+                                 float(wp.k_lag), float(wp.eps_rate), 4 * RPM)
+    lam_k, l_k = nutation_mode(A)  # the nutation pair (|Im| ~ the nutation frequency), left eigenvector
+    assert abs(lam_k.imag) > 0.3 and lam_k.real < 0
     x = np.concatenate([np.asarray(ys.w_s), np.asarray(ys.wobble.alpha)[:, None],
                         np.asarray(ys.wobble.alpha_dot)[:, None]], axis=1)
-    z = (x - x0[None]) @ L[:, k]
+    z = (x - x0[None]) @ l_k
     slope = np.polyfit(np.asarray(ts), np.log(np.abs(z)), 1)[0]
-    assert slope == pytest.approx(lam[k].real, rel=0.03)
+    assert slope == pytest.approx(lam_k.real, rel=0.03)
     assert np.all(np.diff(np.abs(z)) < 0)  # the nutation amplitude falls at every saved instant
     # The energy is NOT monotone at every instant: the gimbal motor does work (T_M a', of either sign); its
     # balance and falling envelope are tests/test_phase3_energy.py's (docs/phase3.md).

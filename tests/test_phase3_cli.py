@@ -205,7 +205,9 @@ def test_wobble_damper_gain_linearisation():
     Both spectra equal the NumPy central-difference linearisation of tests/test_phase3.py (an independent model
     of the same law): 1e-5 relative to the largest eigenvalue (its difference step at eps = 1e-4 rad/s gives
     ~5e-7)."""
-    from test_phase3 import _damper_linearisation, _inertia_numpy
+    from test_phase3 import _inertia_numpy
+
+    from stariss_jax.reference.phase3_damper import damper_linearisation
 
     _, params, config, _ = p3.load_phase3_case("phase3-rigid")
     config = config.replace(wobble=True, smooth=False)
@@ -231,7 +233,7 @@ def test_wobble_damper_gain_linearisation():
         A, resid = jacobian(jnp.asarray(eps))
         assert float(resid) < 1e-15  # the start is the equilibrium
         lam = np.linalg.eigvals(np.asarray(A))
-        An, _ = _damper_linearisation(_inertia_numpy(), float(wp.h), float(wp.j_gimbal), float(wp.k_motor),
+        An, _ = damper_linearisation(_inertia_numpy(), float(wp.h), float(wp.j_gimbal), float(wp.k_motor),
                                       float(wp.k_lag), eps, float(params.initial.spin_rate))
         ref = np.linalg.eigvals(An)
         scale = np.abs(ref).max()

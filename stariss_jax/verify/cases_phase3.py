@@ -87,3 +87,50 @@ def case_phase3_gradients(reduced: bool = False) -> list[Row]:
 
     f0, J, F, h = jvp_and_differences(objective, x0)
     return gradient_rows("phase3-gradients", GRADIENT_OBJECTIVES, GRADIENT_PARAMETERS, f0, J, F, h, EPS_F, 1e-14)
+
+
+@register("phase3-damper-decay", "Phase III rigid spinner with the wobble damper: the nutation mode decays at the "
+          "rate of the damper's linear analysis (NumPy); falls at every sample; momentum conserved", expected_s=40.0)
+def case_phase3_damper_decay(reduced: bool = False) -> list[Row]:
+    """``phase3-rigid`` at 4 rpm with the wobble damper in its linear regime (``eps_rate = 1 rad/s`` [C8], exact
+    rate limiter) and a 1e-4 rad/s transverse rate, 40 s (20 s reduced), outputs every 0.5 s.
+
+    Reference: :func:`stariss_jax.reference.phase3_damper.damper_linearisation` (NumPy, written from the law's
+    description, linearised about the tilted steady spin) with the station inertia from the raw data
+    (:func:`_station_inertia`). The nutation pair's modal coordinate ``z = l^T (x - x0)`` (left eigenvector) of the
+    simulated state must decay as ``exp(sigma t)``: the least-squares slope of ``log|z|`` matches ``sigma`` to 3 %
+    (the nonlinear terms are O(1e-4) relative; the fit averages the residual wobble of the other modes), and
+    ``|z|`` falls at every saved instant. The total angular momentum (station + wheel + gimbal) drifts by less than
+    1e-10 relative (no external torque; RK4 truncation only). The energy is not monotone at every instant (the
+    gimbal motor works both ways: docs/phase3.md, tests/test_phase3_energy.py)."""
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    from stariss_jax.reference.phase3_damper import damper_linearisation, nutation_mode
+    from stariss_jax.sim import phase3 as p3
+
+    _, params, config, _ = p3.load_phase3_case("phase3-rigid")
+    config = config.replace(wobble=True, smooth=False, n_steps=2000 if reduced else 4000, save_every=50)
+    params = eqx.tree_at(lambda p: (p.wobble.eps_rate, p.initial.transverse_rate), params,
+                         (jnp.asarray(1.0), jnp.asarray([0.0, 1e-4, 0.0])))
+    ts, ys, ch = jax.jit(lambda p: p3.simulate(p, config))(params)
+    wp = params.wobble
+    A, x0 = damper_linearisation(_station_inertia(), float(wp.h), float(wp.j_gimbal), float(wp.k_motor),
+                                 float(wp.k_lag), float(wp.eps_rate), float(params.initial.spin_rate))
+    lam, l_k = nutation_mode(A)
+    if not (abs(lam.imag) > 0.3 and lam.real < 0):  # the damped nutation pair, not another root
+        raise AssertionError(f"phase3-damper-decay: the mode found ({lam}) is not the damped nutation pair")
+    x = np.concatenate([np.asarray(ys.w_s), np.asarray(ys.wobble.alpha)[:, None],
+                        np.asarray(ys.wobble.alpha_dot)[:, None]], axis=1)
+    z = np.abs((x - x0[None]) @ l_k)
+    slope = float(np.polyfit(np.asarray(ts), np.log(z), 1)[0])
+    H = np.asarray(ch["angular_momentum"])
+    drift = float(np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0]))
+    cid = "phase3-damper-decay"
+    return [
+        Row(cid, "decay rate of the nutation mode, log-slope of |l^T (x - x0)| [1/s]", slope, float(lam.real), 0.03),
+        Row(cid, "saved instants at which the nutation mode's amplitude rises [count]",
+            float(np.sum(np.diff(z) >= 0)), 0.0, 0.0, scale=1.0),
+        Row(cid, "angular momentum drift (station + damper) / |H| [-]", drift, 0.0, 1e-10, scale=1.0),
+    ]
