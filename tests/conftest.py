@@ -22,33 +22,18 @@ if os.environ.get(XLA_OPT0_ENV, "1") not in ("", "0"):
 #: of a closed-loop test that is one compilation (test_sim_actuators.py cmg3pm: 27.8 -> 14.0 CPU s, session 8,
 #: docs/testing.md). The same HLO and arithmetic, other code generation (and possibly other rounding: every
 #: tolerance of the suite holds for any rounding). Reaches the subprocesses through XLA_FLAGS, as level 0 does.
-#: An XLA that does not know a flag aborts the process at start-up, so the flag is probed once (a subprocess that
-#: starts JAX's CPU backend with it, ~2 s) and used only if that start succeeds; the answer is passed to the xdist
-#: workers and subprocesses through ``STARISS_TEST_XLA_LEGACY_EMITTERS`` ("1" accepted, "0" not).
+#: The flag is set by the package's own gate, :func:`stariss_jax.compilation_cache.use_legacy_emitters_process_wide`
+#: (the command line's): only for the jaxlib versions known to accept it, since an XLA that does not know a flag
+#: aborts the process at start-up. ``STARISS_TEST_XLA_LEGACY_EMITTERS=0`` becomes the package's
+#: ``STARISS_XLA_LEGACY_EMITTERS=0``, so that the command line's per-compilation option
+#: (:func:`~stariss_jax.compilation_cache.compiler_options`) follows the suite's choice and its programs and the
+#: library's jitted ones are compiled alike (bitwise comparisons hold); both reach the subprocesses.
 XLA_LEGACY_EMITTERS_ENV = "STARISS_TEST_XLA_LEGACY_EMITTERS"
-_LEGACY_FLAG = "--xla_cpu_use_fusion_emitters=false"
+if os.environ.get(XLA_LEGACY_EMITTERS_ENV, "1") in ("", "0"):
+    os.environ["STARISS_XLA_LEGACY_EMITTERS"] = "0"
+from stariss_jax import compilation_cache  # noqa: E402  (starts no JAX backend)
 
-
-def _xla_accepts(flag: str) -> bool:
-    import subprocess
-    import sys
-
-    env = dict(os.environ, XLA_FLAGS=(os.environ.get("XLA_FLAGS", "") + " " + flag).strip(), JAX_PLATFORMS="cpu")
-    try:
-        r = subprocess.run([sys.executable, "-c", "import jax; jax.numpy.zeros(1).block_until_ready()"], env=env,
-                           capture_output=True, timeout=120)
-    except (OSError, subprocess.TimeoutExpired):
-        return False
-    return r.returncode == 0
-
-
-if os.environ.get(XLA_LEGACY_EMITTERS_ENV, "") == "":  # not decided yet: probe (the controller process only)
-    os.environ[XLA_LEGACY_EMITTERS_ENV] = "1" if _xla_accepts(_LEGACY_FLAG) else "0"
-if os.environ[XLA_LEGACY_EMITTERS_ENV] != "0" and _LEGACY_FLAG not in os.environ.get("XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + _LEGACY_FLAG).strip()
-# the command line's per-compilation option (stariss_jax.compilation_cache.compiler_options) follows the suite's
-# choice, so that its programs and the library's jitted ones are compiled alike (bitwise comparisons hold)
-os.environ.setdefault("STARISS_XLA_LEGACY_EMITTERS", os.environ[XLA_LEGACY_EMITTERS_ENV])
+compilation_cache.use_legacy_emitters_process_wide()
 # One BLAS thread per process. The NumPy references (stariss_jax/reference/) multiply many small matrices
 # (34 x 570 per Kane evaluation); with OpenBLAS's default of one thread per core, two xdist workers (and the
 # XLA threads beside them) oversubscribe the two cores and each small product waits for spinning threads:
@@ -70,7 +55,6 @@ jax.config.update("jax_numpy_dtype_promotion", "strict")
 jax.config.update("jax_numpy_rank_promotion", "raise")
 
 import stariss_jax  # noqa: E402,F401
-from stariss_jax import compilation_cache  # noqa: E402
 
 # The persistent compilation cache (issue 10): modules and the two xdist workers share compiled programs, and
 # jax.clear_caches() below then costs a disk read instead of a compilation. A folder inside the checkout, so a

@@ -32,6 +32,7 @@ import pytest
 from stariss_jax.control import wobble as W
 from stariss_jax.multibody import modal_station as ms
 from stariss_jax.multibody.fixed import no_fixed_appendages
+from stariss_jax.reference.spin_static import centrifugal_static_root_load
 from stariss_jax.sim import phase3 as p3
 from stariss_jax.structures import assembly as asm
 from stariss_jax.structures import export, gyroscopic, modal
@@ -107,20 +108,11 @@ def _fe_root_load(s, geometric, condensed=False):
     A = K + Kc
     if geometric:
         A = A + np.asarray(gyroscopic.centrifugal_prestress(s, w, p)[0])
-    X = np.asarray(s.nodes)
-    f = np.zeros((s.n_nodes, 6))
-    f[:, :3] = -m[:, None] * ((X - p) @ (Wm @ Wm).T)
-    if condensed:
-        T = np.asarray(asm.reduction(s, jnp.asarray(K)).T)
-        u = T @ np.linalg.solve(T.T @ A @ T, T.T @ f.reshape(-1))
-    else:
-        free = np.array([i for i in range(6 * s.n_nodes) if i not in set(s.fixed)])
-        u = np.zeros(6 * s.n_nodes)
-        u[free] = np.linalg.solve(A[np.ix_(free, free)], f.reshape(-1)[free])
-    x = X + u.reshape(-1, 6)[:, :3]
-    load = m[:, None] * ((x - p) @ (Wm @ Wm).T)  # m_k a_k (centripetal)
+    kw = ({"T": np.asarray(asm.reduction(s, jnp.asarray(K)).T)} if condensed else
+          {"free": np.array([i for i in range(6 * s.n_nodes) if i not in set(s.fixed)])})
+    F, M, u = centrifugal_static_root_load(A, m, np.asarray(s.nodes), p, Wm @ Wm, **kw)
     assert np.max(np.abs(u)) > 1e-2  # the beam really bends (~0.1 m tip)
-    return load.sum(0), np.cross(x, load).sum(0)
+    return F, M
 
 
 def _rel(a, b):

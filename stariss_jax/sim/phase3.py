@@ -123,11 +123,6 @@ class Phase3Disturbance(eqx.Module):
                                     case_default=0.0)
 
 
-def no_disturbance() -> Phase3Disturbance:
-    """Zero impulse, no jet firing."""
-    return Phase3Disturbance(jnp.zeros(3), jnp.zeros(3), jnp.asarray(0.0), jnp.asarray(0.0))
-
-
 class Phase3Params(eqx.Module):
     """Parameters of a Phase III case (every leaf traced: vmap/grad friendly).
 
@@ -639,12 +634,7 @@ def geometric_basis_node(s, res, frame, point):
     from stariss_jax.structures import spin_stiffening as sp
 
     g = eqx.filter_jit(sp.modal_geometric_stiffness)(s, res.full_shapes, jnp.asarray(point))
-    R = jnp.asarray(frame)
-    e = jnp.eye(3)
-    at = lambda w: g.at(R.T @ w)  # noqa: E731  (node-frame w -> structure-axes w)
-    diag = [at(e[i]) for i in range(3)]
-    off = [at(e[i] + e[j]) - diag[i] - diag[j] for i, j in ((0, 1), (0, 2), (1, 2))]
-    return jnp.stack(diag + off)
+    return g.basis_in(frame)  # node-frame w -> structure-axes w
 
 
 def station_geometric_basis(s, st: ms.StationModesParams, P, centre, attached=None):
@@ -682,7 +672,7 @@ def station_geometric_basis(s, st: ms.StationModesParams, P, centre, attached=No
         nodes, mass, pos, J = attached
         att = fp.AttachedMasses.of(nodes, mass, to_fe(pos), np.einsum("ba,kbc,cd->kad", P, np.asarray(J), P))
     g = eqx.filter_jit(fp.modal_free_geometric_stiffness)(s, jnp.asarray(shapes), jnp.asarray(to_fe(centre)), att)
-    return fp.basis_in_axes(g, P)
+    return g.basis_in(P)
 
 
 def _check_station_structure(s, st_file, field):
@@ -746,16 +736,16 @@ def string_slack_limit(s, axis, point) -> tuple[float, str]:
     report's tension-compression members (line 4768) and are not checked.
     """
     from stariss_jax.structures import gyroscopic
+    from stariss_jax.structures.spin_stiffening import string_slack_rates
 
     if s.rods is None or not len(s.rods.conn):
         return float("inf"), ""
     T0 = np.asarray(s.rods.tension, dtype=float)
     N1 = np.asarray(eqx.filter_jit(gyroscopic.centrifugal_prestress)(s, jnp.asarray(axis, dtype=float),
                                                                      jnp.asarray(point, dtype=float))[1]["rods"])
-    unload = (T0 > 0) & (N1 < 0)
-    if not unload.any():
+    rate = string_slack_rates(T0, N1)
+    if not np.isfinite(rate).any():
         return float("inf"), ""
-    rate = np.where(unload, np.sqrt(np.where(unload, T0, 1.0) / np.where(unload, -N1, 1.0)), np.inf)
     k = int(np.argmin(rate))
     ids = np.asarray(s.node_ids)
     a, b = (int(ids[i]) for i in s.rods.conn[k])
@@ -956,8 +946,8 @@ def load_phase3_case(name_or_path):
     params = Phase3Params(station=st, fixed_flex=ff, fixed=fixed, wobble=wp,
                           initial=Phase3Initial(jnp.asarray(spin), jnp.asarray(tr)),
                           disturbance=disturbance if any(v is not None for v in node_of.values()) else None)
-    if ff_rows and config.geometric_stiffness:  # the pre-stress: spin about the undeformed system mass centre [C1]
-        _, c, _ = rigid_totals(params, config)
+    _, c, _ = rigid_totals(params, config)  # the pre-stresses' spin point: the undeformed system mass centre [C1]
+    if ff_rows and config.geometric_stiffness:
         basis = []
         for r in ff_rows:
             r_root = np.asarray(st.node_position)[r["node"]] + r["root"]
@@ -977,7 +967,6 @@ def load_phase3_case(name_or_path):
             raise CaseError(f"field 'station_modes.structure': {st_fe} is not a file")
         s_st, _ = io.load_structure(st_fe)
         _check_station_structure(s_st, f, "station_modes.structure")
-        _, c, _ = rigid_totals(params, config)
         q = np.asarray(st.node_position)
         att = [[], [], [], []]
         for r in ff_rows:

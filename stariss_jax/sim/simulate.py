@@ -16,11 +16,6 @@ import jax
 import jax.numpy as jnp
 
 from stariss_jax.integrate.rk4 import rk4_solve
-
-#: Checkpoint schedule of the RK4 path in reverse mode (:func:`stariss_jax.integrate.rk4.rk4_solve`; docs/numerics.md,
-#: "Reverse-mode checkpointing"). Read when :func:`simulate` is traced; plain forward runs, ``jvp`` and ``vmap`` do not
-#: depend on it. Benchmarks set it before the first call to compare schedules.
-RK4_CHECKPOINT = "step"
 from stariss_jax.orbit.sampled import sampled_fn
 from stariss_jax.sim.discrete import discrete_update, has_updates
 from stariss_jax.sim.dynamics import derivative, diagnostics, orbit_frame, prepare
@@ -28,6 +23,10 @@ from stariss_jax.sim.initial import initial_state
 from stariss_jax.sim.model import Config, Params, State
 from stariss_jax.sim.summary import summarize
 
+#: Checkpoint schedule of the RK4 path in reverse mode (:func:`stariss_jax.integrate.rk4.rk4_solve`; docs/numerics.md,
+#: "Reverse-mode checkpointing"). Read when :func:`simulate` is traced; plain forward runs, ``jvp`` and ``vmap`` do not
+#: depend on it. Benchmarks set it before the first call to compare schedules.
+RK4_CHECKPOINT = "step"
 
 class Solution(eqx.Module):
     """Result of :func:`simulate`.

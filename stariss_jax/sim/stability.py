@@ -171,15 +171,14 @@ def declared_rates(params, config) -> list[tuple[str, complex]]:
     if config.array_model != "rigid":
         a = params.arrays
         w = np.asarray(a.frequency) * np.sqrt(float(a.stiffness_scale))
-        z = np.clip(np.asarray(a.damping) * np.ones_like(w), 0.0, 0.999999)
+        z = np.asarray(a.damping) * np.ones_like(w)
         for idx in np.ndindex(*w.shape):
-            lam = -z[idx] * w[idx] + 1j * w[idx] * np.sqrt(1.0 - z[idx] ** 2)
-            out.append((f"arrays mode {idx[-1] + 1} of array {idx[0] + 1 if len(idx) > 1 else 1}", lam))
+            out.append((f"arrays mode {idx[-1] + 1} of array {idx[0] + 1 if len(idx) > 1 else 1}",
+                        _damped(w[idx], z[idx])))
         if config.array_model == "synthetic" and config.synthetic_integration == "continuous":
-            sf, sz = np.asarray(a.synthetic_frequency), np.clip(np.asarray(a.synthetic_damping), 0.0, 0.999999)
+            sf, sz = np.asarray(a.synthetic_frequency), np.asarray(a.synthetic_damping)
             for idx in np.ndindex(*sf.shape):
-                out.append((f"synthetic mode {idx[-1] + 1} of array {idx[0] + 1}",
-                            -sz[idx] * sf[idx] + 1j * sf[idx] * np.sqrt(1.0 - sz[idx] ** 2)))
+                out.append((f"synthetic mode {idx[-1] + 1} of array {idx[0] + 1}", _damped(sf[idx], sz[idx])))
     for path, value, spec in describe_params(params):
         unit = spec.unit
         group, name = path.split(".", 1)
@@ -241,7 +240,8 @@ def _refuse_above(mode: FastestMode, dt: float, margin: float) -> FastestMode:
 
 # ------------------------------------------------------------------------------------------------ Phase III
 def _damped(w, z):
-    """Eigenvalue ``-z w + i w sqrt(1 - z^2)`` of a mode of frequency ``w`` [rad/s] and damping ratio ``z``."""
+    """Eigenvalue ``-z w + i w sqrt(1 - z^2)`` of a mode of frequency ``w`` [rad/s] and damping ratio ``z``
+    (clipped to [0, 0.999999])."""
     z = min(max(float(z), 0.0), 0.999999)
     return complex(-z * w, w * np.sqrt(1.0 - z * z))
 

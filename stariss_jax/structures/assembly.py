@@ -318,6 +318,22 @@ def assemble(s: Structure, include_preload: bool = True):
     return K, M
 
 
+def axial_forces(s: Structure, u) -> dict:
+    """Axial forces [N] (tension positive) of the beams and rods for node displacements ``u`` (6n,) or (n, 6):
+    ``{"beams": (ne_b,) or None, "rods": (ne_r,) or None}``, ``EA/l`` times the elongation along the undeformed
+    element axis (linear; the input of :func:`geometric_stiffness` for a static pre-stress)."""
+    U = jnp.asarray(u).reshape(-1, 6)[:, :3]
+    X = s.nodes
+    out = {"beams": None, "rods": None}
+    for key, grp in (("beams", s.beams), ("rods", s.rods)):
+        if grp is not None and len(grp.conn):
+            i, j = (np.array(c) for c in zip(*grp.conn))
+            e = X[j] - X[i]
+            l = jnp.linalg.norm(e, axis=1)
+            out[key] = grp.EA / l * jnp.sum((U[j] - U[i]) * e, 1) / l
+    return out
+
+
 def geometric_stiffness(s: Structure, beam_forces=None, rod_forces=None):
     """Full (6n, 6n) geometric stiffness of beams carrying ``beam_forces`` (ne_b,) and rods/strings
     carrying ``rod_forces`` (ne_r,) axial force [N], tension positive (used for spin pre-stress)."""

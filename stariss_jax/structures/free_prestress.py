@@ -20,8 +20,8 @@ Analysis*, 1968, 11.4). Steps, for an angular velocity ``w`` [rad/s] about an ax
    ``[[K, R], [R^T, 0]]`` (``u`` orthogonal to the rigid motions, the default) or with a statically determinate
    support (the six DOFs of one node clamped, ``support=node``). The two ``u`` differ by a rigid motion only, so
    the element forces do not depend on the choice (tests/test_phase3_station_prestress.py).
-4. Element axial forces (beams and rods: ``EA/l`` times the elongation, as :func:`.gyroscopic.centrifugal_prestress`)
-   and their geometric stiffness :func:`.assembly.geometric_stiffness`.
+4. Element axial forces (beams and rods: ``EA/l`` times the elongation, :func:`.assembly.axial_forces`, as
+   :func:`.gyroscopic.centrifugal_prestress`) and their geometric stiffness :func:`.assembly.geometric_stiffness`.
 
 Every step is linear in the spin tensor ``S = w w^T``, so ``B(w) = sum_b c_b(w) B_b`` with the coefficients
 :func:`.spin_stiffening.spin_tensor_coefficients` and six unit matrices (:func:`free_geometric_stiffness_basis`,
@@ -49,11 +49,9 @@ __all__ = [
     "centrifugal_loads",
     "relieved_loads",
     "free_static_solve",
-    "axial_forces",
     "free_centrifugal_prestress",
     "free_geometric_stiffness_basis",
     "modal_free_geometric_stiffness",
-    "basis_in_axes",
 ]
 
 _PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
@@ -176,21 +174,6 @@ def free_static_solve(s: "asm.Structure", f, support: int | None = None):
     return T1 @ q
 
 
-def axial_forces(s: "asm.Structure", u):
-    """Axial forces [N] (tension positive) of the beams and rods for displacements ``u`` (6n,):
-    ``{"beams": (ne_b,) or None, "rods": (ne_r,) or None}`` (``EA/l`` times the elongation)."""
-    U = jnp.asarray(u).reshape(-1, 6)[:, :3]
-    X = s.nodes
-    out = {"beams": None, "rods": None}
-    for key, grp in (("beams", s.beams), ("rods", s.rods)):
-        if grp is not None and len(grp.conn):
-            i, j = (np.array(c) for c in zip(*grp.conn))
-            e = X[j] - X[i]
-            l = jnp.linalg.norm(e, axis=1)
-            out[key] = grp.EA / l * jnp.sum((U[j] - U[i]) * e, 1) / l
-    return out
-
-
 def free_centrifugal_prestress(s: "asm.Structure", spin, point=(0.0, 0.0, 0.0),
                                attached: AttachedMasses | None = None, support: int | None = None):
     """Geometric stiffness (6n, 6n) of the inertia-relieved steady-spin pre-stress of a free-free structure.
@@ -201,12 +184,12 @@ def free_centrifugal_prestress(s: "asm.Structure", spin, point=(0.0, 0.0, 0.0),
             d'Alembert loads are reacted at their nodes); support: see :func:`free_static_solve`.
 
     Returns:
-        ``(B, forces, extra)``: B (6n, 6n) [N/m, N m/rad]; forces as :func:`axial_forces`; extra dict ``loads``
+        ``(B, forces, extra)``: B (6n, 6n) [N/m, N m/rad]; forces as :func:`.assembly.axial_forces`; extra dict ``loads``
         (n, 6) the balanced node loads, ``acc`` (6,) the rigid accelerations, ``u`` (6n,) the static displacement.
     """
     f, acc = relieved_loads(s, spin, point, attached)
     u = free_static_solve(s, f, support)
-    forces = axial_forces(s, u)
+    forces = asm.axial_forces(s, u)
     B = asm.geometric_stiffness(s, forces["beams"], forces["rods"])
     return B, forces, {"loads": f, "acc": acc, "u": u}
 
@@ -230,14 +213,3 @@ def modal_free_geometric_stiffness(s: "asm.Structure", shapes, point=(0.0, 0.0, 
     P = jnp.asarray(shapes, dtype=float).reshape(s.n_full, -1)
     Bb = free_geometric_stiffness_basis(s, point, attached)
     return sp.ModalGeometricStiffness(basis=jnp.einsum("in,bij,jm->bnm", P, Bb, P))
-
-
-def basis_in_axes(g: sp.ModalGeometricStiffness, R):
-    """(6, N, N) basis for spin-tensor coefficients in OTHER axes: ``R`` (3, 3) maps structure-axes components to
-    those axes (``w_other = R w_structure``), so ``g.at(R^T w_other) = sum_b c_b(w_other) out_b``."""
-    R = jnp.asarray(R, dtype=float)
-    e = jnp.eye(3)
-    at = lambda w: g.at(R.T @ w)  # noqa: E731
-    diag = [at(e[i]) for i in range(3)]
-    off = [at(e[i] + e[j]) - diag[i] - diag[j] for i, j in _PAIRS[3:]]
-    return jnp.stack(diag + off)

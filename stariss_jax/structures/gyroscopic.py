@@ -124,19 +124,7 @@ def centrifugal_prestress(s: "asm.Structure", spin, point=(0.0, 0.0, 0.0)):
     red = asm.reduction(s, K)
     Kr = asm.reduce_matrix(red, K)
     u = red.T @ jnp.linalg.solve(Kr, red.T.T @ f)
-    U = u.reshape(-1, 6)[:, :3]
-    forces = {"beams": None, "rods": None}
-    X = s.nodes
-    if s.beams is not None and len(s.beams.conn):
-        i, j = (np.array(c) for c in zip(*s.beams.conn))
-        e = X[j] - X[i]
-        l = jnp.linalg.norm(e, axis=1)
-        forces["beams"] = s.beams.EA / l * jnp.sum((U[j] - U[i]) * e, 1) / l
-    if s.rods is not None and len(s.rods.conn):
-        i, j = (np.array(c) for c in zip(*s.rods.conn))
-        e = X[j] - X[i]
-        l = jnp.linalg.norm(e, axis=1)
-        forces["rods"] = s.rods.EA / l * jnp.sum((U[j] - U[i]) * e, 1) / l
+    forces = asm.axial_forces(s, u)
     B = asm.geometric_stiffness(s, forces["beams"], forces["rods"])
     return B, forces
 

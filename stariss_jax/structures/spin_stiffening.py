@@ -45,8 +45,9 @@ Closed forms this reproduces (tests, verify case ``centrifugal-stiffening``):
 Limits: the pre-stress is the linear static solution (no stiffening of the static solve itself, valid while
 ``Omega`` is well below the axial frequencies); beam and rod axial forces only (membrane tension changes are not
 followed). Strings are rods (``[[strings]]`` load into :class:`.assembly.Rods`): their centrifugal tension change IS
-followed, linearly and with no slack check (the report instead held the array strip tension fixed, 5.2.4), so a
-segment whose pre-tension plus change goes negative gets a negative lateral stiffness ``N/l``: on the rebuilt
+followed, linearly and with no slack check here (the report instead held the array strip tension fixed, 5.2.4;
+Phase III refuses a spin rate past the first slack segment: :func:`stariss_jax.sim.phase3.string_slack_limit`), so
+a segment whose pre-tension plus change goes negative gets a negative lateral stiffness ``N/l``: on the rebuilt
 artificial-G array about the phase3-baseline spin point the outboard strip segments go slack at 8.6 rpm and
 ``K_e + K_c + B`` is indefinite from 9.2 rpm (verify case ``phase3-rebuilt-loads``, docs/phase3-complex.md).
 The structure must be supported (a cantilevered appendage). Torsional (Wagner) terms are omitted, as in
@@ -101,6 +102,18 @@ def geometric_stiffness_basis(s: "asm.Structure", point=(0.0, 0.0, 0.0)):
     return jnp.stack(diag + off)
 
 
+def string_slack_rates(tension, unit_forces):
+    """Spin rate [rad/s] at which each pre-tensioned rod (string) goes slack under the linear centrifugal
+    pre-stress: its force is ``T_0 + Omega^2 N_1`` (``tension`` (ne,) [N] the pre-tension, ``unit_forces`` (ne,)
+    [N] the pre-stress force at 1 rad/s), so a string that unloads (``T_0 > 0``, ``N_1 < 0``) is slack from
+    ``sqrt(T_0 / -N_1)``; ``inf`` for the others (NumPy, host side)."""
+    import numpy as np
+
+    T0, N1 = np.asarray(tension, dtype=float), np.asarray(unit_forces, dtype=float)
+    unload = (T0 > 0) & (N1 < 0)
+    return np.where(unload, np.sqrt(np.where(unload, T0, 1.0) / np.where(unload, -N1, 1.0)), np.inf)
+
+
 class ModalGeometricStiffness(eqx.Module):
     """Modal geometric stiffness of the centrifugal pre-load, a quadratic form in the angular velocity.
 
@@ -113,6 +126,16 @@ class ModalGeometricStiffness(eqx.Module):
     def at(self, spin):
         """``Phi^T B(w) Phi`` (N, N) [1/s^2] for the angular velocity ``spin`` (3,) [rad/s], structure axes."""
         return jnp.tensordot(spin_tensor_coefficients(spin), self.basis, axes=1)
+
+    def basis_in(self, R):
+        """(6, N, N) basis for spin-tensor coefficients in OTHER axes: ``R`` (3, 3) maps structure-axes
+        components to those axes (``w_other = R w_structure``), so ``self.at(R^T w_other) = sum_b
+        c_b(w_other) out_b`` (polarisation, as :func:`geometric_stiffness_basis`)."""
+        R = jnp.asarray(R, dtype=float)
+        e = jnp.eye(3)
+        diag = [self.at(R.T @ e[i]) for i in range(3)]
+        off = [self.at(R.T @ (e[i] + e[j])) - diag[i] - diag[j] for i, j in _PAIRS[3:]]
+        return jnp.stack(diag + off)
 
     def about_axis(self, axis):
         """(N, N) per ``Omega^2`` for spin about ``axis`` (3,) (normalised here)."""

@@ -168,23 +168,15 @@ def fe_root_load(omega: float, geometric: bool, condensed: bool = False, mats=No
     all-mode modal model spans."""
     import jax.numpy as jnp
 
+    from stariss_jax.reference.spin_static import centrifugal_static_root_load
     from stariss_jax.structures import assembly as asm
 
     s = _setup()[0]
     F = fe_matrices(omega) if mats is None else mats
     A = F["K"] + F["Kc"] + (F["B"] if geometric else 0.0)
-    f = np.zeros((s.n_nodes, 6))
-    f[:, :3] = -F["m"][:, None] * ((F["X"] - F["p"]) @ F["WW"].T)
-    if condensed:
-        T = np.asarray(asm.reduction(s, jnp.asarray(F["K"])).T)
-        u = T @ np.linalg.solve(T.T @ A @ T, T.T @ f.reshape(-1))
-    else:
-        free = np.array([i for i in range(6 * s.n_nodes) if i not in set(s.fixed)])
-        u = np.zeros(6 * s.n_nodes)
-        u[free] = np.linalg.solve(A[np.ix_(free, free)], f.reshape(-1)[free])
-    x = F["X"] + u.reshape(-1, 6)[:, :3]
-    load = F["m"][:, None] * ((x - F["p"]) @ F["WW"].T)  # m_k a_k (centripetal)
-    return load.sum(0), np.cross(x, load).sum(0), u
+    kw = ({"T": np.asarray(asm.reduction(s, jnp.asarray(F["K"])).T)} if condensed else
+          {"free": np.array([i for i in range(6 * s.n_nodes) if i not in set(s.fixed)])})
+    return centrifugal_static_root_load(A, F["m"], F["X"], F["p"], F["WW"], **kw)
 
 
 def numpy_prestress_forces(mats):
@@ -222,6 +214,7 @@ def prestress_divergence():
     import scipy.linalg as sl
 
     from stariss_jax.structures import assembly as asm
+    from stariss_jax.structures.spin_stiffening import string_slack_rates
 
     s = _setup()[0]
     mats = fe_matrices(1.0)
@@ -262,9 +255,9 @@ def prestress_divergence():
     U = u.reshape(-1, 6)
     out["mode"] = U
     out["mode_nodes"] = tuple(int(i) for i in ids[np.argsort(-np.linalg.norm(U[:, :3], axis=1))[:4]])
-    lose = np.where(strings & (nr < 0), -nr, 0.0)
-    k = int(np.argmax(lose / np.where(strings, tension, 1.0)))
-    out["slack_rpm"] = float(np.sqrt(tension[k] / lose[k]) / RPM)
+    rates = string_slack_rates(tension, nr)  # the forces above are at 1 rad/s
+    k = int(np.argmin(rates))
+    out["slack_rpm"] = float(rates[k] / RPM)
     out["slack_segment"] = tuple(int(ids[i]) for i in s.rods.conn[k])
     return out
 
