@@ -494,12 +494,20 @@ def initial_state(params: Phase3Params, config: Phase3Config, prep: Prepared3 | 
                 r = jnp.concatenate([r, d.eta_f_dot.reshape(-1)])
             return r
 
-        def newton(_, x):
-            return x - jnp.linalg.solve(jax.jacfwd(resid)(x), resid(x))
+        def newton_solve(f, x0):
+            def newton(_, x):
+                return x - jnp.linalg.solve(jax.jacfwd(f)(x), f(x))
+
+            return jax.lax.fori_loop(0, NEWTON_STEPS, newton, x0)
+
+        def tangent_solve(g, r):  # g: the residual's linearisation at the root (linear in its argument)
+            return jnp.linalg.solve(jax.jacfwd(g)(r), r)
 
         # the deflection-dependent inertia makes R mildly nonlinear: three Newton steps (quadratic convergence,
-        # residual ~1e-14 for phase3-free), each a linear solve, so the start is differentiable in Omega
-        y = _with_eta(y, jax.lax.fori_loop(0, NEWTON_STEPS, newton, jnp.zeros(n_eta)), N)
+        # residual ~1e-14 for phase3-free), each a linear solve. Derivatives by the implicit-function theorem
+        # (lax.custom_root: d eta = -J^-1 dR at the root): one Jacobian at the root instead of derivatives of the
+        # Newton iterates (second derivatives of the vector field), the same to the residual of the solve.
+        y = _with_eta(y, jax.lax.custom_root(resid, jnp.zeros(n_eta), newton_solve, tangent_solve), N)
     y = eqx.tree_at(lambda s: s.w_s, y, y.w_s + params.initial.transverse_rate)
     y = _at_rest_centre(y, params, config, prep)
     if config.impulse_node is not None and params.disturbance is not None:
