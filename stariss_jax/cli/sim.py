@@ -108,15 +108,15 @@ def cmd_sweep(args) -> int:
     values, shown, shown_unit = _parse_values(args.values, spec.unit)
     leaf_shape = np.shape(form.get_path(params, args.param))
     batch = np.broadcast_to(np.reshape(values, (-1,) + (1,) * len(leaf_shape)), (len(values),) + leaf_shape)
+    # a step too large for every member is refused (before anything is compiled); a member past the step bound or
+    # outside the model's validity is run, but marked "valid": false with the reason (F.sweep_notes)
+    notes = F.sweep_notes(form, params, config, args.param, batch)
     res = F.sweep(form, params, config, args.param, batch)
     rows = []
     for i, v in enumerate(values):
-        row = {"value": v, "ok": bool(res["ok"][i])}
-        if form.member_note is not None:  # outside the model's validity: run, but marked (Formulation.member_note)
-            note = form.member_note(form.set_path(params, args.param, np.asarray(batch[i])), config)
-            row["valid"] = note is None
-            if note is not None:
-                row["note"] = note
+        row = {"value": v, "ok": bool(res["ok"][i]), "valid": notes[i] is None}
+        if notes[i] is not None:
+            row["note"] = notes[i]
         for k, arr in res.items():
             if k != "ok":
                 row[k] = np.asarray(arr[i]).tolist()

@@ -84,14 +84,14 @@ def cmd_batch(args) -> int:
         F.spec_of(form, params, path, "--grid")  # unknown path -> a clear error naming it
     inputs, grid_axes = grid_inputs(axes)
     outputs = [k.strip() for k in args.outputs.split(",")] if args.outputs else None
-    if form.check_step is not None:
+    if form.check_step is not None or form.member_note is not None:
         import numpy as np
 
-        # the step must be stable for every configuration: check the extremes of each axis
+        # the step must be stable and the model valid for every configuration: check the extremes of each axis
         for path, vals in axes.items():
             shape = np.shape(form.get_path(params, path))
             for v in (min(vals), max(vals)):
-                form.check_step(form.set_path(params, path, np.broadcast_to(v, shape) if shape else v), config)
+                F.refuse_invalid(form, form.set_path(params, path, np.broadcast_to(v, shape) if shape else v), config)
     fn, batched = formulation_batch(form, params, config, outputs)
     base = form.base_config(config)
     out = Path(args.out)

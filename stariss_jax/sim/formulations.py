@@ -65,11 +65,16 @@ validated), ``overrides`` (``--set``: :func:`stariss_jax.sim.case.apply_override
 ``sweep``/``sensitivity`` (:mod:`stariss_jax.sim.param_sweep`, the one implementation, which
 :mod:`stariss_jax.analysis.sweep`/:mod:`~stariss_jax.analysis.sensitivity` re-export) and ``check_step``.
 
-The step check and failed runs: :func:`run` calls the formulation's ``check_step`` before running (Phase I: RK4's
-limit of the declared modes and lags, :func:`stariss_jax.sim.stability.check_step`, for ``solver = "rk4"``;
-Phase III: :func:`~stariss_jax.sim.stability.check_step_phase3`, station and appendage modes with the geometric
-stiffness at the spin rate, the wobble damper's motor lag and steering gain, the spin; Phase II: none), and
-``stariss-jax batch`` calls it at the extremes of every grid axis. A failed :func:`run_whole` (Phase II and III)
+The step check and failed runs: :func:`run` calls the formulation's ``check_step`` and ``member_note`` before
+running (:func:`refuse_invalid`; Phase I: RK4's limit of the declared modes and lags,
+:func:`stariss_jax.sim.stability.check_step`, for ``solver = "rk4"``; Phase II:
+:func:`stariss_jax.sim.phase2.check_step`, Phase I's rates of the base, the station modes when RK4 integrates
+them, the flexible fixed appendages' modes; Phase III: :func:`~stariss_jax.sim.stability.check_step_phase3`,
+station and appendage modes with the geometric stiffness at the spin rate, the wobble damper's motor lag and
+steering gain, the spin, and the slack-string limit of :func:`~stariss_jax.sim.phase3.spin_validity`),
+``stariss-jax batch`` calls them at the extremes of every grid axis and ``stariss-jax sweep`` for every member
+(:func:`sweep_notes`: a step too large for every member is refused, a member past the step bound or the
+validity limit is run and marked ``"valid": false`` with the reason). A failed :func:`run_whole` (Phase II and III)
 keeps the finite output rows, summarises them with the formulation's ``summarize`` and reports the end of the
 first non-finite step with its ``failure_time`` (Phase III; Phase II: the first non-finite output row), as Phase
 I's chunked run does. ``stariss-jax batch`` runs any formulation (:func:`stariss_jax.analysis.batch.
@@ -79,6 +84,7 @@ formulation_batch`: its ``solve``, its public paths, its scalar keys, ``vmap`` o
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import sys
 import time
@@ -151,18 +157,25 @@ class Formulation:
             :func:`sensitivity`'s; Phase I: :func:`stariss_jax.analysis.sensitivity.sensitivity`).
         check_step: ``check_step(params, config)``: raises
             :class:`~stariss_jax.sim.stability.StepTooLargeError` (naming the mode, its frequency and the largest
-            safe step) for a fixed step above RK4's stability limit; :func:`run` calls it before every run and
-            ``stariss-jax batch`` at the extremes of every grid axis. ``None``: no check (Phase II). Phase III's
-            also refuses a spin rate past the validity limit of its linear pre-stress
-            (:func:`stariss_jax.sim.phase3.spin_validity`).
-        member_note: ``member_note(params, config) -> str | None``: why one member of a ``sweep`` is outside the
-            model's validity (``None``: valid); ``stariss-jax sweep`` runs every member and marks those rows
-            ``"valid": false`` with the note (Phase III: a string of an appendage slack at that spin rate).
+            safe step) for a fixed step above RK4's stability limit; :func:`run` calls it before every run
+            (:func:`refuse_invalid`), ``stariss-jax batch`` at the extremes of every grid axis and ``stariss-jax
+            sweep`` for every member (:func:`sweep_notes`: refused when no member passes, else the failing
+            members are marked). ``None``: no check. Phase I: :func:`stariss_jax.sim.stability.check_step` (for
+            ``solver = "rk4"``); Phase II: :func:`stariss_jax.sim.phase2.check_step`; Phase III:
+            :func:`stariss_jax.sim.stability.check_step_phase3`.
+        member_note: ``member_note(params, config) -> str | None``: why a configuration is outside the model's
+            validity (``None``: valid); :func:`run` and ``stariss-jax batch`` refuse it (a ``CaseError`` with the
+            note, :func:`refuse_invalid`), ``stariss-jax sweep`` runs every member and marks those rows
+            ``"valid": false`` with the note (Phase III: a string of an appendage slack at that spin rate,
+            :func:`stariss_jax.sim.phase3.spin_validity`).
         summarize: ``summarize(ts, channels, config) -> dict``: the summary of a run's channels, so that
             :func:`run_whole` summarises the finite part of a failed run (``None``: the solve's summary is kept).
         failure_time: ``failure_time(params, config, y, t) -> float``: the end time [s] of the first non-finite
             step after the last finite saved state ``y`` at ``t`` (:func:`run_whole` reports a failure to one step;
             ``None``: to one output interval).
+        params_type: ``params_type() -> type``: the class of its params tree (Phase I: ``Params``), whose fields
+            and their declarations ``docs/parameters.md`` tables (:mod:`stariss_jax.sim.param_docs`); a function,
+            so that the formulation's module is imported only when asked.
     """
 
     name: str
@@ -195,6 +208,7 @@ class Formulation:
     member_note: Callable | None = None
     summarize: Callable | None = None
     failure_time: Callable | None = None
+    params_type: Callable[[], type] | None = None
 
     # ---- paths
     def path_in_tree(self, path: str) -> str:
@@ -508,11 +522,58 @@ def run_whole(form: Formulation, params, config, progress: bool = True):
     return ts, ch, summ, ok
 
 
-def run(form: Formulation, params, config, progress: bool = True):
-    """Run a loaded case as ``stariss-jax run`` does: ``(ts, channels, summary, ok)``; the step is checked first
-    (:attr:`Formulation.check_step`: a too-large fixed step is refused before anything is compiled)."""
+def refuse_invalid(form: Formulation, params, config) -> None:
+    """Refuse one configuration before anything is compiled: a fixed step above RK4's stability limit
+    (:attr:`Formulation.check_step`, :class:`~stariss_jax.sim.stability.StepTooLargeError`), then a case outside
+    the model's validity (:attr:`Formulation.member_note`, a :class:`~stariss_jax.sim.case.CaseError` with its
+    sentence; Phase III: a string slack at the spin rate). :func:`run` and ``stariss-jax batch`` (at the extremes
+    of every grid axis) call it; a ``sweep`` marks such members instead (:func:`sweep_notes`)."""
     if form.check_step is not None:
         form.check_step(params, config)
+    if form.member_note is not None:
+        why = form.member_note(params, config)
+        if why is not None:
+            raise CaseError(why)
+
+
+def sweep_notes(form: Formulation, params, config, path: str, batch) -> list[str | None]:
+    """Per member of a sweep over public ``path`` (``batch``: the values, leading axis = members, each of the
+    leaf's shape), ``None`` when the member is valid, else why not: its fixed step above RK4's stability limit
+    (the message of :attr:`Formulation.check_step` for that member: the bound may depend on the swept value, e.g.
+    a stiffness scale or a lag) and/or the formulation's :attr:`~Formulation.member_note` (Phase III: a slack
+    string). Host-side, concrete values, nothing compiled.
+
+    Raises:
+        StepTooLargeError: when the step is too large for every member (the bound does not depend on the swept
+            value, or every value is past it): the sweep is refused as ``run`` would refuse the case.
+    """
+    from stariss_jax.sim.stability import StepTooLargeError
+
+    notes, refused = [], []
+    for value in batch:
+        member = form.set_path(params, path, np.asarray(value))
+        why = []
+        if form.check_step is not None:
+            try:
+                form.check_step(member, config)
+            except StepTooLargeError as exc:
+                refused.append(exc)
+                why.append(f"step not stable for this member: {exc}")
+        if form.member_note is not None:
+            note = form.member_note(member, config)
+            if note is not None:
+                why.append(note)
+        notes.append("; ".join(why) if why else None)
+    if refused and len(refused) == len(notes):
+        raise StepTooLargeError(f"every member of the sweep over {path}: {refused[0]}") from refused[0]
+    return notes
+
+
+def run(form: Formulation, params, config, progress: bool = True):
+    """Run a loaded case as ``stariss-jax run`` does: ``(ts, channels, summary, ok)``; the case is checked first
+    (:func:`refuse_invalid`: a too-large fixed step or a case outside the model's validity is refused before
+    anything is compiled)."""
+    refuse_invalid(form, params, config)
     if form.run is not None:
         return form.run(params, config, progress)
     return run_whole(form, params, config, progress)
@@ -642,11 +703,34 @@ def _phase2_load(path: Path) -> Case:
     return case
 
 
-def _phase2_summarize(ts, ch, config):
+def summarize_channels(summary_of: Callable[[], Callable], t_acquire_of: Callable, ts, ch, config) -> dict:
+    """A formulation's :attr:`Formulation.summarize` (the summary of a failed run's finite part): its
+    ``summary(ts, channels, t_acquire)`` (returned by ``summary_of()``, so that the formulation's module is imported
+    only when needed), jitted once (:func:`_jitted_summary`), with ``t_acquire = t_acquire_of(config)`` [s].
+    Registered with :func:`functools.partial` over the first two arguments (Phase II: ``config.base.t_acquire``;
+    Phase III: 0, its summary has no acquisition window)."""
+    return _jitted_summary(summary_of())(jnp.asarray(ts), {k: jnp.asarray(v) for k, v in ch.items()},
+                                         jnp.asarray(t_acquire_of(config), dtype=jnp.float64))
+
+
+def _phase2_check_step(params, config):
+    """RK4's step check of the Phase II case (:func:`stariss_jax.sim.phase2.check_step`: Phase I's rates of the
+    base, the station modes when RK4 integrates them, the flexible fixed appendages' modes)."""
     from stariss_jax.sim import phase2
 
-    return _jitted_summary(phase2.summary)(jnp.asarray(ts), {k: jnp.asarray(v) for k, v in ch.items()},
-                                            jnp.asarray(config.base.t_acquire, dtype=jnp.float64))
+    phase2.check_step(params, config)
+
+
+def _phase2_params():
+    from stariss_jax.sim.phase2 import Phase2Params
+
+    return Phase2Params
+
+
+def _phase2_summary():
+    from stariss_jax.sim import phase2
+
+    return phase2.summary
 
 
 _SUMMARIES: dict = {}
@@ -666,7 +750,7 @@ register(Formulation(
     with_base_config=lambda c, base: base, run=_phase1_run, batch="vmap",
     configure=lambda config, table: case_mod._config_from(table, config), times=_phase1_times, write=_phase1_write,
     overrides=case_mod.apply_overrides, sweep=_phase1_sweep, sensitivity=_phase1_sensitivity,
-    check_step=_phase1_check_step,
+    check_step=_phase1_check_step, params_type=lambda: case_mod.Params,
 ))
 register(Formulation(
     name="phase2", description="flexible modal station, arrays on drivers at nodes (report 4.2)",
@@ -675,7 +759,8 @@ register(Formulation(
                  "max_sensed_pointing_error_after_acquisition_deg", "max_station_modal_coordinate"),
     owned_groups=("station", "fixed_flex"),
     headline=("max_sensed_pointing_error_deg", "rms_sensed_pointing_error_deg", "max_station_modal_coordinate"),
-    config_keys={"modal_solver": ("rk4", "nastran3")}, summarize=_phase2_summarize,
+    config_keys={"modal_solver": ("rk4", "nastran3")}, check_step=_phase2_check_step, params_type=_phase2_params,
+    summarize=functools.partial(summarize_channels, _phase2_summary, lambda c: c.base.t_acquire),
 ))
 
 
@@ -788,11 +873,16 @@ def _phase3_write(out_dir, case_name: str, config, ts, ch: dict, summ: dict, plo
     return write_run_files(out, ts, ch, summary, summ, write_phase3_plots if plots else None)
 
 
-def _phase3_summarize(ts, ch, config):
+def _phase3_params():
+    from stariss_jax.sim.phase3 import Phase3Params
+
+    return Phase3Params
+
+
+def _phase3_summary():
     from stariss_jax.sim import phase3
 
-    return _jitted_summary(phase3.summary)(jnp.asarray(ts), {k: jnp.asarray(v) for k, v in ch.items()},
-                                            jnp.asarray(0.0))
+    return phase3.summary
 
 
 def _phase3_failure_time(params, config, y, t):
@@ -817,13 +907,9 @@ def _phase3_failure_time(params, config, y, t):
 
 
 def _phase3_check_step(params, config):
-    from stariss_jax.sim.phase3 import spin_validity
     from stariss_jax.sim.stability import check_step_phase3
 
     check_step_phase3(params, config)
-    why = spin_validity(params, config)
-    if why is not None:
-        raise CaseError(why)
 
 
 def _phase3_member_note(params, config):
@@ -848,5 +934,6 @@ register(Formulation(
     configure=_phase3_configure, times=_phase3_times, split_config=lambda c: c.split(), batch="vmap",
     default_objective=("peak_root_moment_Nm", "max_coning_angle_deg"), own_objectives=True,
     sweep_plot=("peak_root_moment_Nm", "max_coning_angle_deg"), check_step=_phase3_check_step, member_note=_phase3_member_note,
-    summarize=_phase3_summarize, failure_time=_phase3_failure_time,
+    summarize=functools.partial(summarize_channels, _phase3_summary, lambda c: 0.0),
+    failure_time=_phase3_failure_time, params_type=_phase3_params,
 ))

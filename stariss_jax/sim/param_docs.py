@@ -6,7 +6,9 @@ Regenerate after changing a declaration: ``python -m stariss_jax.sim.param_docs`
 
 from __future__ import annotations
 
+import dataclasses
 import sys
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +18,7 @@ from stariss_jax.bodies.rigid import RigidArrayParams
 from stariss_jax.outputs import write_text_atomic
 from stariss_jax.params_spec import ParamSpec, declared
 from stariss_jax.sim.case import OPTIONAL_GROUPS, group_classes
+from stariss_jax.sim.model import Params
 
 _SOURCE = {"case": "case", "data": "modal data file", "derived": "derived (not settable)"}
 
@@ -31,13 +34,20 @@ def _default_text(spec: ParamSpec, default_value, missing: str) -> str:
     return ", ".join(f"{x:.6g}" for x in arr.ravel())
 
 
-def _rows(group: str, cls, defaults=None, missing: str = "required") -> list[str]:
+def _rows(group: str | None, cls, defaults=None, missing: str | None = "required", only=None) -> list[str]:
+    """The table of ``cls``'s declared leaves (paths ``group.name``, or ``name`` for ``group = None``; only the
+    names in ``only`` when given). ``missing``: the default cell of a leaf without one (``None``: by its source,
+    "required" for a case key, "from data" for a data leaf)."""
     out = ["| path | unit (SI) | shape | constraint | source | default | description |",
            "|---|---|---|---|---|---|---|"]
     for name, spec in declared(cls).items():
+        if only is not None and name not in only:
+            continue
         dv = getattr(defaults, name) if defaults is not None else None
-        cells = [f"`{group}.{name}`", f"`{spec.unit}`", f"`{spec.shape_text()}`", spec.constraint_text(),
-                 _SOURCE[spec.source], _default_text(spec, dv, missing), spec.doc.replace("|", "\\|")]
+        miss = missing if missing is not None else ("required" if spec.source == "case" else "from data")
+        path = name if group is None else f"{group}.{name}"
+        cells = [f"`{path}`", f"`{spec.unit}`", f"`{spec.shape_text()}`", spec.constraint_text(),
+                 _SOURCE[spec.source], _default_text(spec, dv, miss), spec.doc.replace("|", "\\|")]
         out.append("| " + " | ".join(cells) + " |")
     return out
 
@@ -56,6 +66,8 @@ def parameters_markdown() -> str:
         "Paths are what `--set`, `sweep --param` and `sensitivity --wrt` take; `sweep` and `sensitivity` accept",
         "modal-data leaves too (not the derived ones). Sections marked optional may be left out of a case file or",
         "given in part. The static configuration (`[config]`) is described by `Config` in the same module.",
+        "The other station formulations (Phase II, Phase III: `stariss_jax/sim/formulations.py`) follow at the end,",
+        "with the groups of their own parameter trees.",
         "",
     ]
     groups = group_classes("rigid")
@@ -75,7 +87,68 @@ def parameters_markdown() -> str:
             lines += [f"## `[{group}]` ({cls.__name__}, optional)", ""] + _rows(group, cls, default) + [""]
         else:
             lines += [f"## `[{group}]` ({cls.__name__})", ""] + _rows(group, cls) + [""]
+    lines += _formulation_sections({cls: g for g, cls in groups.items()} | {FlexArrayParams: "arrays"})
     return "\n".join(lines)
+
+
+def _group_class(hint) -> tuple[type | None, bool]:
+    """``(class, optional)`` of a params field's type hint (``X`` or ``X | None``)."""
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    optional = len(args) < len(typing.get_args(hint))
+    cls = args[0] if args else hint
+    return (cls if isinstance(cls, type) else None), optional
+
+
+def _formulation_sections(documented: dict[type, str]) -> list[str]:
+    """One section per registered formulation whose params tree is not Phase I's ``Params`` (its
+    :attr:`~stariss_jax.sim.formulations.Formulation.params_type`): the groups of its own, read from the params
+    class's fields (type hints) and their declarations, each with its public path (the field name: the
+    formulations' own groups keep their names, :func:`~stariss_jax.sim.formulations.nested_paths`); a group of a
+    class already tabled above under the same name (``documented``: class -> group, Phase I's and then each
+    formulation's own) is named, not repeated; a ``base: Params`` field means the Phase I groups above, less the
+    ones it replaces."""
+    from stariss_jax.params_spec import PARAM_KEY
+    from stariss_jax.sim import formulations as F
+
+    out: list[str] = []
+    for form in F.formulations().values():
+        cls = form.params_type() if form.params_type is not None else None
+        if cls is None or cls is Params:
+            continue
+        hints = typing.get_type_hints(cls)
+        own, shared, leaves, nested = [], [], [], False
+        for f in dataclasses.fields(cls):
+            if PARAM_KEY in f.metadata:
+                leaves.append(f.name)
+                continue
+            group_cls, optional = _group_class(hints[f.name])
+            if group_cls is Params:
+                nested = True
+            elif group_cls is not None and documented.get(group_cls) == f.name:
+                shared.append((f.name, group_cls))
+            elif group_cls is not None:
+                own.append((f.name, group_cls, optional))
+        doc = (cls.__doc__ or "").strip().splitlines()[0].rstrip(".")
+        out += [f"## Formulation `{form.name}` ({cls.__name__}): {form.description}", "",
+                f"{doc}; declared in `{cls.__module__}`, whose case loader names the case-file sections. The public",
+                "paths are the field names below (`stariss-jax params CASE` lists a case's own, with its values)."]
+        if nested:
+            gone = [f"`{g}.*`" for g, _, _ in own if g in documented.values()]
+            out += ["Every Phase I path above is one of its paths too (stored under `base`)" +
+                    (f", except {', '.join(gone)}, which it replaces:" if gone else ":") +
+                    " " + ", ".join(f"`{g}.*`" for g, _, _ in own) + " are its own."]
+        if shared:
+            out += ["The groups " + ", ".join(f"`{g}.*`" for g, _ in shared) + " have the declarations of the tables "
+                    "of the same name above (" + ", ".join(c.__name__ for _, c in shared) + ")."]
+        out += [""]
+        for g, group_cls, optional in own:
+            out += [f"### `{g}.*` ({group_cls.__name__}{', optional' if optional else ''})", ""]
+            out += _rows(g, group_cls, None, None) + [""]
+            documented.setdefault(group_cls, g)  # a later formulation with the same group refers to this table
+        if leaves:
+            out += [f"### top-level leaves of {cls.__name__}", ""]
+            out += _rows(None, cls, None, None, only=leaves) + [""]
+    return out
 
 
 def default_path() -> Path:

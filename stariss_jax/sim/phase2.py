@@ -678,6 +678,55 @@ def solve(params: Phase2Params, config: Phase2Config, y0: Phase2State | None = N
     return Phase2Solution(ts=ts, states=ys, channels=ch, summary=summary(ts, ch, config.base.t_acquire), ok=ok)
 
 
+# ------------------------------------------------------------------------------------------------ step check
+def declared_rates(params: Phase2Params, config: Phase2Config) -> list[tuple[str, complex]]:
+    """The fastest dynamics of a Phase II case read off its parameters, without compiling anything: ``(label,
+    eigenvalue [1/s])`` (the Phase II counterpart of :func:`stariss_jax.sim.stability.declared_rates`).
+
+    - Phase I's declared rates of ``params.base`` under ``config.base``
+      (:func:`stariss_jax.sim.stability.declared_rates`): the arrays' modes ``omega_k sqrt(arrays.stiffness_scale)``
+      with their damping, the synthetic modes when integrated continuously, and every first-order lag and rate
+      gain of the active controllers (``acs.tau_lag``, ``ocs.tau_torque``, ...);
+    - every station mode, ``omega_k sqrt(station.stiffness_scale)`` with its damping ratio, when the station modes
+      are integrated by RK4 (``modal_solver = "rk4"``). With ``modal_solver = "nastran3"`` they are left out: the
+      NASTRAN three-point scheme (Newmark ``beta = 1/3``, ``gamma = 1/2``, :func:`nastran3_step`) is
+      unconditionally stable for the linear modal part (``gamma >= 1/2``, ``beta >= gamma / 2``);
+    - every flexible fixed appendage's modes: the eigenvalues of ``M eta'' + C eta' + K eta = 0`` with its modal
+      mass ``M`` of the mass points and ``K``, ``C`` as :func:`~stariss_jax.multibody.modal_station.fixed_flex_stack`
+      forms them (``fixed_flex.stiffness_scale``), as for Phase III without the spin pre-load.
+
+    The couplings (the station modes with the arrays and the drivers, the controllers with the structure) are not
+    read off the parameters; the margin of :func:`check_step` covers their usual shift.
+    """
+    from stariss_jax.sim import stability
+
+    out = stability.declared_rates(params.base, config.base)
+    if config.modal_solver == "rk4":
+        st = params.station
+        w = np.atleast_1d(np.asarray(st.frequency, dtype=float)) * np.sqrt(float(np.asarray(st.stiffness_scale)))
+        z = np.broadcast_to(np.asarray(st.damping, dtype=float), w.shape)
+        out += [(f"station mode {k + 1} (station.frequency)", stability._damped(w[k], z[k])) for k in range(w.size)]
+    if params.fixed_flex is not None and config.fixed_flex_nodes:
+        out += stability._appendage_rates(params.fixed_flex, None, np.zeros(3))
+    return out
+
+
+def check_step(params: Phase2Params, config: Phase2Config, margin: float = 0.9):
+    """Refuse ``config.base.dt`` [s] above ``margin`` times RK4's stability limit of the fastest declared rate
+    (:func:`declared_rates`), as :func:`stariss_jax.sim.stability.check_step` does for Phase I and
+    :func:`~stariss_jax.sim.stability.check_step_phase3` for Phase III (same message and margin). Phase II runs
+    every state but the station modes (``nastran3``) with fixed-step RK4 whatever ``config.base.solver`` says, so
+    the check always applies. Returns the limiting :class:`~stariss_jax.sim.stability.FastestMode` when accepted.
+
+    Raises:
+        StepTooLargeError: naming the mode or lag, its frequency and the largest safe step.
+    """
+    from stariss_jax.sim import stability
+
+    return stability._refuse_above(stability._fastest_of(declared_rates(params, config)), float(config.base.dt),
+                                   margin)
+
+
 # ------------------------------------------------------------------------------------------------ case files
 def _node_row(ids, node, field):
     ids = [int(i) for i in ids]

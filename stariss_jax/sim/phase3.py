@@ -521,11 +521,11 @@ def apply_impulse(state: Phase3State, params: Phase3Params, config: Phase3Config
     Q = (fr.C[k] @ fr.JVo[k]).T @ params.disturbance.impulse
     M, nu_all = generalised_mass(state, params, config, prep)
     Q = jnp.concatenate([Q, jnp.zeros(nu_all.shape[0] - Q.shape[0])])
-    dnu = jnp.linalg.solve(M, Q)
-    new = Phase3State(q_is=state.q_is, r_i=state.r_i, v_s=state.v_s + dnu[0:3], w_s=state.w_s + dnu[3:6],
-                      eta_s=state.eta_s, eta_s_dot=state.eta_s_dot + dnu[6:6 + N], eta_f=state.eta_f,
-                      eta_f_dot=None if state.eta_f is None else
-                      state.eta_f_dot + dnu[6 + N:].reshape(state.eta_f_dot.shape), wobble=state.wobble)
+    dnu = jnp.linalg.solve(M, Q)  # speeds (v_s, w_s, eta_s', eta_f' flattened): generalised_mass's order
+    new = eqx.tree_at(lambda s: (s.v_s, s.w_s, s.eta_s_dot), state,
+                      (state.v_s + dnu[0:3], state.w_s + dnu[3:6], state.eta_s_dot + dnu[6:6 + N]))
+    if state.eta_f is not None:
+        new = eqx.tree_at(lambda s: s.eta_f_dot, new, state.eta_f_dot + dnu[6 + N:].reshape(state.eta_f_dot.shape))
     return new
 
 
