@@ -10,7 +10,6 @@ params``, and checks each path has a row with its declared SI unit. Cheap: a Pha
 from __future__ import annotations
 
 import jax.numpy as jnp
-import numpy as np
 
 from stariss_jax.cli import main
 from stariss_jax.control.wobble import WobbleParams
