@@ -236,7 +236,7 @@ def test_trajectory_baseline_200s():
     # (gain I k_rate / tau_lag ~ 8e8 N m/rad) amplifies that to ~1e-7 relative in the acquisition transient at
     # dt = 0.025 s; halving dt divides it by ~70 (~dt^6): a discretisation difference, not a model one.
     p, config = case("phase1-baseline", dt=0.025, t_end=200.0, save_every=200)
-    ts_j, ys_j, _, _ = jax.jit(lambda: _solve_states(p, config, None, 0.0, prepare(p, config)))()
+    ts_j, ys_j, _, _, _ = jax.jit(lambda: _solve_states(p, config, None, 0.0, prepare(p, config)))()
     assert all(bool(jnp.all(jnp.isfinite(x))) for x in jax.tree_util.tree_leaves(ys_j))
     rc = load_reference_case("phase1-baseline")
     ref = FlexPointsReference(rc.data, rc.points)

@@ -45,14 +45,39 @@ def rk4_step(f, t, y, dt, env=None):
 CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none")
 
 
+def stage_grid(env_fn, t0, dt, n_steps: int):
+    """The time-only inputs ``env_fn(t)`` (a pytree) on RK4's stage grid ``t0 + k dt / 2``, k = 0..2 n_steps, one
+    vectorised evaluation (every leaf gains a leading axis of ``2 n_steps + 1``): the end point of a step is the
+    start of the next, so each step uses the entries ``2 i``, ``2 i + 1``, ``2 i + 2``.
+
+    Computed once per run and shared: :func:`rk4_solve` takes it as ``env_grid``, and the caller reads the start
+    (:func:`grid_start`) and the save points (:func:`grid_at_saves`) from it instead of evaluating ``env_fn`` again
+    (one copy of the orbit generator in the compiled program instead of three: docs/numerics.md)."""
+    t0 = jnp.asarray(t0, dtype=jnp.float64)
+    return jax.vmap(env_fn)(t0 + 0.5 * dt * jnp.arange(2 * n_steps + 1, dtype=jnp.float64))
+
+
+def grid_start(env_grid):
+    """The entry of a :func:`stage_grid` at its first time ``t0``."""
+    return jax.tree_util.tree_map(lambda a: a[0], env_grid)
+
+
+def grid_at_saves(env_grid, save_every: int):
+    """The entries of a :func:`stage_grid` at the save times ``t0 + j save_every dt`` (j = 0..n_save), the times of
+    :func:`rk4_solve`'s saved states."""
+    return jax.tree_util.tree_map(lambda a: a[:: 2 * save_every], env_grid)
+
+
 def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = True, t0=0.0, env_fn=None,
-              discrete=None):
+              discrete=None, env_grid=None):
     """Integrate from ``t0`` and return the states at ``t = t0 + k * save_every * dt``, k = 0..n_save.
 
     ``dt`` and ``t0`` may be traced; ``n_save`` and ``save_every`` are static counts.
 
     ``env_fn(t) -> pytree`` (optional) gives time-only inputs; it is evaluated once, vectorised, at every stage
-    time of the grid, and ``f`` is then called as ``f(t, y, env)``.
+    time of the grid, and ``f`` is then called as ``f(t, y, env)``. ``env_grid`` (optional, instead of ``env_fn``)
+    is that evaluation done by the caller (:func:`stage_grid` with the same ``t0``, ``dt`` and
+    ``n_save * save_every`` steps), for a caller that also needs the inputs at the start or the save times.
 
     ``discrete(t, y) -> y`` (optional; ``discrete(t, y, env_t)`` when ``env_fn`` is given, ``env_t`` = the
     time-only inputs at ``t``) is applied at the start of every step, before the stages: latches and other
@@ -81,9 +106,11 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = 
 
     t0 = jnp.asarray(t0, dtype=jnp.float64)
     envs = None
-    if env_fn is not None:
-        n = n_save * save_every
-        half = jax.vmap(env_fn)(t0 + 0.5 * dt * jnp.arange(2 * n + 1, dtype=jnp.float64))  # shared end points
+    if env_fn is not None and env_grid is not None:
+        raise ValueError("rk4_solve: give env_fn or env_grid, not both")
+    n = n_save * save_every
+    half = stage_grid(env_fn, t0, dt, n) if env_fn is not None else env_grid  # shared end points
+    if half is not None:
         envs = jax.tree_util.tree_map(
             lambda a: jnp.stack([a[0:-1:2], a[1::2], a[2::2]], axis=1).reshape((n_save, save_every, 3) + a.shape[1:]),
             half,

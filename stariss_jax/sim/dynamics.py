@@ -348,6 +348,7 @@ def derivative(t, state: State, params: Params, config: Config, frame=None, prep
     return small_dots_fused(field)(t, state, frame, params, prep)
 
 
-def diagnostics(t, state: State, params: Params, config: Config, prep=None) -> dict:
-    """Output channels at one instant (see :func:`evaluate`)."""
-    return evaluate(t, state, params, config, None, prep)[1]
+def diagnostics(t, state: State, params: Params, config: Config, prep=None, frame=None) -> dict:
+    """Output channels at one instant (see :func:`evaluate`; ``frame`` = ``orbit_frame(t, params, config)`` when
+    the caller has it, else None)."""
+    return evaluate(t, state, params, config, frame, prep)[1]

@@ -26,18 +26,20 @@ def sun_pointing_angles(sun_s):
     return jnp.array([phi, psi])
 
 
-def initial_state(params: Params, config: Config) -> State:
-    """Build the state at t = 0. Locked driver axes start at rest (their rates are forced to zero).
+def initial_state(params: Params, config: Config, frame=None) -> State:
+    """Build the state at t = 0. Locked driver axes start at rest (their rates are forced to zero). ``frame`` =
+    ``orbit_frame(0, params, config)`` when the caller has it (:func:`stariss_jax.sim.simulate.simulate` reads it
+    from the orbit frames of its RK4 grid), else None (evaluated here).
 
     Called with concrete (not traced) inputs, as the command line and the studies do before compiling a run, it
     runs as one compiled program (:data:`_initial_state_compiled`, keyed on the static half of ``config``)
     instead of some 140 one-operation programs that JAX would compile one by one (each a few tens of ms on the
     CPU: a large part of a cold run's start-up). Inside ``jit``/``vmap``/``grad`` it is traced as usual.
     """
-    if _concrete(params, config):
+    if frame is None and _concrete(params, config):
         static, traced = config.split()
         return _initial_state_compiled(params, traced, static)
-    return _initial_state(params, config)
+    return _initial_state(params, config, frame)
 
 
 def _concrete(params, config) -> bool:
@@ -52,9 +54,9 @@ def _initial_state_compiled_impl(params, traced, static):
 _initial_state_compiled = jax.jit(_initial_state_compiled_impl, static_argnums=2)
 
 
-def _initial_state(params: Params, config: Config) -> State:
+def _initial_state(params: Params, config: Config, frame=None) -> State:
     ini = params.initial
-    C_oi, w_oi_o = orbit_frame(0.0, params, config)
+    C_oi, w_oi_o = orbit_frame(0.0, params, config) if frame is None else frame
     C_so = dcm_station_from_rtn(ini.attitude[0], ini.attitude[1], ini.attitude[2])
     C_si = C_so @ C_oi
     q_is = quat_from_dcm(C_si.T)

@@ -56,7 +56,7 @@ from stariss_jax.bodies import flexible, rigid
 from stariss_jax.control.guidance import array_errors, attitude_error, commanded_dcm
 from stariss_jax.frames.rotations import quat_derivative
 from stariss_jax.fusion import small_dots_fused
-from stariss_jax.integrate.rk4 import rk4_solve
+from stariss_jax.integrate.rk4 import grid_at_saves, grid_start, rk4_solve, stage_grid
 from stariss_jax.multibody import modal_station as ms
 from stariss_jax.multibody.kinematics import joint_dcms, point_maps
 from stariss_jax.multibody.mechanics import FlexStack, RigidStack
@@ -389,11 +389,11 @@ def diagnostics(t, state, params, config, prep=None) -> dict:
     return evaluate(t, state, params, config, None, prep)[1]
 
 
-def initial_state(params: Phase2Params, config: Phase2Config, eta_s=None, eta_s_dot=None) -> Phase2State:
+def initial_state(params: Phase2Params, config: Phase2Config, eta_s=None, eta_s_dot=None, frame=None) -> Phase2State:
     """Phase I's initial state (attitude, drivers on the sun, ...) with the station undeformed at rest
-    (or ``eta_s``, ``eta_s_dot`` (N,) when given)."""
+    (or ``eta_s``, ``eta_s_dot`` (N,) when given); ``frame`` = the orbit frame at t = 0 when the caller has it."""
     base_cfg = config.base
-    base = phase1_initial_state(params.base, base_cfg)
+    base = phase1_initial_state(params.base, base_cfg, frame)
     N = params.station.frequency.shape[0]
     z = jnp.zeros(N)
     zf = None if params.fixed_flex is None else jnp.zeros(params.fixed_flex.frequency.shape)
@@ -519,7 +519,6 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
     if config.modal_solver not in MODAL_SOLVERS:
         raise ValueError(f"field 'station_modes.modal_solver': {config.modal_solver!r} not one of {MODAL_SOLVERS}")
     prep = prepare(params, config)
-    y0 = initial_state(params, config) if y0 is None else y0
     n = c.n_steps if n_steps is None else n_steps
     se = c.save_every if save_every is None else save_every
     n_save = max(1, n // se)
@@ -535,17 +534,28 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
         return synthetic_update(t, y, params, config, fr, prep) if syn_discrete else y
 
     discrete = both_updates if (actuators.needs_discrete(c) or syn_discrete) else None
+    frames = None
     if config.modal_solver == "rk4":
-        ts, ys, _ = rk4_solve(f, y0, c.dt, n_save, se, env_fn=frame_fn, discrete=discrete)
+        # the orbit frames once, on the RK4 stage grid; the start and the channels read theirs from it (one copy
+        # of the orbit generator in the program, as in Phase I)
+        grid = stage_grid(frame_fn, 0.0, c.dt, n_save * se)
+        y0 = initial_state(params, config, frame=grid_start(grid)) if y0 is None else y0
+        ts, ys, _ = rk4_solve(f, y0, c.dt, n_save, se, env_grid=grid, discrete=discrete)
+        frames = grid_at_saves(grid, se)
     else:
+        y0 = initial_state(params, config) if y0 is None else y0
         ts, ys = _nastran3_solve(f, y0, params, c.dt, n_save, se, frame_fn, discrete)
     ch = None
     if with_channels:
         # the channel evaluation is traced with its small products as multiply-sums, as the vector field is: an
         # XLA CPU bug (HLO verifier shape error on a batched dot_general) otherwise breaks a vmap of a vmap of
         # these channels (a batch of runs); tests/test_phase2_cli.py sweeps
-        fused = small_dots_fused(lambda t, y, p, pr: evaluate(t, y, p, config, None, pr)[1])
-        ch = jax.vmap(fused, in_axes=(0, 0, None, None))(ts, ys, params, prep)
+        if frames is None:
+            fused = small_dots_fused(lambda t, y, p, pr: evaluate(t, y, p, config, None, pr)[1])
+            ch = jax.vmap(fused, in_axes=(0, 0, None, None))(ts, ys, params, prep)
+        else:
+            fused = small_dots_fused(lambda t, y, fr, p, pr: evaluate(t, y, p, config, fr, pr)[1])
+            ch = jax.vmap(fused, in_axes=(0, 0, 0, None, None))(ts, ys, frames, params, prep)
     return ts, ys, ch
 
 

@@ -33,8 +33,9 @@ geometric stiffness off (with it on, ``eta^T K_g(w) eta / 2`` depends on ``w``, 
 
 Initial state: the steady-spin equilibrium. ``w = Omega e_x`` (``params.initial.spin_rate``, traced), the mass
 centre at rest, and the modal coordinates at the static centrifugal deflection: one Newton step ``eta = -J^-1 R(0)``
-on the modal accelerations ``R`` of the vector field at zero modal rates, repeated ``NEWTON_STEPS`` times (linear
-solves, differentiable in ``Omega``; the residual converges quadratically: the inertia follows the deflection). With the wobble damper the
+on the modal accelerations ``R`` of the vector field at zero modal rates, repeated ``NEWTON_STEPS`` times (the
+residual converges quadratically: the inertia follows the deflection); its derivatives in ``Omega`` and every other
+parameter come from the implicit-function theorem at the root (``lax.custom_root``), not from the iterates. With the wobble damper the
 steady state is the tilted spin ``w_T = -h_T / (I_T - I_x)`` per transverse axis (:mod:`stariss_jax.control.wobble`),
 used as the base state; then the disturbance ``params.initial.transverse_rate`` (3,) is added.
 

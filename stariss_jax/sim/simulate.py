@@ -15,7 +15,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from stariss_jax.integrate.rk4 import rk4_solve
+from stariss_jax.integrate.rk4 import grid_at_saves, grid_start, rk4_solve, stage_grid
 from stariss_jax.orbit.sampled import sampled_fn
 from stariss_jax.sim.discrete import discrete_update, has_updates
 from stariss_jax.sim.dynamics import derivative, diagnostics, orbit_frame, prepare
@@ -50,8 +50,9 @@ class Solution(eqx.Module):
 
 
 def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
-    if y0 is None:
-        y0 = initial_state(params, config)
+    """``(ts, ys, result_code, t_fail, frames)``: the saved states and, on the RK4 path, the orbit frames at the
+    save times (read from the frames of the RK4 stage grid, so that the compiled program holds one copy of the
+    orbit generator, not three; ``None`` on the diffrax path)."""
     n_save = max(1, config.n_steps // config.save_every)
     discrete = None
     if has_updates(config):
@@ -64,18 +65,24 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
             )
         discrete = lambda t, y, frame: discrete_update(t, y, params, config, frame, prep)  # noqa: E731
     if config.solver == "rk4":
-        # the orbit frame depends on time only: evaluate it once, vectorised, on the RK4 stage grid
+        # the orbit frame depends on time only: evaluate it once, vectorised, on the RK4 stage grid; the start
+        # state and the channels at the save times read their frames from the same grid
         f = lambda t, y, frame: derivative(t, y, params, config, frame, prep)  # noqa: E731
         frame_fn = lambda t: orbit_frame(t, params, config)  # noqa: E731
         if config.orbit_sample_steps > 0:
             m = config.orbit_sample_steps
             n_int = -(-(n_save * config.save_every) // m)  # static count of sample intervals
             frame_fn = sampled_fn(frame_fn, t0, n_int, m * config.dt)
+        grid = stage_grid(frame_fn, t0, config.dt, n_save * config.save_every)
+        if y0 is None:
+            y0 = initial_state(params, config, grid_start(grid))
         ts, ys, t_fail = rk4_solve(
-            f, y0, config.dt, n_save, config.save_every, checkpoint=RK4_CHECKPOINT, t0=t0, env_fn=frame_fn,
+            f, y0, config.dt, n_save, config.save_every, checkpoint=RK4_CHECKPOINT, t0=t0, env_grid=grid,
             discrete=discrete,
         )
-        return ts, ys, jnp.asarray(0), t_fail
+        return ts, ys, jnp.asarray(0), t_fail, grid_at_saves(grid, config.save_every)
+    if y0 is None:
+        y0 = initial_state(params, config)
     term = diffrax.ODETerm(lambda t, y, args: derivative(t, y, params, config, None, prep))
     solver = {
         "tsit5": diffrax.Tsit5,
@@ -99,7 +106,7 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
     )
     finite = _finite_rows(sol.ys)
     t_fail = jnp.where(jnp.all(finite), jnp.inf, ts[jnp.argmin(finite)])
-    return ts, sol.ys, jnp.asarray(sol.result._value), t_fail
+    return ts, sol.ys, jnp.asarray(sol.result._value), t_fail, None
 
 
 def _finite_rows(ys) -> jax.Array:
@@ -110,8 +117,11 @@ def _finite_rows(ys) -> jax.Array:
 
 def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
     prep = prepare(params, config)  # parameter-only quantities (modal integrals), once per simulation
-    ts, ys, code, t_fail = _solve_states(params, config, y0, t0, prep)
-    channels = jax.vmap(lambda t, y: diagnostics(t, y, params, config, prep))(ts, ys)
+    ts, ys, code, t_fail, frames = _solve_states(params, config, y0, t0, prep)
+    if frames is None:
+        channels = jax.vmap(lambda t, y: diagnostics(t, y, params, config, prep))(ts, ys)
+    else:
+        channels = jax.vmap(lambda t, y, fr: diagnostics(t, y, params, config, prep, fr))(ts, ys, frames)
     ok = (code == 0) & ~jnp.isfinite(t_fail) & jnp.all(_finite_rows(ys))
     return Solution(
         ts=ts, states=ys, channels=channels, summary=summarize(ts, channels, config.t_acquire), ok=ok,
