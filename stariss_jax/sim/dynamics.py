@@ -30,7 +30,10 @@ from stariss_jax.sim.model import Config, Params, State
 
 def orbit_elements(params: Params):
     """Brouwer mean elements (a [m], e, i, raan, argp, M0 [rad]) (6,) of ``params.orbit`` (M0 = u0 - argp)."""
-    o = params.orbit
+    return _elements_of(params.orbit)
+
+
+def _elements_of(o):
     a = DEFAULT_EARTH.radius + o.altitude
     return jnp.stack([a, o.eccentricity, o.inclination, o.raan, o.arg_perigee, o.u0 - o.arg_perigee])
 
@@ -50,10 +53,14 @@ def orbit_frame(t, params: Params, config: Config):
     ``config.orbit_model`` = ``"circular"`` (Keplerian, 4.1.1.2; eccentricity and argument of perigee unused) or
     ``"brouwer"`` (Brouwer-Lyddane J2..J5 generator of 4.1.6, :func:`stariss_jax.orbit.orbit_rtn`).
     """
-    if config.orbit_model == "brouwer":
-        C_io, w_o = _brouwer_frame(orbit_elements(params), jnp.asarray(t, dtype=float))
+    return orbit_frame_of(t, params.orbit, config.orbit_model)
+
+
+def orbit_frame_of(t, o, orbit_model: str):
+    """:func:`orbit_frame` from the orbit parameters ``o`` (``params.orbit``) and ``config.orbit_model`` alone."""
+    if orbit_model == "brouwer":
+        C_io, w_o = _brouwer_frame(_elements_of(o), jnp.asarray(t, dtype=float))
         return C_io.T, w_o
-    o = params.orbit
     r_i, v_i = circular_orbit_state(t, DEFAULT_EARTH.radius + o.altitude, o.inclination, o.raan, o.u0, DEFAULT_EARTH.mu)
     C_io, w_o, _ = rtn_frame(r_i, v_i)
     return C_io.T, w_o

@@ -15,12 +15,12 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from stariss_jax.integrate.rk4 import grid_at_saves, grid_start, rk4_solve, stage_grid
-from stariss_jax.orbit.sampled import sampled_fn
+from stariss_jax.integrate.rk4 import grid_at_saves, grid_start, rk4_solve
 from stariss_jax.sim.discrete import discrete_update, has_updates
-from stariss_jax.sim.dynamics import derivative, diagnostics, orbit_frame, prepare
+from stariss_jax.sim.dynamics import derivative, diagnostics, prepare
 from stariss_jax.sim.initial import initial_state
 from stariss_jax.sim.model import Config, Params, State
+from stariss_jax.sim.orbit_grid import frames_on_grid, orbit_grid
 from stariss_jax.sim.summary import summarize
 
 #: Checkpoint schedule of the RK4 path in reverse mode (:func:`stariss_jax.integrate.rk4.rk4_solve`; docs/numerics.md,
@@ -49,10 +49,11 @@ class Solution(eqx.Module):
     t_fail: jax.Array
 
 
-def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
+def _solve_states(params: Params, config: Config, y0: State | None, t0, prep, grid=None):
     """``(ts, ys, result_code, t_fail, frames)``: the saved states and, on the RK4 path, the orbit frames at the
     save times (read from the frames of the RK4 stage grid, so that the compiled program holds one copy of the
-    orbit generator, not three; ``None`` on the diffrax path)."""
+    orbit generator, not three; ``None`` on the diffrax path). ``grid``: those frames on the stage grid
+    (:func:`stariss_jax.sim.orbit_grid.orbit_grid`), or ``None`` to evaluate them here."""
     n_save = max(1, config.n_steps // config.save_every)
     discrete = None
     if has_updates(config):
@@ -68,12 +69,9 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
         # the orbit frame depends on time only: evaluate it once, vectorised, on the RK4 stage grid; the start
         # state and the channels at the save times read their frames from the same grid
         f = lambda t, y, frame: derivative(t, y, params, config, frame, prep)  # noqa: E731
-        frame_fn = lambda t: orbit_frame(t, params, config)  # noqa: E731
-        if config.orbit_sample_steps > 0:
-            m = config.orbit_sample_steps
-            n_int = -(-(n_save * config.save_every) // m)  # static count of sample intervals
-            frame_fn = sampled_fn(frame_fn, t0, n_int, m * config.dt)
-        grid = stage_grid(frame_fn, t0, config.dt, n_save * config.save_every)
+        if grid is None:
+            grid = frames_on_grid(params.orbit, config.orbit_model, config.orbit_sample_steps, config.dt, t0,
+                                  n_save * config.save_every)
         if y0 is None:
             y0 = initial_state(params, config, grid_start(grid))
         ts, ys, t_fail = rk4_solve(
@@ -115,9 +113,9 @@ def _finite_rows(ys) -> jax.Array:
     return jnp.all(jnp.stack([jnp.all(jnp.isfinite(a.reshape(a.shape[0], -1)), axis=1) for a in leaves]), axis=0)
 
 
-def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
+def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0, grid=None) -> Solution:
     prep = prepare(params, config)  # parameter-only quantities (modal integrals), once per simulation
-    ts, ys, code, t_fail, frames = _solve_states(params, config, y0, t0, prep)
+    ts, ys, code, t_fail, frames = _solve_states(params, config, y0, t0, prep, grid)
     if frames is None:
         channels = jax.vmap(lambda t, y: diagnostics(t, y, params, config, prep))(ts, ys)
     else:
@@ -130,8 +128,8 @@ def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -
 
 
 @eqx.filter_jit
-def _simulate_static(params: Params, static: Config, traced: dict, y0: State | None, t0) -> Solution:
-    return _simulate(params, static.merge(traced), y0, t0)
+def _simulate_static(params: Params, static: Config, traced: dict, y0: State | None, t0, grid) -> Solution:
+    return _simulate(params, static.merge(traced), y0, t0, grid)
 
 
 def simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
@@ -151,7 +149,10 @@ def simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) ->
         :class:`Solution` with ``n_steps // save_every + 1`` saved points including the start.
     """
     static, traced = config.split()
-    return _simulate_static(params, static, traced, y0, jnp.asarray(t0, dtype=jnp.float64))
+    t0 = jnp.asarray(t0, dtype=jnp.float64)
+    # the orbit frames on the RK4 grid: a program of their own, shared by every run of this length (orbit_grid.py)
+    grid = orbit_grid(params, config, t0) if config.solver == "rk4" else None
+    return _simulate_static(params, static, traced, y0, t0, grid)
 
 
 def compile_simulation(params: Params, config: Config, y0: State, t0=0.0):
@@ -166,17 +167,22 @@ def compile_simulation(params: Params, config: Config, y0: State, t0=0.0):
 
     static, traced = config.split()
     state_tree = jax.tree_util.tree_structure(y0)
+    rk4 = config.solver == "rk4"
 
-    def plain(p, tr, y, t):  # the fields as a dict, the states as their leaves: a plain, storable structure
-        sol = _simulate(p, static.merge(tr), y, t)
+    def grid_of(p, t):  # the orbit frames of the chunk: their own program, as in simulate (orbit_grid.py)
+        return orbit_grid(p, config, t) if rk4 else None
+
+    def plain(p, tr, y, t, grid):  # the fields as a dict, the states as their leaves: a plain, storable structure
+        sol = _simulate(p, static.merge(tr), y, t, grid)
         return {f.name: getattr(sol, f.name) for f in dataclasses.fields(sol)} | {
             "states": jax.tree_util.tree_leaves(sol.states)}
 
-    run_flat, _ = compile_exported("simulate", plain, (params, traced, y0, jnp.asarray(t0, dtype=jnp.float64)),
-                                   static=static)
+    t0 = jnp.asarray(t0, dtype=jnp.float64)
+    run_flat, _ = compile_exported("simulate", plain, (params, traced, y0, t0, grid_of(params, t0)), static=static)
 
     def run(p: Params, y: State, t) -> Solution:
-        out = run_flat(p, traced, y, jnp.asarray(t, dtype=jnp.float64))
+        t = jnp.asarray(t, dtype=jnp.float64)
+        out = run_flat(p, traced, y, t, grid_of(p, t))
         return Solution(**(out | {"states": jax.tree_util.tree_unflatten(state_tree, out["states"])}))
 
     return run
