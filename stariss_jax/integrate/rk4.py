@@ -42,7 +42,26 @@ def rk4_step(f, t, y, dt, env=None):
     return unravel(x + dt * acc)
 
 
-CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none")
+def _rk4_step_unrolled(f, t, y, dt, env=None):
+    """:func:`rk4_step` with its four stages written out (no stage scan): the same operations in the same order.
+
+    Used under the ``"step-unrolled"`` checkpoint schedule, where the reverse pass recomputes one step: without the
+    stage scan the residuals of the four stages are not stacked into (4, ...) buffers and copied between the
+    recompute and the transposed loop.
+    """
+    x, unravel = ravel_pytree(y)
+    k = jnp.zeros_like(x)
+    acc = jnp.zeros_like(x)
+    for i in range(4):
+        x_i = x + (_C[i] * dt) * k
+        e = None if env is None else jax.tree_util.tree_map(lambda a, j=_ENV[i]: a[j], env)
+        t_i = t + _C[i] * dt
+        k = ravel_pytree(f(t_i, unravel(x_i)) if e is None else f(t_i, unravel(x_i), e))[0]
+        acc = acc + _B[i] * k
+    return unravel(x + dt * acc)
+
+
+CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none", "step+stage", "step-unrolled")
 
 
 def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = True, t0=0.0, env_fn=None,
@@ -89,18 +108,21 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = 
             half,
         )
 
+    schedule = _schedule(checkpoint)
+    step_fn = _rk4_step_unrolled if schedule == "step-unrolled" else rk4_step
+    f_stage = jax.checkpoint(f, prevent_cse=False) if schedule == "step+stage" else f
+
     def inner(carry, env):
         t, y, t_fail = carry
         if discrete is not None:
             y = discrete(t, y) if env is None else discrete(t, y, jax.tree_util.tree_map(lambda a: a[0], env))
-        y_new = rk4_step(f, t, y, dt, env)
+        y_new = step_fn(f_stage, t, y, dt, env)
         finite = jnp.all(jnp.isfinite(ravel_pytree(y_new)[0]))
         t_fail = jnp.where(finite | jnp.isfinite(t_fail), t_fail, t + dt)
         return (t + dt, y_new, t_fail), None
 
-    schedule = _schedule(checkpoint)
     step = inner
-    if schedule in ("step", "step+block"):
+    if schedule in ("step", "step+block", "step+stage", "step-unrolled"):
         step = jax.checkpoint(inner, prevent_cse=False)  # inside a scan: no CSE barrier needed
 
     def block(carry, env):

@@ -24,9 +24,11 @@ from stariss_jax.sim.model import Config, Params, State
 from stariss_jax.sim.summary import summarize
 
 #: Checkpoint schedule of the RK4 path in reverse mode (:func:`stariss_jax.integrate.rk4.rk4_solve`; docs/numerics.md,
-#: "Reverse-mode checkpointing"). Read when :func:`simulate` is traced; plain forward runs, ``jvp`` and ``vmap`` do not
-#: depend on it. Benchmarks set it before the first call to compare schedules.
+#: "Reverse-mode checkpointing"). Read at every call of :func:`simulate` and passed to the compiled program as a
+#: static argument, so changing it selects (and if needed compiles) the program of the new schedule; plain forward
+#: runs, ``jvp`` and ``vmap`` do not depend on it.
 RK4_CHECKPOINT = "step"
+
 
 class Solution(eqx.Module):
     """Result of :func:`simulate`.
@@ -49,7 +51,7 @@ class Solution(eqx.Module):
     t_fail: jax.Array
 
 
-def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
+def _solve_states(params: Params, config: Config, y0: State | None, t0, prep, checkpoint):
     if y0 is None:
         y0 = initial_state(params, config)
     n_save = max(1, config.n_steps // config.save_every)
@@ -72,7 +74,7 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0, prep):
             n_int = -(-(n_save * config.save_every) // m)  # static count of sample intervals
             frame_fn = sampled_fn(frame_fn, t0, n_int, m * config.dt)
         ts, ys, t_fail = rk4_solve(
-            f, y0, config.dt, n_save, config.save_every, checkpoint=RK4_CHECKPOINT, t0=t0, env_fn=frame_fn,
+            f, y0, config.dt, n_save, config.save_every, checkpoint=checkpoint, t0=t0, env_fn=frame_fn,
             discrete=discrete,
         )
         return ts, ys, jnp.asarray(0), t_fail
@@ -108,9 +110,9 @@ def _finite_rows(ys) -> jax.Array:
     return jnp.all(jnp.stack([jnp.all(jnp.isfinite(a.reshape(a.shape[0], -1)), axis=1) for a in leaves]), axis=0)
 
 
-def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
+def _simulate(params: Params, config: Config, y0: State | None, t0, checkpoint: str) -> Solution:
     prep = prepare(params, config)  # parameter-only quantities (modal integrals), once per simulation
-    ts, ys, code, t_fail = _solve_states(params, config, y0, t0, prep)
+    ts, ys, code, t_fail = _solve_states(params, config, y0, t0, prep, checkpoint)
     channels = jax.vmap(lambda t, y: diagnostics(t, y, params, config, prep))(ts, ys)
     ok = (code == 0) & ~jnp.isfinite(t_fail) & jnp.all(_finite_rows(ys))
     return Solution(
@@ -120,8 +122,9 @@ def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -
 
 
 @eqx.filter_jit
-def _simulate_static(params: Params, static: Config, traced: dict, y0: State | None, t0) -> Solution:
-    return _simulate(params, static.merge(traced), y0, t0)
+def _simulate_static(params: Params, static: Config, traced: dict, y0: State | None, t0, checkpoint: str) -> Solution:
+    # ``checkpoint`` (a string: static under filter_jit) keys the compiled program with the static Config
+    return _simulate(params, static.merge(traced), y0, t0, checkpoint)
 
 
 def simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
@@ -141,7 +144,7 @@ def simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) ->
         :class:`Solution` with ``n_steps // save_every + 1`` saved points including the start.
     """
     static, traced = config.split()
-    return _simulate_static(params, static, traced, y0, jnp.asarray(t0, dtype=jnp.float64))
+    return _simulate_static(params, static, traced, y0, jnp.asarray(t0, dtype=jnp.float64), RK4_CHECKPOINT)
 
 
 def compile_simulation(params: Params, config: Config, y0: State, t0=0.0):
@@ -155,10 +158,11 @@ def compile_simulation(params: Params, config: Config, y0: State, t0=0.0):
     from stariss_jax.compilation_cache import compile_exported
 
     static, traced = config.split()
+    checkpoint = RK4_CHECKPOINT  # the stored program is a forward run: the same for every schedule
     state_tree = jax.tree_util.tree_structure(y0)
 
     def plain(p, tr, y, t):  # the fields as a dict, the states as their leaves: a plain, storable structure
-        sol = _simulate(p, static.merge(tr), y, t)
+        sol = _simulate(p, static.merge(tr), y, t, checkpoint)
         return {f.name: getattr(sol, f.name) for f in dataclasses.fields(sol)} | {
             "states": jax.tree_util.tree_leaves(sol.states)}
 
