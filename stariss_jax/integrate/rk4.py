@@ -61,7 +61,7 @@ def _rk4_step_unrolled(f, t, y, dt, env=None):
     return unravel(x + dt * acc)
 
 
-CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none", "step+stage", "step-unrolled")
+CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none", "step+stage", "step-unrolled", "stage")
 
 
 def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = True, t0=0.0, env_fn=None,
@@ -110,7 +110,7 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = 
 
     schedule = _schedule(checkpoint)
     step_fn = _rk4_step_unrolled if schedule == "step-unrolled" else rk4_step
-    f_stage = jax.checkpoint(f, prevent_cse=False) if schedule == "step+stage" else f
+    f_stage = jax.checkpoint(f, prevent_cse=False) if schedule in ("step+stage", "stage") else f
 
     def inner(carry, env):
         t, y, t_fail = carry

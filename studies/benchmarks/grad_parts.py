@@ -13,7 +13,8 @@ program) it compiles, in one process:
 - ``grad``: ``jax.value_and_grad(F)`` as one program (what ``bench_flexible.py grad`` times).
 
 and then times them round-robin ``--repeats`` times (every program once per round, so that a change of the
-machine's load hits all of them alike) and prints the best of each, per step and as a ratio to the forward run,
+machine's load hits all of them alike) and prints the best wall and process CPU time of each, per step and as a ratio to the forward run (the forward program
+is the same under every schedule, so it is compiled for the first one only),
 as one JSON line. ``F(s)`` is ``simulate`` of ``--case`` with ``arrays.stiffness_scale = s``, outputs every 1000
 steps, the objective ``summary["rms_root_moment_Nm"]``.
 """
@@ -79,10 +80,10 @@ def main():
     only = a.only.split(",")
     res = {"case": a.case, "steps": a.steps, "load_start": _loadavg()}
     progs, compile_s = {}, {}
-    for sch in a.schedules.split(","):
+    for j, sch in enumerate(a.schedules.split(",")):
         simulate_module.RK4_CHECKPOINT = sch  # a static argument of simulate's program: takes effect here
         for name, fn in programs(a.case, a.steps).items():
-            if name not in only:
+            if name not in only or (name == "forward" and j > 0):  # the forward program is the same for all
                 continue
             key = f"{sch}:{name}"
             t = time.perf_counter()
@@ -91,18 +92,23 @@ def main():
             progs[key] = fn
     res["compile_plus_first_run_s"] = compile_s
     best = {k: float("inf") for k in progs}
+    cpu = {k: float("inf") for k in progs}
     for _ in range(a.repeats):
         for k, fn in progs.items():
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             out = jax.block_until_ready(fn())
             best[k] = min(best[k], time.perf_counter() - t)
+            cpu[k] = min(cpu[k], time.process_time() - c)
             if k.endswith(":grad"):
                 res[f"{k}_value"] = [float(v) for v in jax.tree_util.tree_leaves(out)]
     res["best_s"] = best
+    res["best_cpu_s"] = cpu  # process CPU time of the call (all threads): less sensitive to the machine's load
     res["us_per_step"] = {k: v / a.steps * 1e6 for k, v in best.items()}
     fwd = min(v for k, v in best.items() if k.endswith(":forward")) if any(k.endswith(":forward") for k in best) else None
     if fwd:
         res["over_forward"] = {k: v / fwd for k, v in best.items()}
+        fwd_cpu = min(v for k, v in cpu.items() if k.endswith(":forward"))
+        res["cpu_over_forward"] = {k: v / fwd_cpu for k, v in cpu.items()}
     import resource
 
     res["peak_rss_GB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
