@@ -18,6 +18,7 @@ import stariss_jax  # noqa: F401  (float64)
 from stariss_jax.integrate.rk4 import CHECKPOINT_SCHEDULES, rk4_solve
 
 ZETA, W, DT, N_SAVE, SAVE_EVERY = 0.1, 2.0, 0.05, 4, 5
+KICK = 0.01  # discrete velocity loss per step, per unit w
 
 
 def _field_np(t, y, w):
@@ -28,13 +29,19 @@ def _field_np(t, y, w):
     return np.array([v, a, sv, sa])
 
 
-def _reference(w):
-    """Objective ``L = sum_k q(t_k)^2`` over the saved points and dL/dw, both from NumPy RK4."""
+def _reference(w, kick=False):
+    """Objective ``L = sum_k q(t_k)^2`` over the saved points and dL/dw, both from NumPy RK4.
+
+    ``kick``: a discrete update ``v <- (1 - KICK w) v`` at the start of every step (and its sensitivity
+    ``dv/dw <- (1 - KICK w) dv/dw - KICK v``), as ``rk4_solve``'s ``discrete`` applies latches.
+    """
     y = np.array([1.0, 0.0, 0.0, 0.0])
     loss, dloss = y[0] ** 2, 2 * y[0] * y[2]
     t = 0.0
     for _ in range(N_SAVE):
         for _ in range(SAVE_EVERY):
+            if kick:
+                y = np.array([y[0], (1 - KICK * w) * y[1], y[2], (1 - KICK * w) * y[3] - KICK * y[1]])
             k1 = _field_np(t, y, w)
             k2 = _field_np(t + DT / 2, y + DT / 2 * k1, w)
             k3 = _field_np(t + DT / 2, y + DT / 2 * k2, w)
@@ -46,23 +53,28 @@ def _reference(w):
     return loss, dloss
 
 
-def _loss(w, checkpoint):
+def _loss(w, checkpoint, kick=False):
     """The same objective through ``rk4_solve``; the forcing comes in as a time-only input (``env_fn``)."""
 
     def f(t, y, u):
         q, v = y["q"], y["v"]
         return {"q": v, "v": -w * w * q - 2 * ZETA * w * v + u}
 
+    def discrete(t, y, u):
+        return {"q": y["q"], "v": (1 - KICK * w) * y["v"]}
+
     y0 = {"q": jnp.asarray(1.0), "v": jnp.asarray(0.0)}
-    _, ys, _ = rk4_solve(f, y0, DT, N_SAVE, SAVE_EVERY, checkpoint=checkpoint, env_fn=jnp.cos)
+    _, ys, _ = rk4_solve(f, y0, DT, N_SAVE, SAVE_EVERY, checkpoint=checkpoint, env_fn=jnp.cos,
+                         discrete=discrete if kick else None)
     return jnp.sum(ys["q"] ** 2)
 
 
+@pytest.mark.parametrize("kick", [False, True])
 @pytest.mark.parametrize("schedule", CHECKPOINT_SCHEDULES)
-def test_gradient_matches_discrete_reference(schedule):
+def test_gradient_matches_discrete_reference(schedule, kick):
     # 20 steps of a well-conditioned map: round-off ~1e-15 relative; 1e-12 leaves room for summation order
-    loss_ref, dloss_ref = _reference(W)
-    loss, dloss = jax.jit(jax.value_and_grad(_loss), static_argnums=1)(W, schedule)
+    loss_ref, dloss_ref = _reference(W, kick)
+    loss, dloss = jax.jit(jax.value_and_grad(_loss), static_argnums=(1, 2))(W, schedule, kick)
     np.testing.assert_allclose(float(loss), loss_ref, rtol=1e-12)
     np.testing.assert_allclose(float(dloss), dloss_ref, rtol=1e-12)
 
@@ -73,4 +85,4 @@ def test_booleans_and_unknown_schedule():
     for flag in (True, False):  # True is the "block" schedule, False "none"
         np.testing.assert_allclose(float(grad(W, flag)), dloss_ref, rtol=1e-12)
     with pytest.raises(ValueError, match="checkpoint"):
-        _loss(W, "stage")
+        _loss(W, "substep")

@@ -42,26 +42,7 @@ def rk4_step(f, t, y, dt, env=None):
     return unravel(x + dt * acc)
 
 
-def _rk4_step_unrolled(f, t, y, dt, env=None):
-    """:func:`rk4_step` with its four stages written out (no stage scan): the same operations in the same order.
-
-    Used under the ``"step-unrolled"`` checkpoint schedule, where the reverse pass recomputes one step: without the
-    stage scan the residuals of the four stages are not stacked into (4, ...) buffers and copied between the
-    recompute and the transposed loop.
-    """
-    x, unravel = ravel_pytree(y)
-    k = jnp.zeros_like(x)
-    acc = jnp.zeros_like(x)
-    for i in range(4):
-        x_i = x + (_C[i] * dt) * k
-        e = None if env is None else jax.tree_util.tree_map(lambda a, j=_ENV[i]: a[j], env)
-        t_i = t + _C[i] * dt
-        k = ravel_pytree(f(t_i, unravel(x_i)) if e is None else f(t_i, unravel(x_i), e))[0]
-        acc = acc + _B[i] * k
-    return unravel(x + dt * acc)
-
-
-CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none", "step+stage", "step-unrolled", "stage")
+CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none", "stage")
 
 
 def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = True, t0=0.0, env_fn=None,
@@ -90,6 +71,11 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = 
       enough to store once per step.
     - ``"step+block"``: the carry at each saved point; each interval is recomputed storing its step carries,
       then one step at a time (one more forward sweep than ``"block"``; memory of one interval of carries).
+    - ``"stage"``: the input of every vector-field evaluation (4 per step: ``n_save * save_every * 4`` flat
+      states, with the stage times and time-only inputs); the reverse pass re-evaluates the vector field at one
+      stage, storing its residuals, and transposes it at once. No forward recomputation of the step and no
+      stage-stacked residuals: the fastest gradient for small states (docs/numerics.md, "Reverse-mode cost
+      (session 9)"); memory 4x ``"step"``'s carries (0.27 GB for 1e5 steps of 84 floats).
     - ``"none"`` (or ``False``): no rematerialisation; every stage intermediate of every step is stored.
 
     Returns:
@@ -109,20 +95,23 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = 
         )
 
     schedule = _schedule(checkpoint)
-    step_fn = _rk4_step_unrolled if schedule == "step-unrolled" else rk4_step
-    f_stage = jax.checkpoint(f, prevent_cse=False) if schedule in ("step+stage", "stage") else f
+    # "stage": the vector field (and the discrete update) is rematerialised where it is transposed, from its stored
+    # inputs; no CSE barrier needed inside a scan
+    f_stage = jax.checkpoint(f, prevent_cse=False) if schedule == "stage" else f
+    if discrete is not None and schedule == "stage":
+        discrete = jax.checkpoint(discrete, prevent_cse=False)
 
     def inner(carry, env):
         t, y, t_fail = carry
         if discrete is not None:
             y = discrete(t, y) if env is None else discrete(t, y, jax.tree_util.tree_map(lambda a: a[0], env))
-        y_new = step_fn(f_stage, t, y, dt, env)
+        y_new = rk4_step(f_stage, t, y, dt, env)
         finite = jnp.all(jnp.isfinite(ravel_pytree(y_new)[0]))
         t_fail = jnp.where(finite | jnp.isfinite(t_fail), t_fail, t + dt)
         return (t + dt, y_new, t_fail), None
 
     step = inner
-    if schedule in ("step", "step+block", "step+stage", "step-unrolled"):
+    if schedule in ("step", "step+block"):
         step = jax.checkpoint(inner, prevent_cse=False)  # inside a scan: no CSE barrier needed
 
     def block(carry, env):

@@ -27,7 +27,7 @@ from stariss_jax.sim.summary import summarize
 #: "Reverse-mode checkpointing"). Read at every call of :func:`simulate` and passed to the compiled program as a
 #: static argument, so changing it selects (and if needed compiles) the program of the new schedule; plain forward
 #: runs, ``jvp`` and ``vmap`` do not depend on it.
-RK4_CHECKPOINT = "step"
+RK4_CHECKPOINT = "stage"
 
 
 class Solution(eqx.Module):
