@@ -3,13 +3,14 @@
 Usage:
   python studies/benchmarks/bench_flexible.py single [--steps 4000] [--orbit brouwer|circular] [--case phase1-baseline]
   python studies/benchmarks/bench_flexible.py batch  [--batch 1024] [--steps 1000]
-  python studies/benchmarks/bench_flexible.py grad   [--steps 100000] [--checkpoint step|block|step+block|none]
+  python studies/benchmarks/bench_flexible.py grad   [--steps 100000] [--checkpoint stage|step|block|step+block|none]
 Prints one JSON line. Timings are the best of repeated calls of an already compiled function; ``grad`` reports the
 forward time, the reverse-mode gradient time (value and gradient of ``rms_root_moment_Nm`` with respect to
 ``arrays.stiffness_scale``) and the process's peak resident memory (``ru_maxrss``), which includes compilation.
 ``--checkpoint`` picks the reverse-mode checkpoint schedule of the RK4 path
-(``stariss_jax.sim.simulate.RK4_CHECKPOINT``; default: the package's); run one process per schedule to compare them
-(compilation and peak memory included).
+(``stariss_jax.sim.simulate.RK4_CHECKPOINT``, a static argument of simulate's program; default: the package's); run
+one process per schedule to compare compilation and peak memory, and ``grad_parts.py`` to compare their times
+interleaved in one process.
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ def main():
     ap.add_argument("--checkpoint", choices=CHECKPOINT_SCHEDULES, default=None)
     a = ap.parse_args()
     if a.checkpoint is not None:
-        simulate_module.RK4_CHECKPOINT = a.checkpoint  # read when simulate is first traced (below)
+        simulate_module.RK4_CHECKPOINT = a.checkpoint  # read at every call of simulate (a static argument)
     c = load_case(a.case)
     steps = a.steps or {"single": 4000, "batch": 1000, "grad": 100000}[a.mode]
     save_every = 100 if a.mode != "grad" else 1000
