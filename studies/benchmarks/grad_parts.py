@@ -1,7 +1,8 @@
 """What the reverse-mode gradient of ``rms_root_moment_Nm`` is made of (issue 10), one process, interleaved.
 
 Usage:
-  python studies/benchmarks/grad_parts.py [--steps 20000] [--repeats 3] [--schedules step,block] [--case phase1-baseline]
+  python studies/benchmarks/grad_parts.py [--steps 20000] [--repeats 3] [--schedules step,stage]
+                                          [--only forward,sweep,reverse,grad] [--case phase1-baseline]
 
 For each checkpoint schedule (``stariss_jax.sim.simulate.RK4_CHECKPOINT``, a static argument of the compiled
 program) it compiles, in one process:
@@ -13,9 +14,9 @@ program) it compiles, in one process:
 - ``grad``: ``jax.value_and_grad(F)`` as one program (what ``bench_flexible.py grad`` times).
 
 and then times them round-robin ``--repeats`` times (every program once per round, so that a change of the
-machine's load hits all of them alike) and prints the best wall and process CPU time of each, per step and as a ratio to the forward run (the forward program
-is the same under every schedule, so it is compiled for the first one only),
-as one JSON line. ``F(s)`` is ``simulate`` of ``--case`` with ``arrays.stiffness_scale = s``, outputs every 1000
+machine's load hits all of them alike) and prints the best wall and process CPU time of each, per step and as a
+ratio to the forward run (the forward program is the same under every schedule, so it is compiled for the first
+one only), as one JSON line. ``F(s)`` is ``simulate`` of ``--case`` with ``arrays.stiffness_scale = s``, outputs every 1000
 steps, the objective ``summary["rms_root_moment_Nm"]``.
 """
 
@@ -104,7 +105,7 @@ def main():
     res["best_s"] = best
     res["best_cpu_s"] = cpu  # process CPU time of the call (all threads): less sensitive to the machine's load
     res["us_per_step"] = {k: v / a.steps * 1e6 for k, v in best.items()}
-    fwd = min(v for k, v in best.items() if k.endswith(":forward")) if any(k.endswith(":forward") for k in best) else None
+    fwd = min((v for k, v in best.items() if k.endswith(":forward")), default=None)
     if fwd:
         res["over_forward"] = {k: v / fwd for k, v in best.items()}
         fwd_cpu = min(v for k, v in cpu.items() if k.endswith(":forward"))
