@@ -16,8 +16,8 @@ program) it compiles, in one process:
 and then times them round-robin ``--repeats`` times (every program once per round, so that a change of the
 machine's load hits all of them alike) and prints the best wall and process CPU time of each, per step and as a
 ratio to the forward run (the forward program is the same under every schedule, so it is compiled for the first
-one only), as one JSON line. ``F(s)`` is ``simulate`` of ``--case`` with ``arrays.stiffness_scale = s``, outputs every 1000
-steps, the objective ``summary["rms_root_moment_Nm"]``.
+one only), as one JSON line. ``F(s)`` is ``simulate`` of ``--case`` with ``arrays.stiffness_scale = s``, outputs
+every 1000 steps, the objective ``summary["rms_root_moment_Nm"]``.
 """
 
 from __future__ import annotations
