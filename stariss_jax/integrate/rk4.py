@@ -42,7 +42,7 @@ def rk4_step(f, t, y, dt, env=None):
     return unravel(x + dt * acc)
 
 
-CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none")
+CHECKPOINT_SCHEDULES = ("block", "step", "step+block", "none", "stage")
 
 
 def stage_grid(env_fn, t0, dt, n_steps: int):
@@ -96,6 +96,11 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = 
       enough to store once per step.
     - ``"step+block"``: the carry at each saved point; each interval is recomputed storing its step carries,
       then one step at a time (one more forward sweep than ``"block"``; memory of one interval of carries).
+    - ``"stage"``: the input of every vector-field evaluation (4 per step: ``n_save * save_every * 4`` flat
+      states, with the stage times and time-only inputs); the reverse pass re-evaluates the vector field at one
+      stage, storing its residuals, and transposes it at once. No forward recomputation of the step and no
+      stage-stacked residuals: the fastest gradient for small states (docs/numerics.md, "Reverse-mode cost
+      (session 9)"); memory 4x ``"step"``'s carries (0.27 GB for 1e5 steps of 84 floats).
     - ``"none"`` (or ``False``): no rematerialisation; every stage intermediate of every step is stored.
 
     Returns:
@@ -116,16 +121,22 @@ def rk4_solve(f, y0, dt, n_save: int, save_every: int, checkpoint: bool | str = 
             half,
         )
 
+    schedule = _schedule(checkpoint)
+    # "stage": the vector field (and the discrete update) is rematerialised where it is transposed, from its stored
+    # inputs; no CSE barrier needed inside a scan
+    f_stage = jax.checkpoint(f, prevent_cse=False) if schedule == "stage" else f
+    if discrete is not None and schedule == "stage":
+        discrete = jax.checkpoint(discrete, prevent_cse=False)
+
     def inner(carry, env):
         t, y, t_fail = carry
         if discrete is not None:
             y = discrete(t, y) if env is None else discrete(t, y, jax.tree_util.tree_map(lambda a: a[0], env))
-        y_new = rk4_step(f, t, y, dt, env)
+        y_new = rk4_step(f_stage, t, y, dt, env)
         finite = jnp.all(jnp.isfinite(ravel_pytree(y_new)[0]))
         t_fail = jnp.where(finite | jnp.isfinite(t_fail), t_fail, t + dt)
         return (t + dt, y_new, t_fail), None
 
-    schedule = _schedule(checkpoint)
     step = inner
     if schedule in ("step", "step+block"):
         step = jax.checkpoint(inner, prevent_cse=False)  # inside a scan: no CSE barrier needed

@@ -24,9 +24,11 @@ from stariss_jax.sim.orbit_grid import frames_on_grid, orbit_grid
 from stariss_jax.sim.summary import summarize
 
 #: Checkpoint schedule of the RK4 path in reverse mode (:func:`stariss_jax.integrate.rk4.rk4_solve`; docs/numerics.md,
-#: "Reverse-mode checkpointing"). Read when :func:`simulate` is traced; plain forward runs, ``jvp`` and ``vmap`` do not
-#: depend on it. Benchmarks set it before the first call to compare schedules.
-RK4_CHECKPOINT = "step"
+#: "Reverse-mode checkpointing"). Read at every call of :func:`simulate` and passed to the compiled program as a
+#: static argument, so changing it selects (and if needed compiles) the program of the new schedule; plain forward
+#: runs, ``jvp`` and ``vmap`` do not depend on it.
+RK4_CHECKPOINT = "stage"
+
 
 class Solution(eqx.Module):
     """Result of :func:`simulate`.
@@ -49,11 +51,12 @@ class Solution(eqx.Module):
     t_fail: jax.Array
 
 
-def _solve_states(params: Params, config: Config, y0: State | None, t0, prep, grid=None):
+def _solve_states(params: Params, config: Config, y0: State | None, t0, prep, checkpoint, grid=None):
     """``(ts, ys, result_code, t_fail, frames)``: the saved states and, on the RK4 path, the orbit frames at the
     save times (read from the frames of the RK4 stage grid, so that the compiled program holds one copy of the
-    orbit generator, not three; ``None`` on the diffrax path). ``grid``: those frames on the stage grid
-    (:func:`stariss_jax.sim.orbit_grid.orbit_grid`), or ``None`` to evaluate them here."""
+    orbit generator, not three; ``None`` on the diffrax path). ``checkpoint``: the RK4 reverse-mode schedule
+    (:data:`RK4_CHECKPOINT`); ``grid``: the frames on the stage grid (:func:`stariss_jax.sim.orbit_grid.orbit_grid`),
+    or ``None`` to evaluate them here."""
     n_save = max(1, config.n_steps // config.save_every)
     discrete = None
     if has_updates(config):
@@ -75,7 +78,7 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0, prep, gr
         if y0 is None:
             y0 = initial_state(params, config, grid_start(grid))
         ts, ys, t_fail = rk4_solve(
-            f, y0, config.dt, n_save, config.save_every, checkpoint=RK4_CHECKPOINT, t0=t0, env_grid=grid,
+            f, y0, config.dt, n_save, config.save_every, checkpoint=checkpoint, t0=t0, env_grid=grid,
             discrete=discrete,
         )
         return ts, ys, jnp.asarray(0), t_fail, grid_at_saves(grid, config.save_every)
@@ -113,9 +116,9 @@ def _finite_rows(ys) -> jax.Array:
     return jnp.all(jnp.stack([jnp.all(jnp.isfinite(a.reshape(a.shape[0], -1)), axis=1) for a in leaves]), axis=0)
 
 
-def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0, grid=None) -> Solution:
+def _simulate(params: Params, config: Config, y0: State | None, t0, checkpoint: str, grid=None) -> Solution:
     prep = prepare(params, config)  # parameter-only quantities (modal integrals), once per simulation
-    ts, ys, code, t_fail, frames = _solve_states(params, config, y0, t0, prep, grid)
+    ts, ys, code, t_fail, frames = _solve_states(params, config, y0, t0, prep, checkpoint, grid)
     if frames is None:
         channels = jax.vmap(lambda t, y: diagnostics(t, y, params, config, prep))(ts, ys)
     else:
@@ -128,8 +131,10 @@ def _simulate(params: Params, config: Config, y0: State | None = None, t0=0.0, g
 
 
 @eqx.filter_jit
-def _simulate_static(params: Params, static: Config, traced: dict, y0: State | None, t0, grid) -> Solution:
-    return _simulate(params, static.merge(traced), y0, t0, grid)
+def _simulate_static(params: Params, static: Config, traced: dict, y0: State | None, t0, checkpoint: str,
+                     grid) -> Solution:
+    # ``checkpoint`` (a string: static under filter_jit) keys the compiled program with the static Config
+    return _simulate(params, static.merge(traced), y0, t0, checkpoint, grid)
 
 
 def simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) -> Solution:
@@ -152,7 +157,7 @@ def simulate(params: Params, config: Config, y0: State | None = None, t0=0.0) ->
     t0 = jnp.asarray(t0, dtype=jnp.float64)
     # the orbit frames on the RK4 grid: a program of their own, shared by every run of this length (orbit_grid.py)
     grid = orbit_grid(params, config, t0) if config.solver == "rk4" else None
-    return _simulate_static(params, static, traced, y0, t0, grid)
+    return _simulate_static(params, static, traced, y0, t0, RK4_CHECKPOINT, grid)
 
 
 def compile_simulation(params: Params, config: Config, y0: State, t0=0.0):
@@ -166,6 +171,7 @@ def compile_simulation(params: Params, config: Config, y0: State, t0=0.0):
     from stariss_jax.compilation_cache import compile_exported
 
     static, traced = config.split()
+    checkpoint = RK4_CHECKPOINT  # the stored program is a forward run: the same for every schedule
     state_tree = jax.tree_util.tree_structure(y0)
     rk4 = config.solver == "rk4"
 
@@ -173,7 +179,7 @@ def compile_simulation(params: Params, config: Config, y0: State, t0=0.0):
         return orbit_grid(p, config, t) if rk4 else None
 
     def plain(p, tr, y, t, grid):  # the fields as a dict, the states as their leaves: a plain, storable structure
-        sol = _simulate(p, static.merge(tr), y, t, grid)
+        sol = _simulate(p, static.merge(tr), y, t, checkpoint, grid)
         return {f.name: getattr(sol, f.name) for f in dataclasses.fields(sol)} | {
             "states": jax.tree_util.tree_leaves(sol.states)}
 
