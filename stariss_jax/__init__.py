@@ -9,6 +9,10 @@ import os as _os
 
 _os.environ.setdefault("JAX_PLATFORMS", "cpu")
 
+from stariss_jax import xla_flags as _xla_flags  # noqa: E402
+
+_xla_flags.apply()  # before the first computation: XLA reads XLA_FLAGS once (docs/numerics.md, "Step cost (session 9)")
+
 import jax as _jax  # noqa: E402
 
 _jax.config.update("jax_enable_x64", True)

@@ -104,11 +104,14 @@ def _eval(jaxpr, consts, args, max_elements):
     return [read(v) for v in jaxpr.outvars]
 
 
-def small_dots_fused(fn, max_elements: int = MAX_ELEMENTS):
+def small_dots_fused(fn, max_elements: int | None = None):
     """``fn`` (positional pytree arguments, pytree result) with its small matrix products rewritten as fusible
-    multiply-sums (see the module docstring). Returns ``fn`` itself when the rewrite is switched off."""
+    multiply-sums (see the module docstring); ``max_elements`` defaults to :data:`MAX_ELEMENTS` (read when ``fn``
+    is wrapped). Returns ``fn`` itself when the rewrite is switched off."""
     if not enabled():
         return fn
+    if max_elements is None:
+        max_elements = MAX_ELEMENTS
 
     def wrapped(*args):
         closed, out_shape = jax.make_jaxpr(fn, return_shape=True)(*args)

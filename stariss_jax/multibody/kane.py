@@ -50,6 +50,20 @@ def kane_sums(T, I6, a0, bias6):
     return M, q
 
 
+def place(values, idx: np.ndarray, n: int):
+    """``jnp.zeros(n).at[idx].set(values)`` for static, distinct indices ``idx`` (k,) and ``values`` (k,), written
+    as a concatenation and a static gather (same values).
+
+    A scatter inside a loop keeps XLA's CPU backend from compiling the loop as one small call (its
+    ``small_while_loop_hoisting`` pass; docs/numerics.md, "Step cost (session 9)"); a gather does not."""
+    idx = np.asarray(idx, dtype=int)
+    src = np.full(n, idx.size)  # position of entry j in ``values``, or the appended zero
+    src[idx] = np.arange(idx.size)
+    if idx.size == n and np.array_equal(src, np.arange(n)):
+        return values
+    return jnp.concatenate([values, jnp.zeros((1,), dtype=values.dtype)])[src]
+
+
 def solve_locked(M, rhs, free: np.ndarray, locked: np.ndarray, n_joint_axes: int):
     """Solve ``M nu' = rhs + lambda`` with the locked rigid speeds held at zero acceleration.
 
@@ -62,10 +76,10 @@ def solve_locked(M, rhs, free: np.ndarray, locked: np.ndarray, n_joint_axes: int
     """
     n = M.shape[0]
     nu_dot_free = spd_solve(M[np.ix_(free, free)], rhs[free])
-    nu_dot = jnp.zeros(n).at[free].set(nu_dot_free)
+    nu_dot = place(nu_dot_free, free, n)
     lam = jnp.zeros(n_joint_axes)
     if locked.size:
-        lam = lam.at[locked - 6].set(M[locked] @ nu_dot - rhs[locked])
+        lam = place(M[locked] @ nu_dot - rhs[locked], locked - 6, n_joint_axes)
     return nu_dot, lam
 
 
@@ -88,7 +102,7 @@ def solve_hybrid(M_rr, M_re, Mee_inv, rhs_r, rhs_e, free: np.ndarray, locked: np
     eta_ddot = jnp.einsum("anm,am->an", Mee_inv, rhs_e - jnp.einsum("arn,r->an", M_re, nu_dot))
     if locked.size:
         full = M_rr @ nu_dot + jnp.einsum("arn,an->r", M_re, eta_ddot) - rhs_r
-        lam = jnp.zeros(n_joint_axes).at[locked - 6].set(full[locked])
+        lam = place(full[locked], locked - 6, n_joint_axes)
     return nu_dot, eta_ddot, lam
 
 

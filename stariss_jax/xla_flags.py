@@ -1,0 +1,46 @@
+"""XLA:CPU options that the package sets in ``XLA_FLAGS`` before JAX starts its CPU backend (session 9).
+
+The simulation loops (save points > steps > RK4 stages) run a few hundred small kernels per step. XLA:CPU's
+thunk runtime dispatches them through a dataflow executor that switches to a concurrent mode (atomics, a ready
+queue, hand-offs to a second thread) as soon as any buffer in a loop body is over 512 bytes, a limit compiled into
+jaxlib; on the benchmark machine that costs two to three times the arithmetic (docs/numerics.md, "Step cost
+(session 9)"). XLA can instead compile a "small" while loop, body and all, into one function (its
+``small_while_loop_hoisting`` pass): no per-kernel dispatch at all. Two options make the simulation loops small:
+
+- ``xla_cpu_small_while_loop_byte_threshold`` (a backend extra option): the bytes a loop may access to be
+  hoisted; the default keeps only tiny loops. :data:`SMALL_WHILE_LOOP_BYTES` (1 MB) covers one run's loops
+  (their cost analysis counts one iteration), while a ``vmap`` over many runs multiplies the bytes and keeps
+  the thunk runtime, which can spread a batch's larger kernels over threads.
+- ``xla_cpu_experimental_ynn_fusion_type=`` (empty): no YNNPACK fusions. The pass does not hoist loops that
+  contain a custom fusion (one 2 x 2 x 117 product of the flexible arrays is one) or a scatter (kernel solves
+  write their free accelerations with a gather instead, :func:`stariss_jax.multibody.kane.place`).
+
+The options only take effect if they are in ``XLA_FLAGS`` before the first computation of the process (XLA
+reads the variable once); :func:`apply` runs when ``stariss_jax`` is imported. Flags the user has already set in
+``XLA_FLAGS`` win; ``STARISS_XLA_FLAGS=0`` leaves ``XLA_FLAGS`` alone. Results are the same to round-off
+(the hoisted loop is compiled by another emitter).
+"""
+
+from __future__ import annotations
+
+import os
+
+#: byte threshold of the small-while-loop hoisting (see the module docstring)
+SMALL_WHILE_LOOP_BYTES = 1_000_000
+
+FLAGS = (
+    f"--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold={SMALL_WHILE_LOOP_BYTES}",
+    "--xla_cpu_experimental_ynn_fusion_type=",
+)
+
+
+def apply(environ=os.environ) -> str:
+    """Append :data:`FLAGS` to ``environ["XLA_FLAGS"]`` (each unless its name is already there); returns the
+    resulting value. Does nothing when ``STARISS_XLA_FLAGS`` is ``0``."""
+    current = environ.get("XLA_FLAGS", "")
+    if environ.get("STARISS_XLA_FLAGS", "1") == "0":
+        return current
+    extra = [f for f in FLAGS if f.split("=", 1)[0] not in current]
+    if extra:
+        environ["XLA_FLAGS"] = " ".join([current, *extra]).strip()
+    return environ.get("XLA_FLAGS", "")
