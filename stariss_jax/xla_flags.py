@@ -17,8 +17,10 @@ jaxlib; on the benchmark machine that costs two to three times the arithmetic (d
 
 The options only take effect if they are in ``XLA_FLAGS`` before the first computation of the process (XLA
 reads the variable once); :func:`apply` runs when ``stariss_jax`` is imported. Flags the user has already set in
-``XLA_FLAGS`` win; ``STARISS_XLA_FLAGS=0`` leaves ``XLA_FLAGS`` alone. Results are the same to round-off
-(the hoisted loop is compiled by another emitter).
+``XLA_FLAGS`` win; ``STARISS_XLA_FLAGS=0`` leaves ``XLA_FLAGS`` alone. An XLA that does not know a flag given in
+``XLA_FLAGS`` aborts the process, so the flags are set only for the jaxlib versions in :data:`TESTED_JAXLIB`
+(as :func:`stariss_jax.compilation_cache.use_legacy_emitters_process_wide` does). Results are the same to
+round-off (the hoisted loop is compiled by another emitter).
 """
 
 from __future__ import annotations
@@ -28,17 +30,32 @@ import os
 #: byte threshold of the small-while-loop hoisting (see the module docstring)
 SMALL_WHILE_LOOP_BYTES = 1_000_000
 
+#: jaxlib versions whose XLA is known to accept :data:`FLAGS`
+TESTED_JAXLIB = ("0.10.2",)
+
 FLAGS = (
     f"--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold={SMALL_WHILE_LOOP_BYTES}",
     "--xla_cpu_experimental_ynn_fusion_type=",
 )
 
 
-def apply(environ=os.environ) -> str:
+def _jaxlib_version() -> str | None:
+    from importlib import metadata
+
+    try:
+        return metadata.version("jaxlib")
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def apply(environ=os.environ, jaxlib_version: str | None = None) -> str:
     """Append :data:`FLAGS` to ``environ["XLA_FLAGS"]`` (each unless its name is already there); returns the
-    resulting value. Does nothing when ``STARISS_XLA_FLAGS`` is ``0``."""
+    resulting value. Does nothing when ``STARISS_XLA_FLAGS`` is ``0`` or the jaxlib (``jaxlib_version``, default
+    the installed one) is not in :data:`TESTED_JAXLIB`."""
     current = environ.get("XLA_FLAGS", "")
-    if environ.get("STARISS_XLA_FLAGS", "1") == "0":
+    if environ.get("STARISS_XLA_FLAGS", "1") in ("", "0"):
+        return current
+    if (jaxlib_version or _jaxlib_version()) not in TESTED_JAXLIB:
         return current
     extra = [f for f in FLAGS if f.split("=", 1)[0] not in current]
     if extra:
