@@ -6,7 +6,9 @@ Each variant is a function that patches the integrator before tracing (see ``VAR
 through its own ``jax.jit`` of :func:`stariss_jax.sim.simulate._simulate` (lower + compile time is reported), then
 the compiled programs are called in turn, round after round (A B C A B C ...), so that every variant sees the
 same machine load. Prints one JSON line per variant: min and median wall and process CPU time per step over the
-rounds, the compile time, and the largest relative difference of its saved states from the first variant's.
+rounds, the compile time, and ``max_diff``: the largest difference of its saved states from the first variant's,
+relative to the largest magnitude of the first variant's (``--save FILE.npy`` writes those, flattened, to compare
+across processes, e.g. with and without ``STARISS_XLA_FLAGS=0``).
 """
 
 from __future__ import annotations
@@ -153,11 +155,12 @@ def main() -> None:
     cpu = {v: [] for v in a.variants}
     diff = {}
     for v in a.variants:  # warm-up and values
-        out = np.concatenate([np.ravel(x) for x in jax.tree_util.tree_leaves(jax.block_until_ready(progs[v](c.params, traced)))])
+        states = jax.block_until_ready(progs[v](c.params, traced))
+        out = np.concatenate([np.ravel(x) for x in jax.tree_util.tree_leaves(states)])
         if ref is None and a.save:
             np.save(a.save, out)
         ref = out if ref is None else ref
-        diff[v] = float(np.max(np.abs(out - ref) / (np.abs(ref) + 1e-300 + np.max(np.abs(ref)) * 1e-12)))
+        diff[v] = float(np.max(np.abs(out - ref)) / np.max(np.abs(ref)))
     for _ in range(a.rounds):
         for v in a.variants:
             t, c0 = time.perf_counter(), time.process_time()
@@ -168,8 +171,9 @@ def main() -> None:
     for v in a.variants:
         print(json.dumps({"case": a.case, "variant": v, "wall_us_min": round(min(wall[v]) * us, 1),
                           "wall_us_med": round(statistics.median(wall[v]) * us, 1),
-                          "cpu_us_min": round(min(cpu[v]) * us, 1), "cpu_us_med": round(statistics.median(cpu[v]) * us, 1),
-                          "compile_s": round(compile_s[v], 1), "max_rel_diff": diff[v]}), flush=True)
+                          "cpu_us_min": round(min(cpu[v]) * us, 1),
+                          "cpu_us_med": round(statistics.median(cpu[v]) * us, 1),
+                          "compile_s": round(compile_s[v], 1), "max_diff": diff[v]}), flush=True)
 
 
 if __name__ == "__main__":
