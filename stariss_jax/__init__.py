@@ -13,6 +13,13 @@ from stariss_jax import xla_flags as _xla_flags  # noqa: E402
 
 _xla_flags.apply()  # before the first computation: XLA reads XLA_FLAGS once (docs/numerics.md, "Step cost (session 9)")
 
+from stariss_jax import compilation_cache as _compilation_cache  # noqa: E402  (starts no JAX backend)
+
+# XLA:CPU's elemental emitters for every program of the process, the library's too (docs/numerics.md, session 8:
+# less compile time and the 1e5-step gradient's peak memory 1.9 -> 0.8 GB); was set by the command line and the
+# test suite only. STARISS_XLA_LEGACY_EMITTERS=0 turns it off; only for the jaxlib versions known to accept it.
+_compilation_cache.use_legacy_emitters_process_wide()
+
 import jax as _jax  # noqa: E402
 
 _jax.config.update("jax_enable_x64", True)
