@@ -28,6 +28,15 @@ if os.environ.get(XLA_OPT0_ENV, "1") not in ("", "0"):
 #: ``STARISS_XLA_LEGACY_EMITTERS=0``, so that the command line's per-compilation option
 #: (:func:`~stariss_jax.compilation_cache.compiler_options`) follows the suite's choice and its programs and the
 #: library's jitted ones are compiled alike (bitwise comparisons hold); both reach the subprocesses.
+#: ``JAX_EXEC_TIME_OPTIMIZATION_EFFORT=-1`` (JAX's ``jax_exec_time_optimization_effort``, a field of every
+#: compilation's options) unless ``STARISS_TEST_XLA_FAST_COMPILE=0``: XLA:CPU spends less on its HLO passes.
+#: Measured (session 9, docs/testing.md): ``phase1-baseline``'s 100-step simulate program compiles in 3.8-4.2 vs
+#: 5.0 CPU s, its reverse-mode gradient in 6.2-7.7 vs 6.8-8.4, with bitwise the same results in both. An
+#: environment variable, so that it reaches the subprocesses (notebook kernel, command line, study scripts);
+#: the ``xla_full_opt`` tests below compile at effort 0, as the command line does.
+XLA_FAST_COMPILE_ENV = "STARISS_TEST_XLA_FAST_COMPILE"
+if os.environ.get(XLA_FAST_COMPILE_ENV, "1") not in ("", "0"):
+    os.environ.setdefault("JAX_EXEC_TIME_OPTIMIZATION_EFFORT", "-1")
 XLA_LEGACY_EMITTERS_ENV = "STARISS_TEST_XLA_LEGACY_EMITTERS"
 if os.environ.get(XLA_LEGACY_EMITTERS_ENV, "1") in ("", "0"):
     os.environ["STARISS_XLA_LEGACY_EMITTERS"] = "0"
@@ -53,6 +62,8 @@ import jax  # noqa: E402
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")
 jax.config.update("jax_numpy_rank_promotion", "raise")
+if "JAX_EXEC_TIME_OPTIMIZATION_EFFORT" in os.environ:  # in case a plugin imported JAX before this file set it
+    jax.config.update("jax_exec_time_optimization_effort", float(os.environ["JAX_EXEC_TIME_OPTIMIZATION_EFFORT"]))
 
 import stariss_jax  # noqa: E402,F401
 
@@ -94,6 +105,7 @@ def _compile_options_with_level(*args, **kwargs):
     options = _get_compile_options(*args, **kwargs)
     if _xla_level_override:
         options.executable_build_options.debug_options.xla_backend_optimization_level = _xla_level_override[-1]
+        options.executable_build_options.exec_time_optimization_effort = 0.0  # full HLO optimisation too
     return options
 
 

@@ -46,11 +46,15 @@ def test_model_has_79_mass_points_and_the_jax_api_matches_the_reference(spec):
     assert m_node.sum() == pytest.approx(200.0, rel=1e-12)  # 10 kg/m x (10 + 2 x 5) m
     s = io.structure_from_spec(spec)
     res = eqx.filter_jit(modal.modal_analysis)(s, 12)
-    w_ref, _ = sref.modes_ref(spec, 12)
+    w_all, _ = sref.modes_ref(spec)
+    w_ref = w_all[:12]
     # same structure through the JAX API and the SciPy reference: 1e-9 relative on the elastic frequencies (eigh of
-    # the same matrices; the rigid translation's ~0 eigenvalue is compared absolutely)
+    # the same matrices). The rigid translation's eigenvalue is zero up to round-off, which is relative to the
+    # largest eigenvalue: |lambda_0| <= c eps lambda_max (c = 100 for the assembly and the condensation of the
+    # massless DOFs). Here lambda_max = 2.4e7 (rad/s)^2, so |omega_0| <= sqrt(100 eps lambda_max) = 7e-4 rad/s,
+    # 2e-4 of the first elastic frequency (3.86 rad/s); session 9 saw 4.9e-5 rad/s (SciPy: lambda_0 = -6e-10).
     np.testing.assert_allclose(np.asarray(res.omega)[1:], w_ref[1:], rtol=1e-9)
-    assert abs(float(res.omega[0])) < 1e-5 * w_ref[1]
+    assert float(res.omega[0]) ** 2 <= 100.0 * np.finfo(float).eps * w_all[-1] ** 2
 
 
 def test_uncoupled_frequencies_are_1_hz(spec):
