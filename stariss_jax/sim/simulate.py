@@ -20,7 +20,7 @@ from stariss_jax.sim.discrete import discrete_update, has_updates
 from stariss_jax.sim.dynamics import derivative, diagnostics, prepare
 from stariss_jax.sim.initial import initial_state
 from stariss_jax.sim.model import Config, Params, State
-from stariss_jax.sim.orbit_grid import frames_on_grid, orbit_grid
+from stariss_jax.sim.orbit_grid import frames_on_grid, n_grid_steps, orbit_grid
 from stariss_jax.sim.summary import summarize
 
 #: Checkpoint schedule of the RK4 path in reverse mode (:func:`stariss_jax.integrate.rk4.rk4_solve`; docs/numerics.md,
@@ -173,10 +173,18 @@ def compile_simulation(params: Params, config: Config, y0: State, t0=0.0):
     static, traced = config.split()
     checkpoint = RK4_CHECKPOINT  # the stored program is a forward run: the same for every schedule
     state_tree = jax.tree_util.tree_structure(y0)
-    rk4 = config.solver == "rk4"
 
-    def grid_of(p, t):  # the orbit frames of the chunk: their own program, as in simulate (orbit_grid.py)
-        return orbit_grid(p, config, t) if rk4 else None
+    grid_of = lambda p, t: None  # noqa: E731
+    if config.solver == "rk4":  # the chunk's orbit frames: their own program, as in simulate, stored as well
+        n = n_grid_steps(config.n_steps, config.save_every)
+        model, every = config.orbit_model, int(config.orbit_sample_steps)
+        dt = jnp.asarray(config.dt, dtype=jnp.float64)
+        # stored like the run's program, so that a warm start traces neither (warm compile 1.27 -> 0.8-0.9 s for
+        # ~1 s more on a cold one, session 9, BENCHMARKS.md)
+        grid_run, _ = compile_exported(
+            "orbit_grid", lambda o, h, t: frames_on_grid(o, model, every, h, t, n),
+            (params.orbit, dt, jnp.asarray(t0, dtype=jnp.float64)), static=(model, every, n))
+        grid_of = lambda p, t: grid_run(p.orbit, dt, t)  # noqa: E731
 
     def plain(p, tr, y, t, grid):  # the fields as a dict, the states as their leaves: a plain, storable structure
         sol = _simulate(p, static.merge(tr), y, t, checkpoint, grid)
