@@ -61,12 +61,12 @@ from stariss_jax.multibody import modal_station as ms
 from stariss_jax.multibody.kinematics import joint_dcms, point_maps
 from stariss_jax.multibody.mechanics import FlexStack, RigidStack
 from stariss_jax.multibody.system import System
-from stariss_jax.orbit.sampled import sampled_fn
 from stariss_jax.orbit.sun import sun_vector_report
 from stariss_jax.sim import actuators
 from stariss_jax.sim.dynamics import axis_inertia, body_rows, orbit_frame, station_errors
 from stariss_jax.sim.initial import initial_state as phase1_initial_state
 from stariss_jax.sim.model import Config, Params, State
+from stariss_jax.sim.orbit_grid import frame_function
 
 
 class Phase2Params(eqx.Module):
@@ -523,10 +523,7 @@ def simulate(params: Phase2Params, config: Phase2Config, y0: Phase2State | None 
     se = c.save_every if save_every is None else save_every
     n_save = max(1, n // se)
     f = lambda t, y, fr: derivative(t, y, params, config, fr, prep)  # noqa: E731
-    frame_fn = lambda t: orbit_frame(t, params.base, c)  # noqa: E731
-    if c.orbit_sample_steps > 0:
-        m = c.orbit_sample_steps
-        frame_fn = sampled_fn(frame_fn, 0.0, -(-(n_save * se) // m), m * c.dt)
+    frame_fn = frame_function(params.base.orbit, c.orbit_model, c.orbit_sample_steps, c.dt, 0.0, n_save * se)
     syn_discrete = c.array_model == "synthetic" and c.synthetic_integration != "continuous"
 
     def both_updates(t, y, fr):  # the actuators' latches, then the synthetic modes (Phase I's order)

@@ -74,7 +74,7 @@ def _solve_states(params: Params, config: Config, y0: State | None, t0, prep, ch
         f = lambda t, y, frame: derivative(t, y, params, config, frame, prep)  # noqa: E731
         if grid is None:
             grid = frames_on_grid(params.orbit, config.orbit_model, config.orbit_sample_steps, config.dt, t0,
-                                  n_save * config.save_every)
+                                  n_grid_steps(config.n_steps, config.save_every))
         if y0 is None:
             y0 = initial_state(params, config, grid_start(grid))
         ts, ys, t_fail = rk4_solve(
