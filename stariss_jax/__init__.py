@@ -11,14 +11,9 @@ _os.environ.setdefault("JAX_PLATFORMS", "cpu")
 
 from stariss_jax import xla_flags as _xla_flags  # noqa: E402
 
-_xla_flags.apply()  # before the first computation: XLA reads XLA_FLAGS once (docs/numerics.md, "Step cost (session 9)")
-
-from stariss_jax import compilation_cache as _compilation_cache  # noqa: E402  (starts no JAX backend)
-
-# XLA:CPU's elemental emitters for every program of the process, the library's too (docs/numerics.md, session 8:
-# less compile time and the 1e5-step gradient's peak memory 1.9 -> 0.8 GB); was set by the command line and the
-# test suite only. STARISS_XLA_LEGACY_EMITTERS=0 turns it off; only for the jaxlib versions known to accept it.
-_compilation_cache.use_legacy_emitters_process_wide()
+# before the first computation (XLA reads XLA_FLAGS once): loop hoisting and the elemental emitters for every
+# program of the process (stariss_jax/xla_flags.py; docs/numerics.md, "Step cost (session 9)")
+_xla_flags.apply()
 
 import jax as _jax  # noqa: E402
 

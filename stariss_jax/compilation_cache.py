@@ -12,48 +12,21 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from stariss_jax import xla_flags as _xla_flags
+
 #: Environment variable that moves (a folder) or disables (``off``, ``0``, empty) the cache.
 ENV_VAR = "STARISS_JAX_CACHE"
 _DISABLED = {"", "0", "off", "false", "no", "none"}
 
-#: ``STARISS_XLA_LEGACY_EMITTERS=0`` turns off the command line's compile option below.
-LEGACY_EMITTERS_ENV = "STARISS_XLA_LEGACY_EMITTERS"
+#: ``STARISS_XLA_LEGACY_EMITTERS=0`` turns off the command line's compile option below (and the process-wide flag
+#: of :mod:`stariss_jax.xla_flags`, where the variable is declared).
+LEGACY_EMITTERS_ENV = _xla_flags.LEGACY_EMITTERS_ENV
 #: XLA:CPU option of the command line's compiled programs: the fused loops emitted by XLA's elemental IR emitters
 #: instead of its MLIR fusion emitters. Same HLO and arithmetic, other code generation: ``phase1-baseline``'s
 #: first call (trace + compile + one run) 17.9 -> 10.3 s, its RK4 step 69.4 -> 69.0 us (session 8, one pair,
 #: BENCHMARKS.md). Passed per compilation (``compile(compiler_options=...)``), so an XLA that does not know it
 #: raises a catchable error and the program is compiled without it (:func:`compile_lowered`).
 CPU_COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
-
-
-#: jaxlib versions whose XLA is known to accept ``--xla_cpu_use_fusion_emitters`` in ``XLA_FLAGS`` (an XLA that
-#: does not know a flag given there aborts the process, so the process-wide flag is set only for these).
-LEGACY_EMITTERS_TESTED_JAXLIB = ("0.10.2",)
-
-
-def use_legacy_emitters_process_wide() -> bool:
-    """Add ``--xla_cpu_use_fusion_emitters=false`` to ``XLA_FLAGS`` for this process (and its children), so that
-    every program it compiles, not only those of :func:`compile_lowered`, uses the elemental emitters: the
-    command line calls it first thing (its studies and gradients compile through plain ``jax.jit``). Effective
-    only before JAX's CPU backend starts; skipped with ``STARISS_XLA_LEGACY_EMITTERS=0``, when ``XLA_FLAGS``
-    already sets the flag, or for a jaxlib not in :data:`LEGACY_EMITTERS_TESTED_JAXLIB`. Returns whether it
-    added the flag. Measured (BENCHMARKS.md, session 8): the 1e5-step reverse-mode gradient of
-    ``phase1-baseline`` peaks at 0.79 GB of resident memory with it, 1.90 GB without."""
-    from importlib import metadata
-
-    if os.environ.get(LEGACY_EMITTERS_ENV, "1") in ("", "0"):
-        return False
-    flags = os.environ.get("XLA_FLAGS", "")
-    if "xla_cpu_use_fusion_emitters" in flags:
-        return False
-    try:
-        version = metadata.version("jaxlib")
-    except metadata.PackageNotFoundError:
-        return False
-    if version not in LEGACY_EMITTERS_TESTED_JAXLIB:
-        return False
-    os.environ["XLA_FLAGS"] = (flags + " --xla_cpu_use_fusion_emitters=false").strip()
-    return True
 
 
 def compiler_options() -> dict:

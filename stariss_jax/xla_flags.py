@@ -1,4 +1,15 @@
-"""XLA:CPU options that the package sets in ``XLA_FLAGS`` before JAX starts its CPU backend (session 9).
+"""XLA:CPU options that the package sets in ``XLA_FLAGS`` before JAX starts its CPU backend (sessions 8-10).
+
+The one place where process-wide XLA options are declared (:data:`FLAGS`), each with the environment variable
+that switches it off, and set (:func:`apply`, called when ``stariss_jax`` is imported).
+
+Elemental emitters (session 8): ``--xla_cpu_use_fusion_emitters=false`` has XLA:CPU emit its fused loops with
+the elemental IR emitters instead of the MLIR fusion pipeline (same HLO and arithmetic, other code generation):
+less compile time, and the 1e5-step reverse-mode gradient of ``phase1-baseline`` peaks at 0.79 GB of resident
+memory with it, 1.90 GB without (BENCHMARKS.md, session 8). ``STARISS_XLA_LEGACY_EMITTERS=0`` drops it (and the
+command line's per-compilation option, :func:`stariss_jax.compilation_cache.compiler_options`).
+
+Loop hoisting (session 9):
 
 The simulation loops (save points > steps > RK4 stages) run a few hundred small kernels per step. XLA:CPU's
 thunk runtime dispatches them through a dataflow executor that switches to a concurrent mode (atomics, a ready
@@ -17,10 +28,9 @@ jaxlib; on the benchmark machine that costs two to three times the arithmetic (d
 
 The options only take effect if they are in ``XLA_FLAGS`` before the first computation of the process (XLA
 reads the variable once); :func:`apply` runs when ``stariss_jax`` is imported. Flags the user has already set in
-``XLA_FLAGS`` win; ``STARISS_XLA_FLAGS=0`` leaves ``XLA_FLAGS`` alone. An XLA that does not know a flag given in
-``XLA_FLAGS`` aborts the process, so the flags are set only for the jaxlib versions in :data:`TESTED_JAXLIB`
-(as :func:`stariss_jax.compilation_cache.use_legacy_emitters_process_wide` does). Results are the same to
-round-off (the hoisted loop is compiled by another emitter).
+``XLA_FLAGS`` win; ``STARISS_XLA_FLAGS=0`` leaves these two out. An XLA that does not know a
+flag given in ``XLA_FLAGS`` aborts the process, so the flags are set only for the jaxlib versions in
+:data:`TESTED_JAXLIB`. Results are the same to round-off (the hoisted loop is compiled by another emitter).
 """
 
 from __future__ import annotations
@@ -30,13 +40,24 @@ import os
 #: byte threshold of the small-while-loop hoisting (see the module docstring)
 SMALL_WHILE_LOOP_BYTES = 1_000_000
 
-#: jaxlib versions whose XLA is known to accept :data:`FLAGS`
+#: jaxlib versions whose XLA is known to accept every flag of :data:`FLAGS`
 TESTED_JAXLIB = ("0.10.2",)
 
+#: ``STARISS_XLA_FLAGS=0``: the loop-hoisting flags are not set (the name predates the other switch)
+HOISTING_ENV = "STARISS_XLA_FLAGS"
+#: ``STARISS_XLA_LEGACY_EMITTERS=0``: the elemental-emitter flag is not set (the others are)
+LEGACY_EMITTERS_ENV = "STARISS_XLA_LEGACY_EMITTERS"
+
+#: ``(flag, environment variable that switches it off with 0)``, in the order they are appended
 FLAGS = (
-    f"--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold={SMALL_WHILE_LOOP_BYTES}",
-    "--xla_cpu_experimental_ynn_fusion_type=",
+    (f"--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold={SMALL_WHILE_LOOP_BYTES}", HOISTING_ENV),
+    ("--xla_cpu_experimental_ynn_fusion_type=", HOISTING_ENV),
+    ("--xla_cpu_use_fusion_emitters=false", LEGACY_EMITTERS_ENV),
 )
+
+
+def _off(environ, var: str) -> bool:
+    return environ.get(var, "1") in ("", "0")
 
 
 def _jaxlib_version() -> str | None:
@@ -49,15 +70,14 @@ def _jaxlib_version() -> str | None:
 
 
 def apply(environ=os.environ, jaxlib_version: str | None = None) -> str:
-    """Append :data:`FLAGS` to ``environ["XLA_FLAGS"]`` (each unless its name is already there); returns the
-    resulting value. Does nothing when ``STARISS_XLA_FLAGS`` is ``0`` or the jaxlib (``jaxlib_version``, default
-    the installed one) is not in :data:`TESTED_JAXLIB`."""
+    """Append each flag of :data:`FLAGS` to ``environ["XLA_FLAGS"]`` unless its name is already there or its
+    switch is ``0``; returns the resulting value. Does nothing when the jaxlib (``jaxlib_version``, default the
+    installed one) is not in :data:`TESTED_JAXLIB`. Effective only before JAX's CPU backend starts
+    (``stariss_jax`` calls it when imported)."""
     current = environ.get("XLA_FLAGS", "")
-    if environ.get("STARISS_XLA_FLAGS", "1") in ("", "0"):
-        return current
     if (jaxlib_version or _jaxlib_version()) not in TESTED_JAXLIB:
         return current
-    extra = [f for f in FLAGS if f.split("=", 1)[0] not in current]
+    extra = [f for f, var in FLAGS if not _off(environ, var) and f.split("=", 1)[0] not in current]
     if extra:
         environ["XLA_FLAGS"] = " ".join([current, *extra]).strip()
     return environ.get("XLA_FLAGS", "")

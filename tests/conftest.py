@@ -16,15 +16,17 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 #: then), so it reaches every compilation of the suite and its subprocesses. The command line is not affected.
 XLA_OPT0_ENV = "STARISS_TEST_XLA_OPT0"
 if os.environ.get(XLA_OPT0_ENV, "1") not in ("", "0"):
-    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0").strip()
+    from tests.helpers import XLA_OPT0_FLAG
+
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "") + " " + XLA_OPT0_FLAG).strip()
 #: ``--xla_cpu_use_fusion_emitters=false`` unless ``STARISS_TEST_XLA_LEGACY_EMITTERS=0``: XLA:CPU then emits the
 #: fused loops with its older elemental IR emitters instead of the MLIR fusion emitters, which halved the CPU time
 #: of a closed-loop test that is one compilation (test_sim_actuators.py cmg3pm: 27.8 -> 14.0 CPU s, session 8,
 #: docs/testing.md). The same HLO and arithmetic, other code generation (and possibly other rounding: every
 #: tolerance of the suite holds for any rounding). Reaches the subprocesses through XLA_FLAGS, as level 0 does.
-#: The flag is set by the package's own gate, :func:`stariss_jax.compilation_cache.use_legacy_emitters_process_wide`
-#: (the command line's): only for the jaxlib versions known to accept it, since an XLA that does not know a flag
-#: aborts the process at start-up. ``STARISS_TEST_XLA_LEGACY_EMITTERS=0`` becomes the package's
+#: The flag is set by the package's own gate, :func:`stariss_jax.xla_flags.apply` (run when ``stariss_jax`` is
+#: imported): only for the jaxlib versions known to accept it, since an XLA that does not know a flag aborts the
+#: process at start-up. ``STARISS_TEST_XLA_LEGACY_EMITTERS=0`` becomes the package's
 #: ``STARISS_XLA_LEGACY_EMITTERS=0``, so that the command line's per-compilation option
 #: (:func:`~stariss_jax.compilation_cache.compiler_options`) follows the suite's choice and its programs and the
 #: library's jitted ones are compiled alike (bitwise comparisons hold); both reach the subprocesses.
@@ -40,9 +42,8 @@ if os.environ.get(XLA_FAST_COMPILE_ENV, "1") not in ("", "0"):
 XLA_LEGACY_EMITTERS_ENV = "STARISS_TEST_XLA_LEGACY_EMITTERS"
 if os.environ.get(XLA_LEGACY_EMITTERS_ENV, "1") in ("", "0"):
     os.environ["STARISS_XLA_LEGACY_EMITTERS"] = "0"
-from stariss_jax import compilation_cache  # noqa: E402  (starts no JAX backend)
+from stariss_jax import compilation_cache  # noqa: E402  (starts no JAX backend; the import sets the XLA flags)
 
-compilation_cache.use_legacy_emitters_process_wide()
 # One BLAS thread per process. The NumPy references (stariss_jax/reference/) multiply many small matrices
 # (34 x 570 per Kane evaluation); with OpenBLAS's default of one thread per core, two xdist workers (and the
 # XLA threads beside them) oversubscribe the two cores and each small product waits for spinning threads:
@@ -115,13 +116,18 @@ if _get_compile_options is not None:
 
 @pytest.fixture(autouse=True)
 def _xla_level_for_marked_tests(request):
-    """Compile at :data:`XLA_FULL_OPT_LEVEL` during a test marked ``xla_full_opt`` (setup, call, teardown)."""
+    """Compile at :data:`XLA_FULL_OPT_LEVEL` during a test marked ``xla_full_opt`` (setup, call, teardown), in this
+    process and in the subprocesses it starts. A module-scoped fixture is set up before this one: one that starts
+    a long subprocess uses :func:`tests.helpers.full_opt_subprocesses` itself."""
     if request.node.get_closest_marker("xla_full_opt") is None or os.environ.get(XLA_FULL_OPT_ENV) == "0":
         yield
         return
+    from tests.helpers import full_opt_subprocesses
+
     _xla_level_override.append(XLA_FULL_OPT_LEVEL)
     try:
-        yield
+        with full_opt_subprocesses():  # and the subprocesses the test starts (command line, study scripts)
+            yield
     finally:
         _xla_level_override.pop()
 

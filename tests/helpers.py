@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+
 import numpy as np
 
 
@@ -32,3 +35,26 @@ def phase3_rigid_damped_source(t_end: str, save_every: int, transverse_rate: str
         src = src.replace('transverse_rate = { value = [0.0, 0.3, 0.2], unit = "deg/s" }',
                           f"transverse_rate = {transverse_rate}")
     return src.replace('"stations/', f'"{data_dir()}/stations/') + '\n[wobble]\neps_rate = "1 rad/s"\n'
+
+
+#: the suite's XLA backend level-0 flag (tests/conftest.py adds it to ``XLA_FLAGS``)
+XLA_OPT0_FLAG = "--xla_backend_optimization_level=0"
+
+
+@contextlib.contextmanager
+def full_opt_subprocesses():
+    """``XLA_FLAGS`` without the suite's level-0 flag while the block runs, so that the subprocesses started in it
+    (a notebook kernel, the command line) compile at XLA's default backend level 3: for those whose cost is
+    running compiled programs rather than compiling them (docs/testing.md, "Session 10"). The test process's
+    own compilations are not affected (XLA read the flags when its backend started; the ``xla_full_opt`` marker
+    of tests/conftest.py covers those)."""
+    old = os.environ.get("XLA_FLAGS")
+    if old is not None:
+        os.environ["XLA_FLAGS"] = " ".join(f for f in old.split() if f != XLA_OPT0_FLAG)
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("XLA_FLAGS", None)
+        else:
+            os.environ["XLA_FLAGS"] = old

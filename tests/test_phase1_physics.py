@@ -80,6 +80,7 @@ def test_all_locked_is_one_rigid_body_and_constraint_torques():
             np.testing.assert_allclose(Tc[k, J, 1], vane @ Mh, rtol=1e-7, atol=1e-9 * scale)
 
 
+@pytest.mark.xla_full_opt  # the case as shipped, 40000 flexible RK4 steps: 17.7 -> 10.8 CPU s (docs/testing.md, session 10)
 def test_baseline_closed_loop_meets_requirements():
     # Section 3.1 (line 252): +-0.25 deg attitude and 0.05 deg/s rate after acquisition (t >= t_acquire).
     p, config, sol = jax_run("phase1-baseline", orbit_model="brouwer")  # the case as shipped

@@ -12,14 +12,21 @@ from stariss_jax.multibody.kane import place
 def test_apply_appends_once_respects_user_flags_and_opt_out():
     env = {}
     out = xla_flags.apply(env, jaxlib_version=xla_flags.TESTED_JAXLIB[0])
-    assert out == " ".join(xla_flags.FLAGS)
+    assert out == " ".join(f for f, _ in xla_flags.FLAGS)
+    assert "--xla_cpu_use_fusion_emitters=false" in out
     assert xla_flags.apply(env, jaxlib_version=xla_flags.TESTED_JAXLIB[0]) == out  # idempotent
     user = {"XLA_FLAGS": "--xla_backend_extra_options=mine=1 --xla_dump_to=/tmp/x"}
     out = xla_flags.apply(user, jaxlib_version=xla_flags.TESTED_JAXLIB[0])
     assert out.startswith("--xla_backend_extra_options=mine=1 --xla_dump_to=/tmp/x")
     assert "small_while_loop" not in out  # the user's extra options win
     assert "--xla_cpu_experimental_ynn_fusion_type=" in out
-    assert xla_flags.apply({"STARISS_XLA_FLAGS": "0"}) == ""
+    out = xla_flags.apply({"STARISS_XLA_FLAGS": "0"}, jaxlib_version=xla_flags.TESTED_JAXLIB[0])
+    assert out == "--xla_cpu_use_fusion_emitters=false"  # the hoisting switch leaves the emitters' flag
+    # the emitter switch drops that flag only; a flag the user set is not repeated
+    out = xla_flags.apply({"STARISS_XLA_LEGACY_EMITTERS": "0"}, jaxlib_version=xla_flags.TESTED_JAXLIB[0])
+    assert "fusion_emitters" not in out and "small_while_loop" in out
+    out = xla_flags.apply({"XLA_FLAGS": "--xla_cpu_use_fusion_emitters=true"}, jaxlib_version=xla_flags.TESTED_JAXLIB[0])
+    assert out.count("fusion_emitters") == 1 and out.startswith("--xla_cpu_use_fusion_emitters=true")
     assert xla_flags.apply({}, jaxlib_version="0.0.1") == ""  # an untested XLA may abort on an unknown flag
 
 

@@ -117,7 +117,6 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from stariss_jax import compilation_cache
 
-    compilation_cache.use_legacy_emitters_process_wide()  # before the backend starts (compilation_cache)
     compilation_cache.enable()  # on by default; STARISS_JAX_CACHE moves or disables it
     try:
         return int(args.func(args) or 0)
