@@ -66,7 +66,7 @@ def test_spin_rate_derivatives_match_central_differences():
     # (h = 1e-5: truncation 1e-10, round-off 1e-11 / h); tolerance 1e-6 relative
     mats = _spinning_system()
     O = 0.8
-    jac = jax.jacfwd(lambda o: cm.real_modal_form(*mats(o)).omega)(O)
+    jac = jax.jit(jax.jacfwd(lambda o: cm.real_modal_form(*mats(o)).omega))(O)  # jitted: one program each
     for k in range(5):
         fd = central_difference(lambda o: _scipy_freqs(*(np.asarray(a) for a in mats(o)))[k], O, 1e-5)
         assert float(jac[k]) == pytest.approx(fd, rel=1e-6, abs=1e-9)
@@ -76,8 +76,9 @@ def test_spin_rate_derivatives_match_central_differences():
         f = cm.real_modal_form(*mats(o), n_modes=3)
         return jnp.trace((f.W @ jnp.linalg.solve(f.state_matrix(zeta=0.1), f.V))[:5])
 
-    g = float(jax.grad(flex)(O))
-    assert g == pytest.approx(central_difference(lambda o: float(flex(o)), O, 1e-5), rel=1e-6)
+    g = float(jax.jit(jax.grad(flex))(O))
+    flex_c = jax.jit(flex)
+    assert g == pytest.approx(central_difference(lambda o: float(flex_c(o)), O, 1e-5), rel=1e-6)
 
 
 def test_clustered_case_has_finite_gradients_of_invariants():
@@ -101,7 +102,7 @@ def test_clustered_case_has_finite_gradients_of_invariants():
     def cluster_sum(o):
         return jnp.sum(cm.real_modal_form(*doubled(o), n_modes=n_keep).omega)
 
-    g = jax.grad(cluster_sum)(O)
+    g = jax.jit(jax.grad(cluster_sum))(O)
     assert np.isfinite(float(g))
     fd = 2 * central_difference(lambda o: float(np.sum(_scipy_freqs(*(np.asarray(a) for a in single(o)))[:2])), O,
                                 1e-5)
@@ -113,11 +114,12 @@ def test_clustered_case_has_finite_gradients_of_invariants():
         x = f.W @ jnp.linalg.solve(S, f.V @ jnp.ones(6))
         return jnp.sum(x[:6] ** 2)
 
-    gr = jax.grad(response)(O)
+    gr = jax.jit(jax.grad(response))(O)
     assert np.isfinite(float(gr))
-    assert float(gr) == pytest.approx(central_difference(lambda o: float(response(o)), O, 1e-5), rel=1e-6)
+    response_c = jax.jit(response)
+    assert float(gr) == pytest.approx(central_difference(lambda o: float(response_c(o)), O, 1e-5), rel=1e-6)
     # and the gradient of everything is NaN-free, even per-mode quantities (defined, basis-dependent)
-    jac_W = jax.jacfwd(lambda o: cm.real_modal_form(*doubled(o), n_modes=n_keep).W)(O)
+    jac_W = jax.jit(jax.jacfwd(lambda o: cm.real_modal_form(*doubled(o), n_modes=n_keep).W))(O)
     assert np.all(np.isfinite(np.asarray(jac_W)))
 
 

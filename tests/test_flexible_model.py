@@ -178,7 +178,7 @@ def test_stiffness_scale_scales_frequencies_through_the_coupled_model():
         d = dynamics.derivative(0.0, y, p, config, None, prep)
         return jnp.concatenate([d.eta.reshape(-1), d.eta_dot.reshape(-1)])
 
-    A = np.asarray(jax.jacfwd(modal_acc)(jnp.zeros(48)))
+    A = np.asarray(jax.jit(jax.jacfwd(modal_acc))(jnp.zeros(48)))  # one program, not ~600 eager ones
     w = np.sort(np.abs(np.linalg.eigvals(A).imag))[::2]
     expected = np.sort(np.concatenate([np.asarray(p.arrays.frequency[0])] * 2)) * 1.5
     np.testing.assert_allclose(w, expected, rtol=1e-6)

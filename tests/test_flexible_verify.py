@@ -76,7 +76,7 @@ def test_linearisation_matches_jacfwd_small():
                         jnp.zeros(10))
         return jnp.concatenate([out["nu_dot"], out["eta_ddot"].reshape(-1)])
 
-    J = np.asarray(jax.jacfwd(acc)(jnp.zeros(2)))
+    J = np.asarray(jax.jit(jax.jacfwd(acc))(jnp.zeros(2)))  # one program, not ~500 eager ones
     np.testing.assert_allclose(lin["A_eta"][:12], J, rtol=1e-6, atol=1e-6 * abs(J).max())
 
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -124,12 +125,15 @@ def fastest_mode(params, config) -> FastestMode:
                        dt_max=float(h[k]))
 
 
+@eqx.filter_jit
 def _jacobian(params, static, traced):
     """Jacobian (n, n) of the flattened vector field at the initial state, t = 0, by central differences.
 
-    One vmapped call of the vector field over the ``2 n`` perturbed states: it compiles like one evaluation
-    (``jax.jacfwd`` would compile the tangent program too, several times the cost), and a stability check needs
-    the eigenvalues to a per cent, not to round-off. The step ``1e-6 (1 + |x_i|)`` stays in the linear range
+    One vmapped call of the vector field over the ``2 n`` perturbed states, with the initial state and the
+    parameter-only quantities, in one compiled program (run eagerly it dispatched ~450 one-operation programs,
+    6.8 s of compilation in the suite's test; session 10): it compiles like one evaluation (``jax.jacfwd`` would
+    compile the tangent program too, several times the cost), and a stability check needs the eigenvalues to a
+    per cent, not to round-off. The step ``1e-6 (1 + |x_i|)`` stays in the linear range
     of every component (angles, rates, modal coordinates, filter states).
     """
     from stariss_jax.sim.dynamics import derivative, prepare
