@@ -105,7 +105,17 @@ def test_one_axis_grid_is_labelled_by_its_values(tmp_path):
     np.testing.assert_array_equal(ds["f"].values, [9.0, 0.25, 4.0])
 
 
-def test_batch_resumes_after_sigint_and_sigterm_and_equals_an_uninterrupted_run(tmp_path):
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    """The reference `stariss-jax batch` run, uninterrupted, on one process (both tests below compare to it; the
+    same command line, so it is run once per module)."""
+    ref = tmp_path_factory.mktemp("uninterrupted") / "run"
+    res = subprocess.run(_cli(ref), env=_env(), capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    return ref
+
+
+def test_batch_resumes_after_sigint_and_sigterm_and_equals_an_uninterrupted_run(tmp_path, uninterrupted):
     """A real `stariss-jax batch` process is interrupted by SIGINT once its first chunk is on disk, resumed and
     interrupted again by SIGTERM, then resumed to the end. The chunks finished before an interruption are not
     recomputed (``chunk_run`` keeps the run that made them) and the final Dataset equals that of an
@@ -129,10 +139,7 @@ def test_batch_resumes_after_sigint_and_sigterm_and_equals_an_uninterrupted_run(
     np.testing.assert_array_equal(run3[done2], run2[done2])
     assert set(run3[~done2]) == {3}
 
-    ref = tmp_path / "uninterrupted"
-    res = subprocess.run(_cli(ref), env=_env(), capture_output=True, text=True, timeout=600)
-    assert res.returncode == 0, res.stderr
-    a, b = open_results(out / "results.zarr"), open_results(ref / "results.zarr")
+    a, b = open_results(out / "results.zarr"), open_results(uninterrupted / "results.zarr")
     for k in ("max_pointing_error_deg", "max_root_moment_Nm", "ok"):
         np.testing.assert_array_equal(a[k].values, b[k].values)
     assert a["max_root_moment_Nm"].dims == ("acs.k_rate", "acs.k_attitude")
@@ -171,7 +178,7 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_two_processes_under_jax_distributed_on_loopback_equal_the_single_process_run(tmp_path):
+def test_two_processes_under_jax_distributed_on_loopback_equal_the_single_process_run(tmp_path, uninterrupted):
     """Two real `stariss-jax batch` processes under jax.distributed (coordinator on 127.0.0.1, CPU) write one
     store: process 0 takes chunks 0, 2, 4 and process 1 chunks 1, 3, 5 (round robin), every chunk is computed
     once (chunk_run = 1 everywhere, all chunks done), and the combined Dataset equals a single-process run
@@ -189,10 +196,7 @@ def test_two_processes_under_jax_distributed_on_loopback_equal_the_single_proces
     assert "process 1 of 2: computed chunks [1, 3, 5]" in res[1][0], res[1][0]
     done, run = _runs(out)
     assert done.all() and set(run) == {1}
-    ref = tmp_path / "single"
-    single = subprocess.run(_cli(ref), env=_env(), capture_output=True, text=True, timeout=600)
-    assert single.returncode == 0, single.stderr
-    a, b = open_results(out / "results.zarr"), open_results(ref / "results.zarr")
+    a, b = open_results(out / "results.zarr"), open_results(uninterrupted / "results.zarr")
     for k in ("max_pointing_error_deg", "max_root_moment_Nm", "ok"):
         np.testing.assert_array_equal(a[k].values, b[k].values)
     assert (out / "summary.csv").exists()  # written by process 0
