@@ -17,10 +17,12 @@ from stariss_jax.sim.case import CaseError, apply_overrides, load_case
 from stariss_jax.sim.initial import initial_state
 from stariss_jax.sim.model import set_path
 from stariss_jax.sim.simulate import simulate
+from stariss_jax.verify.cases_actuators import CMG_RATE_OFFSET, closed_loop_run
 
 REQ_DEG, REQ_RATE = 0.25, 0.05  # 3.1 line 256
 
-#: One xdist group with test_verify_all's closed-loop cases (issue 10, CI time): ``actuators-requirements``,
+#: One xdist group with test_verify_all's closed-loop cases (issue 10, CI time; since session 10 the closed-loop
+#: runs themselves are shared, through ``cases_actuators.closed_loop_run``'s cache): ``actuators-requirements``,
 #: ``cmg-momentum`` and ``actuators-gradients`` run the closed loops and the gradient of this file (same cases,
 #: horizons, start states and static configurations), so one worker compiles each program once for both files.
 pytestmark = pytest.mark.xdist_group("verify-closed-loop")
@@ -62,9 +64,8 @@ def test_cmg3pm_closed_loop_and_system_momentum():
     # torque acts (CMG and OCS torques are internal), so station + arrays + CMG rotors conserve total angular
     # momentum (a first integral; RK4 round-off accumulation over 1.2e4 steps: bound 1e-9) while the CMG absorbs
     # the disturbance; and the requirement (+-0.25 deg, 0.05 deg/s, 3.1) holds after acquisition.
-    p, config = _case("phase1-cmg3pm", ['initial.rate_offset={value=[0.01, -0.01, 0.01], unit="deg/s"}'],
-                      t_end=60.0)
-    sol = simulate(p, config)
+    # the run of the cmg-momentum verify case (cached there: simulated once for both)
+    p, config, sol = closed_loop_run("phase1-cmg3pm", 60.0, (CMG_RATE_OFFSET,))
     assert bool(sol.ok)
     H = np.asarray(sol.channels["angular_momentum"])
     assert np.max(np.linalg.norm(H - H[0], axis=1)) / np.linalg.norm(H[0]) < 1e-9
@@ -81,8 +82,7 @@ def test_cmg3pm_closed_loop_and_system_momentum():
 def test_jets_closed_loop_and_propellant(name):
     # Acquisition from 0.5 deg; after t_acquire the limit cycle stays inside the requirement. Propellant equals
     # the jets' total impulse / (Isp g0) (the rocket equation's mass flow; independent of the switching).
-    p, config = _case(name, t_end=120.0)
-    sol = simulate(p, config)
+    p, config, sol = closed_loop_run(name, 120.0)  # the run of the actuators-requirements verify case
     assert bool(sol.ok)
     phi, rate = _after(sol)
     assert phi < REQ_DEG and rate < REQ_RATE
@@ -107,8 +107,7 @@ def test_bangbang_ocs_closed_loop_running_rate():
     # within 60 s. While running, the array-side roll rate approaches the closed-form running rate
     # (A G - T_c/(K_G k_m))/(K_B K_G) (3.2.2; the station's slow reaction changes it < 2%); while stuck the
     # drive rate is zero to within one step of coupling drift; station pointing meets the requirement.
-    p, config = _case("phase1-bangbang-ocs", t_end=60.0)
-    sol = simulate(p, config, _off_sun(p, config))
+    p, config, sol = closed_loop_run("phase1-bangbang-ocs", 60.0, (), 6.0)  # actuators-requirements' run
     assert bool(sol.ok)
     phi, rate = _after(sol)
     assert phi < REQ_DEG and rate < REQ_RATE

@@ -7,6 +7,8 @@ simulator (:func:`stariss_jax.sim.simulate.simulate`) on the built-in cases ``ph
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from stariss_jax.verify.registry import Row, register
@@ -40,15 +42,27 @@ def off_sun_state(p, config, deg=6.0):
     return eqx.tree_at(lambda s: s.theta, y0, y0.theta.at[:, 0].add(-np.deg2rad(deg)))
 
 
+#: the ``--set`` of ``cmg-momentum``'s system run: a 0.01 deg/s rate disturbance on every station axis
+CMG_RATE_OFFSET = 'initial.rate_offset={value=[0.01, -0.01, 0.01], unit="deg/s"}'
+
+
+@functools.lru_cache(maxsize=None)
+def closed_loop_run(name: str, t_end: float, sets: tuple = (), off_sun_deg: float | None = None):
+    """``(params, config, Solution)`` of the built-in case ``name`` with the overrides ``sets`` over ``t_end``
+    [s], from the initial state or, with ``off_sun_deg``, from :func:`off_sun_state`. Cached for the process:
+    the rows below and tests/test_sim_actuators.py's closed-loop tests read the same runs (one xdist group), so
+    each is simulated once per suite (issue 10, CI time); callers must not modify the result."""
+    from stariss_jax.sim.simulate import simulate
+
+    p, config = _case(name, sets, t_end=t_end)
+    return p, config, simulate(p, config, None if off_sun_deg is None else off_sun_state(p, config, off_sun_deg))
+
+
 def cmg_momentum_system_rows(t_end=60.0):
     """Rows of ``cmg-momentum`` at system level: phase1-cmg3pm with a 0.01 deg/s rate disturbance (no external
     torque: CMG and OCS torques are internal); station + arrays + CMG rotors conserve total angular momentum."""
-    from stariss_jax.sim.simulate import simulate
-
     w_dist = np.deg2rad([0.01, -0.01, 0.01])
-    p, config = _case("phase1-cmg3pm", ['initial.rate_offset={value=[0.01, -0.01, 0.01], unit="deg/s"}'],
-                      t_end=t_end)
-    sol = simulate(p, config)
+    p, config, sol = closed_loop_run("phase1-cmg3pm", float(t_end), (CMG_RATE_OFFSET,))
     H = np.asarray(sol.channels["angular_momentum"])
     h_cmg = np.asarray(sol.channels["cmg_momentum"])
     i_w = float(np.linalg.norm(np.diag(np.asarray(p.station.inertia)) * w_dist))
@@ -61,12 +75,8 @@ def cmg_momentum_system_rows(t_end=60.0):
     ]
 
 
-def _closed_loop(name, t_end, y0_fn=None):
-    from stariss_jax.sim.simulate import simulate
-
-    p, config = _case(name, t_end=t_end)
-    sol = simulate(p, config, None if y0_fn is None else y0_fn(p, config))
-    s = sol.summary
+def _closed_loop(name, t_end, off_sun_deg=None):
+    s = closed_loop_run(name, float(t_end), (), off_sun_deg)[2].summary
     return float(s["max_pointing_error_after_acquisition_deg"]), float(s["max_rate_error_after_acquisition_deg_s"])
 
 
@@ -94,9 +104,9 @@ def case_actuators_requirements(reduced: bool = False):
     rows = []
     c = "actuators-requirements"
     runs = [("phase1-cmg3pm", 60.0, None), ("phase1-jets16", 120.0, None), ("phase1-jets6", 120.0, None),
-            ("phase1-bangbang-ocs", 60.0, off_sun_state)]
-    for name, t_end, y0_fn in runs:
-        phi, rate = _closed_loop(name, t_end, y0_fn)
+            ("phase1-bangbang-ocs", 60.0, 6.0)]
+    for name, t_end, off_sun_deg in runs:
+        phi, rate = _closed_loop(name, t_end, off_sun_deg)
         rows.append(_le(c, f"{name} ({t_end:.0f} s): peak pointing error", phi, REQ_DEG, "deg"))
         rows.append(_le(c, f"{name} ({t_end:.0f} s): peak rate error", rate, REQ_RATE, "deg/s"))
     return rows
