@@ -39,3 +39,29 @@ def test_place_matches_indexed_assignment():
         ref[idx] = v
         got = np.asarray(jax.jit(lambda x: place(x, idx, n))(v))
         assert np.array_equal(got, ref)
+
+
+def test_simulation_loops_are_compiled_as_single_calls():
+    """The point of :data:`xla_flags.FLAGS`: with them in effect (the tested jaxlib, ``STARISS_XLA_FLAGS`` not 0),
+    XLA:CPU compiles the step and stage loops of a run into single functions. In the optimised HLO a hoisted
+    loop is a ``call`` carrying the frontend attribute ``xla_cpu_small_call="true"`` (jaxlib 0.10.2's
+    ``small_while_loop_hoisting`` pass); without the flags the simulation's loops stay ``while`` thunks. A later
+    jaxlib that drops the option fails here instead of silently losing the step cost of docs/numerics.md."""
+    import os
+    import re
+
+    import pytest
+
+    from stariss_jax.sim.case import load_case
+    from stariss_jax.sim.simulate import simulate
+
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_cpu_small_while_loop_byte_threshold" not in flags:
+        pytest.skip("the hoisting flags are not in effect (STARISS_XLA_FLAGS=0 or an untested jaxlib)")
+    c = load_case("phase1-rigid")
+    cfg = c.config.replace(t_end=20 * c.config.dt, save_every=10)
+    text = jax.jit(lambda p: simulate(p, cfg).summary["rms_pointing_error_deg"]).lower(c.params).compile().as_text()
+    hoisted = [m for m in re.findall(r"^.* call\(.*$", text, re.M)
+               if 'xla_cpu_small_call="true"' in m and "_simulate_static" in m and "/while" in m]
+    # the save loop's body holds the step loop, whose body holds the stage loop: at least the two inner ones
+    assert len(hoisted) >= 2, "no hoisted simulation loop in the compiled program"
