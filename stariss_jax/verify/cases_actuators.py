@@ -46,12 +46,17 @@ def off_sun_state(p, config, deg=6.0):
 CMG_RATE_OFFSET = 'initial.rate_offset={value=[0.01, -0.01, 0.01], unit="deg/s"}'
 
 
-@functools.lru_cache(maxsize=None)
 def closed_loop_run(name: str, t_end: float, sets: tuple = (), off_sun_deg: float | None = None):
     """``(params, config, Solution)`` of the built-in case ``name`` with the overrides ``sets`` over ``t_end``
     [s], from the initial state or, with ``off_sun_deg``, from :func:`off_sun_state`. Cached for the process:
     the rows below and tests/test_sim_actuators.py's closed-loop tests read the same runs (one xdist group), so
     each is simulated once per suite (issue 10, CI time); callers must not modify the result."""
+    # one cache key however the arguments are spelled (positional, keyword, defaults)
+    return _closed_loop_run(str(name), float(t_end), tuple(sets), None if off_sun_deg is None else float(off_sun_deg))
+
+
+@functools.lru_cache(maxsize=None)
+def _closed_loop_run(name: str, t_end: float, sets: tuple, off_sun_deg: float | None):
     from stariss_jax.sim.simulate import simulate
 
     p, config = _case(name, sets, t_end=t_end)
