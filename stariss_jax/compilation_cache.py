@@ -34,7 +34,7 @@ def compiler_options() -> dict:
     ``STARISS_XLA_LEGACY_EMITTERS=0``)."""
     import jax
 
-    if os.environ.get(LEGACY_EMITTERS_ENV, "1") in ("", "0") or jax.default_backend() != "cpu":
+    if _xla_flags.switched_off(LEGACY_EMITTERS_ENV) or jax.default_backend() != "cpu":
         return {}
     return dict(CPU_COMPILER_OPTIONS)
 

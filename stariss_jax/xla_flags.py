@@ -56,7 +56,8 @@ FLAGS = (
 )
 
 
-def _off(environ, var: str) -> bool:
+def switched_off(var: str, environ=os.environ) -> bool:
+    """Whether the switch ``var`` (:data:`HOISTING_ENV`, :data:`LEGACY_EMITTERS_ENV`) is set to ``0`` (or empty)."""
     return environ.get(var, "1") in ("", "0")
 
 
@@ -77,7 +78,7 @@ def apply(environ=os.environ, jaxlib_version: str | None = None) -> str:
     current = environ.get("XLA_FLAGS", "")
     if (jaxlib_version or _jaxlib_version()) not in TESTED_JAXLIB:
         return current
-    extra = [f for f, var in FLAGS if not _off(environ, var) and f.split("=", 1)[0] not in current]
+    extra = [f for f, var in FLAGS if not switched_off(var, environ) and f.split("=", 1)[0] not in current]
     if extra:
         environ["XLA_FLAGS"] = " ".join([current, *extra]).strip()
     return environ.get("XLA_FLAGS", "")

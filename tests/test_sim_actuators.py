@@ -17,7 +17,7 @@ from stariss_jax.sim.case import CaseError, apply_overrides, load_case
 from stariss_jax.sim.initial import initial_state
 from stariss_jax.sim.model import set_path
 from stariss_jax.sim.simulate import simulate
-from stariss_jax.verify.cases_actuators import CMG_RATE_OFFSET, closed_loop_run
+from stariss_jax.verify.cases_actuators import CMG_RATE_OFFSET, closed_loop_run, off_sun_state
 
 REQ_DEG, REQ_RATE = 0.25, 0.05  # 3.1 line 256
 
@@ -96,12 +96,6 @@ def test_jets_closed_loop_and_propellant(name):
     assert set(np.unique(f)) <= {0.0, 1.0}
 
 
-def _off_sun(p, config, deg=6.0):
-    """Initial state with both roll drives ``deg`` behind the sun (array error +deg, beyond the 5-deg deadband)."""
-    y0 = initial_state(p, config)
-    return eqx.tree_at(lambda s: s.theta, y0, y0.theta.at[:, 0].add(-np.deg2rad(deg)))
-
-
 def test_bangbang_ocs_closed_loop_running_rate():
     # Both roll drives start 6 deg behind the sun, so the Ball Brothers drive breaks away, runs and re-sticks
     # within 60 s. While running, the array-side roll rate approaches the closed-form running rate
@@ -144,7 +138,7 @@ def test_smooth_converges_to_exact_jets():
 def _grad_case():
     p, config = _case("phase1-cmg3pm", ["config.ocs=bangbang"], t_end=8.0, actuator_sharpness=1.0,
                       orbit_model="circular")
-    return p, config, _off_sun(p, config)
+    return p, config, off_sun_state(p, config)
 
 
 def test_gradients_cmg_gains_and_ocs_time_constant_vs_central_differences():

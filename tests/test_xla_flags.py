@@ -2,11 +2,17 @@
 (:func:`stariss_jax.multibody.kane.place`), which together let XLA:CPU compile the simulation loops as single
 calls. Exact checks: string handling, and placement against NumPy indexing (no arithmetic, so equality)."""
 
+import os
+import re
+
 import jax
 import numpy as np
+import pytest
 
 from stariss_jax import xla_flags
 from stariss_jax.multibody.kane import place
+from stariss_jax.sim.case import load_case
+from stariss_jax.sim.simulate import simulate
 
 
 def test_apply_appends_once_respects_user_flags_and_opt_out():
@@ -25,7 +31,8 @@ def test_apply_appends_once_respects_user_flags_and_opt_out():
     # the emitter switch drops that flag only; a flag the user set is not repeated
     out = xla_flags.apply({"STARISS_XLA_LEGACY_EMITTERS": "0"}, jaxlib_version=xla_flags.TESTED_JAXLIB[0])
     assert "fusion_emitters" not in out and "small_while_loop" in out
-    out = xla_flags.apply({"XLA_FLAGS": "--xla_cpu_use_fusion_emitters=true"}, jaxlib_version=xla_flags.TESTED_JAXLIB[0])
+    out = xla_flags.apply({"XLA_FLAGS": "--xla_cpu_use_fusion_emitters=true"},
+                          jaxlib_version=xla_flags.TESTED_JAXLIB[0])
     assert out.count("fusion_emitters") == 1 and out.startswith("--xla_cpu_use_fusion_emitters=true")
     assert xla_flags.apply({}, jaxlib_version="0.0.1") == ""  # an untested XLA may abort on an unknown flag
 
@@ -45,16 +52,9 @@ def test_simulation_loops_are_compiled_as_single_calls():
     """The point of :data:`xla_flags.FLAGS`: with them in effect (the tested jaxlib, ``STARISS_XLA_FLAGS`` not 0),
     XLA:CPU compiles the step and stage loops of a run into single functions. In the optimised HLO a hoisted
     loop is a ``call`` carrying the frontend attribute ``xla_cpu_small_call="true"`` (jaxlib 0.10.2's
-    ``small_while_loop_hoisting`` pass); without the flags the simulation's loops stay ``while`` thunks. A later
-    jaxlib that drops the option fails here instead of silently losing the step cost of docs/numerics.md."""
-    import os
-    import re
-
-    import pytest
-
-    from stariss_jax.sim.case import load_case
-    from stariss_jax.sim.simulate import simulate
-
+    ``small_while_loop_hoisting`` pass); without the flags the simulation's loops stay ``while`` thunks. An XLA
+    that accepts the flags but no longer hoists fails here; for a jaxlib outside ``TESTED_JAXLIB`` the flags are
+    not set and the test is skipped with its reason (re-measure with studies/benchmarks/ab_step.py)."""
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_cpu_small_while_loop_byte_threshold" not in flags:
         pytest.skip("the hoisting flags are not in effect (STARISS_XLA_FLAGS=0 or an untested jaxlib)")
