@@ -68,14 +68,38 @@ def cache_dir_from_env() -> Path | None:
     return Path(value).expanduser()
 
 
-def enable(path: str | os.PathLike | None = None, min_compile_time_s: float = 0.1) -> Path | None:
+#: Programs that compile in less than this are not stored by default [s]. ``$STARISS_JAX_CACHE_MIN_COMPILE_S``
+#: overrides it (the test suite sets 0, so that its one-operation eager programs are stored too: docs/testing.md,
+#: "Session 12").
+MIN_COMPILE_TIME_S = 0.1
+MIN_COMPILE_ENV_VAR = "STARISS_JAX_CACHE_MIN_COMPILE_S"
+
+
+def default_min_compile_time_s() -> float:
+    """The storing threshold [s]: ``$STARISS_JAX_CACHE_MIN_COMPILE_S`` if set, else :data:`MIN_COMPILE_TIME_S`."""
+    value = os.environ.get(MIN_COMPILE_ENV_VAR, "").strip()
+    if not value:
+        return MIN_COMPILE_TIME_S
+    try:
+        seconds = float(value)
+    except ValueError:
+        raise ValueError(f"{MIN_COMPILE_ENV_VAR}={value!r}: expected a number of seconds >= 0") from None
+    if not seconds >= 0.0:
+        raise ValueError(f"{MIN_COMPILE_ENV_VAR}={value!r}: expected a number of seconds >= 0")
+    return seconds
+
+
+def enable(path: str | os.PathLike | None = None, min_compile_time_s: float | None = None) -> Path | None:
     """Turn the persistent compilation cache on (``path`` or :func:`cache_dir_from_env`); returns the folder,
-    ``None`` when disabled. Programs that compile in under ``min_compile_time_s`` are not stored."""
+    ``None`` when disabled. Programs that compile in under ``min_compile_time_s`` (default
+    :func:`default_min_compile_time_s`) are not stored."""
     import jax
 
     folder = Path(path) if path is not None else cache_dir_from_env()
     if folder is None:
         return None
+    if min_compile_time_s is None:
+        min_compile_time_s = default_min_compile_time_s()
     folder.mkdir(parents=True, exist_ok=True)
     jax.config.update("jax_compilation_cache_dir", str(folder))
     jax.config.update("jax_persistent_cache_min_compile_time_secs", float(min_compile_time_s))

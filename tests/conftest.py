@@ -76,6 +76,14 @@ gc_thresholds.raise_for_tracing()
 # The persistent compilation cache (issue 10): modules and the two xdist workers share compiled programs, and
 # jax.clear_caches() below then costs a disk read instead of a compilation. A folder inside the checkout, so a
 # fresh clone (CI) starts cold; STARISS_JAX_CACHE moves or disables it as for the command line.
+#: The suite stores every compiled program, however short its compile (the command line keeps the library's
+#: 0.1 s, ``compilation_cache.MIN_COMPILE_TIME_S``): a process's first eager call of an operation on a new shape
+#: compiles a one-operation program (~15 ms of XLA compile and ~6 ms of lowering; the suite makes ~8000 of them,
+#: ~13 % of its CPU, docs/testing.md "Session 12"), and the other worker and the command-line and notebook
+#: subprocesses then load the same program (~2 ms) instead of compiling it again. Set through the package's
+#: environment variable, so that the command line run inside a test (``cli.main``, which enables the cache
+#: again) and the subprocesses keep it; ``STARISS_JAX_CACHE_MIN_COMPILE_S`` set by hand wins (for measuring).
+os.environ.setdefault(compilation_cache.MIN_COMPILE_ENV_VAR, "0")
 if compilation_cache.ENV_VAR in os.environ:
     _cache = compilation_cache.enable()
 else:

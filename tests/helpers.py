@@ -66,3 +66,30 @@ def full_opt_subprocesses():
             os.environ.pop("XLA_FLAGS", None)
         else:
             os.environ["XLA_FLAGS"] = old
+
+
+class Compiles:
+    """Counts XLA compilations (``/jax/core/compile/backend_compile_duration``, also fired on a persistent-cache
+    hit) per compiled function name while active (``with counter: ...``; one listener per instance, for the life of
+    the process: make one per test module)."""
+
+    def __init__(self):
+        import jax  # not at import: conftest imports this module before it sets the XLA flags
+
+        self.names: list[str] = []
+        self.active = False
+        jax.monitoring.register_event_duration_secs_listener(self._on)
+
+    def _on(self, name, duration, **kw):
+        if self.active and name == "/jax/core/compile/backend_compile_duration":
+            self.names.append(str(kw.get("fun_name", "?")))
+
+    def __enter__(self):
+        self.names, self.active = [], True
+        return self
+
+    def __exit__(self, *exc):
+        self.active = False
+
+    def count(self, fun_name: str) -> int:
+        return sum(n == f"jit({fun_name})" for n in self.names)

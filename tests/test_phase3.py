@@ -17,9 +17,10 @@ from stariss_jax.paths import data_dir
 from stariss_jax.reference.phase3_damper import damper_linearisation, nutation_mode
 from stariss_jax.sim import phase3 as p3
 from stariss_jax.sim.case import CaseError
-from tests.helpers import phase3_rigid_damped_source
+from tests.helpers import Compiles, phase3_rigid_damped_source
 
 RPM = 2 * np.pi / 60
+_compiles = Compiles()
 
 
 @pytest.fixture(scope="module")
@@ -248,3 +249,24 @@ def test_gradient_damper_gain(tmp_path):
         e = jnp.zeros(2).at[i].set(h)
         fd = (vg(x0 + e)[0] - vg(x0 - e)[0]) / (2 * h)
         np.testing.assert_allclose(g[i], fd, rtol=1e-5)
+
+
+def test_initial_state_is_one_program_and_equals_its_traced_form(rigid):
+    """``initial_state`` called outside ``jit`` runs as one compiled program (docs/testing.md, "Session 12"): the
+    call compiles at most that one program (none if an earlier test compiled it), never its operations one by one
+    (~300 programs on a first call before), and a second call at another spin rate compiles nothing. Its result
+    equals the same function traced into a caller's ``jit`` to round-off (1e-12 relative: the same operations in
+    two programs, fused differently)."""
+    _, p, config, _ = rigid
+    p3_rpm, p4_rpm = (eqx.tree_at(lambda q: q.initial.spin_rate, p, jnp.asarray(rpm * RPM)) for rpm in (3.0, 4.0))
+    with _compiles as first:
+        p3.initial_state(p3_rpm, config)
+    assert set(first.names) <= {"jit(_initial_state)"}, first.names
+    with _compiles as second:
+        y_eager = p3.initial_state(p4_rpm, config)
+    assert second.names == []
+    y_traced = jax.jit(lambda q: p3.initial_state(q, config))(p4_rpm)
+    for a, b in zip(jax.tree_util.tree_leaves(y_eager), jax.tree_util.tree_leaves(y_traced)):
+        a, b = np.asarray(a), np.asarray(b)
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * float(np.max(np.abs(b), initial=0.0)))
+    assert float(y_eager.w_s[0]) == pytest.approx(4.0 * RPM, rel=1e-12)

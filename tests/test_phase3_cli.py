@@ -33,6 +33,7 @@ from stariss_jax.paths import data_dir
 from stariss_jax.sim import formulations as F
 from stariss_jax.sim import phase3 as p3
 from stariss_jax.sim.case import CaseError
+from tests.helpers import Compiles
 
 RPM = 2 * np.pi / 60
 G0 = 9.80665
@@ -40,31 +41,7 @@ G0 = 9.80665
 P_ZX = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
-class _Compiles:
-    """Counts XLA compilations (``/jax/core/compile/backend_compile_duration``, also fired on a persistent-cache
-    hit) per compiled function name while active."""
-
-    def __init__(self):
-        self.names: list[str] = []
-        self.active = False
-        jax.monitoring.register_event_duration_secs_listener(self._on)
-
-    def _on(self, name, duration, **kw):
-        if self.active and name == "/jax/core/compile/backend_compile_duration":
-            self.names.append(str(kw.get("fun_name", "?")))
-
-    def __enter__(self):
-        self.names, self.active = [], True
-        return self
-
-    def __exit__(self, *exc):
-        self.active = False
-
-    def count(self, fun_name: str) -> int:
-        return sum(n == f"jit({fun_name})" for n in self.names)
-
-
-_compiles = _Compiles()
+_compiles = Compiles()
 
 
 def test_dispatch_params_set_and_bad_input(capsys):

@@ -470,7 +470,21 @@ def _at_rest_centre(state, params, config, prep):
 
 
 def initial_state(params: Phase3Params, config: Phase3Config, prep: Prepared3 | None = None) -> Phase3State:
-    """The steady-spin equilibrium with the disturbance on top (module docstring)."""
+    """The steady-spin equilibrium with the disturbance on top (module docstring).
+
+    Compiled as one program (``equinox.filter_jit``: the arrays of ``params`` and ``prep`` traced, ``config``
+    static), also when called outside ``jit``: run operation by operation it compiled ~300 one-operation programs
+    on its first call, 9-14 CPU s against 5-6.5 s for the one program (docs/testing.md, "Session 12"). Inside a
+    caller's ``jit``/``grad``/``vmap`` it is traced into the caller's program as before; so is a call whose
+    ``config`` holds a traced value (``dt`` of a traced step: not hashable, so not a static argument)."""
+    try:
+        hash(config)
+    except TypeError:
+        return _initial_state(params, config, prep)
+    return _initial_state_compiled(params, config, prep)
+
+
+def _initial_state(params: Phase3Params, config: Phase3Config, prep: Prepared3 | None) -> Phase3State:
     prep = prepare(params, config) if prep is None else prep
     N = params.station.frequency.shape[0]
     Om = params.initial.spin_rate
@@ -515,6 +529,9 @@ def initial_state(params: Phase3Params, config: Phase3Config, prep: Prepared3 | 
     if config.impulse_node is not None and params.disturbance is not None:
         y = apply_impulse(y, params, config, prep)
     return y
+
+
+_initial_state_compiled = eqx.filter_jit(_initial_state)
 
 
 def apply_impulse(state: Phase3State, params: Phase3Params, config: Phase3Config, prep: Prepared3 | None = None):
