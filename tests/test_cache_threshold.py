@@ -1,8 +1,8 @@
 """The persistent cache's storing threshold (stariss_jax/compilation_cache.py, tests/conftest.py).
 
 No timing is asserted (the gain is measured in docs/testing.md, "Session 12"): these tests check the threshold's
-default, its environment variable and its errors, that the suite's workers store every program, and that a
-one-operation program compiled in one process is loaded, not compiled, by the next."""
+default, its environment variable and its errors, that the suite's workers use it (0: every program is stored),
+and that a one-operation program compiled in one process is loaded, not compiled, by the next."""
 
 import os
 import subprocess
@@ -27,12 +27,12 @@ def test_default_and_environment_override(monkeypatch):
             compilation_cache.default_min_compile_time_s()
 
 
-def test_the_suite_stores_every_program():
-    # conftest sets the package's variable to 0 before enabling the cache, so a command line run inside a test
-    # (cli.main enables the cache again) keeps the suite's threshold
-    assert os.environ[compilation_cache.MIN_COMPILE_ENV_VAR] == "0"
+def test_the_suite_workers_use_the_packages_threshold():
+    # conftest sets the package's variable (to 0, unless it was set by hand for a measurement) before enabling the
+    # cache, so that a command line run inside a test (cli.main enables the cache again) keeps the same threshold
+    assert compilation_cache.MIN_COMPILE_ENV_VAR in os.environ
     if jax.config.jax_compilation_cache_dir:
-        assert jax.config.jax_persistent_cache_min_compile_time_secs == 0.0
+        assert jax.config.jax_persistent_cache_min_compile_time_secs == compilation_cache.default_min_compile_time_s()
 
 
 def test_a_one_operation_program_is_stored_and_loaded_by_the_next_process(tmp_path):

@@ -474,7 +474,7 @@ def initial_state(params: Phase3Params, config: Phase3Config, prep: Prepared3 | 
 
     Compiled as one program (``equinox.filter_jit``: the arrays of ``params`` and ``prep`` traced, ``config``
     static), also when called outside ``jit``: run operation by operation it compiled ~300 one-operation programs
-    on its first call, 9-14 CPU s against 5-6.5 s for the one program (docs/testing.md, "Session 12"). Inside a
+    on its first call, 9-15 CPU s against 5.6-9.5 s for the one program (docs/testing.md, "Session 12"). Inside a
     caller's ``jit``/``grad``/``vmap`` it is traced into the caller's program as before; so is a call whose
     ``config`` holds a traced value (``dt`` of a traced step: not hashable, so not a static argument)."""
     try:
