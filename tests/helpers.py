@@ -69,19 +69,24 @@ def full_opt_subprocesses():
 
 
 class Compiles:
-    """Counts XLA compilations (``/jax/core/compile/backend_compile_duration``, also fired on a persistent-cache
-    hit) per compiled function name while active (``with counter: ...``; one listener per instance, for the life of
-    the process: make one per test module)."""
+    """Records the compiled function names of XLA compilations (``/jax/core/compile/backend_compile_duration``,
+    also fired on a persistent-cache hit) while active (``with counter as c: ...``, then ``c.names``); with
+    ``events=Compiles.TRACES_AND_COMPILES`` JAX's traces too. One listener per instance, for the life of the
+    process: make one per test module."""
 
-    def __init__(self):
+    COMPILES = ("/jax/core/compile/backend_compile_duration",)
+    TRACES_AND_COMPILES = ("/jax/core/compile/jaxpr_trace_duration", "/jax/core/compile/backend_compile_duration")
+
+    def __init__(self, events: tuple[str, ...] = COMPILES):
         import jax  # not at import: conftest imports this module before it sets the XLA flags
 
+        self.events = events
         self.names: list[str] = []
         self.active = False
         jax.monitoring.register_event_duration_secs_listener(self._on)
 
     def _on(self, name, duration, **kw):
-        if self.active and name == "/jax/core/compile/backend_compile_duration":
+        if self.active and name in self.events:
             self.names.append(str(kw.get("fun_name", "?")))
 
     def __enter__(self):

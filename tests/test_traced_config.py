@@ -26,6 +26,7 @@ from stariss_jax.sim.stability import (
     rk4_amplification,
     rk4_max_step,
 )
+from tests.helpers import Compiles
 
 N_STEPS = 400
 
@@ -40,32 +41,15 @@ def _cfg(config, dt, **kw):
     return config.replace(dt=dt, t_end=N_STEPS * dt, **kw)
 
 
-class _CompileCounter:
-    """Counts JAX traces and XLA compilations (``jax.monitoring`` events) while active."""
-
-    EVENTS = ("/jax/core/compile/jaxpr_trace_duration", "/jax/core/compile/backend_compile_duration")
-
-    def __init__(self):
-        self.count = 0
-        self.active = False
-        jax.monitoring.register_event_duration_secs_listener(self._on)
-
-    def _on(self, name, duration, **kw):
-        if self.active and name in self.EVENTS:
-            self.count += 1
-
-
-_counter = _CompileCounter()
+_counter = Compiles(events=Compiles.TRACES_AND_COMPILES)
 
 
 def _run_counted(params, config):
-    _counter.active, start = True, _counter.count
-    try:
+    """``(solution, traces + XLA compilations it took)``."""
+    with _counter as seen:
         sol = simulate(params, config)
         jax.block_until_ready(sol)
-    finally:
-        _counter.active = False
-    return sol, _counter.count - start
+    return sol, len(seen.names)
 
 
 def test_split_keeps_counts_static_and_values_traced():
