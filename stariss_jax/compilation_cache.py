@@ -83,8 +83,8 @@ def default_min_compile_time_s() -> float:
     try:
         seconds = float(value)
     except ValueError:
-        raise ValueError(f"{MIN_COMPILE_ENV_VAR}={value!r}: expected a number of seconds >= 0") from None
-    if not seconds >= 0.0:
+        seconds = float("nan")
+    if not seconds >= 0.0:  # also NaN: a value that is not a number
         raise ValueError(f"{MIN_COMPILE_ENV_VAR}={value!r}: expected a number of seconds >= 0")
     return seconds
 
