@@ -253,16 +253,11 @@ def _dofs2(conn, six=True):
 
 
 @eqx.filter_jit
-@eqx.filter_jit
 def assemble(s: Structure, include_preload: bool = True):
     """Assemble the full (6n, 6n) stiffness ``K`` and mass ``M`` of ``s``.
 
     ``K`` is the elastic stiffness plus, when ``include_preload``, the geometric stiffness of the beams'
     ``axial_force`` (string/membrane tension is always in ``K``: it is their only lateral stiffness).
-
-    Called outside ``jit`` it runs as one compiled program per topology (``equinox.filter_jit``: the arrays of
-    ``s`` traced, its topology static) instead of one small program per operation: a case loader assembles
-    eagerly (issue 10; docs/testing.md, "Session 13"). Inside a caller's trace it is traced inline.
 
     Returns:
         ``(K, M)``: [N/m, N, N m/rad] and [kg, kg m^2] blocks in full DOF order.
@@ -431,7 +426,9 @@ def reduce_matrix(red: Reduction, A_full):
 def node_lumped_masses(s: Structure):
     """Lumped translational node masses (n,) [kg] and rotational inertias (n, 3, 3) [kg m^2].
 
-    One compiled program per topology when called outside ``jit``, as :func:`assemble`.
+    Called outside ``jit`` (the Phase III case loader does) it runs as one compiled program per topology, as
+    :func:`assemble` does (``equinox.filter_jit``: the arrays of ``s`` traced, its topology static), instead of
+    one small program per operation after the assembly; inside a caller's trace it is traced inline.
 
     Mass of node i: row sum over all nodes of the x-translation block of ``M`` (equals the diagonal for a
     lumped model; the row-sum lumping of the consistent matrix otherwise). Inertia: node i's rotational
