@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from pathlib import Path
 
 import equinox as eqx
 import jax
@@ -42,6 +43,9 @@ from stariss_jax.sim.initial import initial_state
 from stariss_jax.sim.orbit_grid import frames_on_grid, n_grid_steps
 from stariss_jax.sim.simulate import simulate
 from stariss_jax.sim.summary import summarize
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _timing import best_of  # noqa: E402
 
 CASE = "phase1-baseline"
 SETS = ["config.t_end=10 s", "config.save_every=50", "config.limiter_sharpness=4.0"]  # tests/phase1_helpers.py
@@ -110,12 +114,7 @@ def main(variant: str) -> None:
     jax.block_until_ready(run())
     res = {"variant": variant, "first_call_cpu_s": time.process_time() - t}
     res.update({k: durations.get(e, 0.0) for k, e in EVENTS.items()})
-    best = float("inf")
-    for _ in range(3):
-        w = time.perf_counter()
-        jax.block_until_ready(run())
-        best = min(best, time.perf_counter() - w)
-    res["us_per_step"] = best / config.n_steps * 1e6
+    res["us_per_step"] = best_of(run, 3) / config.n_steps * 1e6
     if variant == "stages":
         channels = simulate_channels_from_stages(p, static, traced)[2]
         ref = simulate(p, config).channels
