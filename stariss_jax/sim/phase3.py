@@ -512,7 +512,11 @@ def _initial_state(params: Phase3Params, config: Phase3Config, prep: Prepared3 |
 
         def newton_solve(f, x0):
             def newton(_, x):
-                return x - jnp.linalg.solve(jax.jacfwd(f)(x), f(x))
+                # the residual is the primal of the Jacobian's jvp (aux): one copy of the vector field in the loop
+                # body instead of two (a separate f(x)); the same arithmetic, so the same iterates bit for bit.
+                # Phase III programs that hold the start state compile ~15 % smaller (docs/testing.md, session 14)
+                jac, r = jax.jacfwd(lambda v: (lambda fv: (fv, fv))(f(v)), has_aux=True)(x)
+                return x - jnp.linalg.solve(jac, r)
 
             return jax.lax.fori_loop(0, NEWTON_STEPS, newton, x0)
 
