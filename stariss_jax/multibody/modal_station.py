@@ -512,16 +512,17 @@ def _synthetic_on_carrier(flex: FlexStack, tm, syn, syn_dot):
 
 
 def _assemble(system: System, body: StationBody, hinge_rho, rig: RigidStack, leaves, theta, nu, eta_s, eta_s_dot,
-              etas, eta_dots, syn_leaf=None):
+              etas, eta_dots, syn_leaf=None, frames: Frames | None = None):
     """Kinematics and Kane sums of the whole system (shared by :func:`modal_mechanics` and
     :func:`modal_generalised_mass`). ``leaves``: :func:`_leaf_stacks`; ``etas``/``eta_dots``: their modal
     coordinates and rates, one (A_g, N_g) array per leaf stack. ``syn_leaf``: ``None`` or ``(flex, eta,
     eta_dot, syn, syn_dot)`` of synthetic-model arrays on ``system.flex_frames`` (rows after the leaves'): their
     allocated residual inertia rides rigidly on the carrier and their modal forces act on it (Phase I's
-    synthetic model, :func:`stariss_jax.multibody.mechanics.mechanics`)."""
+    synthetic model, :func:`stariss_jax.multibody.mechanics.mechanics`). ``frames``: :func:`modal_frames` of the
+    same arguments when the caller has them already (not computed again)."""
     nr, N = system.n_rigid_speeds, system.n_station_modes
     ms = slice(nr, nr + N)
-    fr = modal_frames(system, body, hinge_rho, theta, nu, eta_s)
+    fr = modal_frames(system, body, hinge_rho, theta, nu, eta_s) if frames is None else frames
     B = rig.rho.shape[0]
     frames_all = system.rigid_frames + sum((f for _, f in leaves), ())
     rho_all = [rig.rho] + [st_.rho for st_, _ in leaves]
@@ -569,7 +570,8 @@ def _block_diag(mats):
 
 def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStack, flex: FlexStack | None, theta,
                     nu, eta, eta_dot, q_app, node_wrench=None, ffx: FlexStack | None = None, eta_f=None,
-                    eta_f_dot=None, q_fixed_flex=None, syn=None, synthetic_continuous: bool = True) -> dict:
+                    eta_f_dot=None, q_fixed_flex=None, syn=None, synthetic_continuous: bool = True,
+                    frames: Frames | None = None) -> dict:
     """Accelerations and outputs of a modal-station system at one instant.
 
     Args:
@@ -590,6 +592,8 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
             their synthetic coordinates and rates (4.1.4.2); the arrays' cantilever coordinates are ``eta[1]``.
         synthetic_continuous: the synthetic modes advance with the state (else their rates are zero here and a
             discrete update advances them once per step, as in Phase I).
+        frames: ``None``, or :func:`modal_frames` ``(system, body, hinge_rho, theta, nu, eta_s)`` when the caller
+            has computed them already (Phase III's geometric stiffness reads them first): used, not computed again.
 
     Returns:
         dict: ``nu_dot`` (10 + N,) (the station modal accelerations last), ``eta_ddot`` (A, N_a),
@@ -613,7 +617,8 @@ def modal_mechanics(system: System, body: StationBody, hinge_rho, rig: RigidStac
     eta_dots = ([eta_a_dot] if hybrid else []) + ([eta_f_dot] if system.fixed_flex_frames else [])
     synthetic = system.appendage_model == "synthetic"
     syn_leaf = (flex, eta_a, eta_a_dot, syn[0], syn[1]) if synthetic else None
-    a = _assemble(system, body, hinge_rho, rig, leaves, theta, nu, eta_s, eta_s_dot, etas, eta_dots, syn_leaf)
+    a = _assemble(system, body, hinge_rho, rig, leaves, theta, nu, eta_s, eta_s_dot, etas, eta_dots, syn_leaf,
+                  frames)
     pm, st, bias_r, B, M = a["pm"], a["st"], a["bias_r"], a["B"], a["M"]
     rhs = (q_app - a["q_bias"]).at[ms].add(-st.elastic)
     if node_wrench is not None:

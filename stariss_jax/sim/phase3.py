@@ -380,15 +380,16 @@ def evaluate(t, state: Phase3State, params: Phase3Params, config: Phase3Config, 
         node_wrench.append((config.slot(config.jet_node), jnp.where(on, d.jet_force, 0.0 * d.jet_force),
                             jnp.zeros(3)))
 
-    q_ff, Kg = None, None
+    q_ff, Kg, fr0 = None, None, None
     if has_ff and config.geometric_stiffness and params.geometric is not None:
-        # node frames' angular velocities do not depend on the accelerations: take them from the kinematics
+        # node frames' angular velocities do not depend on the accelerations: take them from the kinematics (and
+        # hand the frames to the mechanics, which would otherwise compute them again)
         fr0 = ms.modal_frames(system, body, jnp.zeros((0, 3)), jnp.zeros((0, 2)), nu, state.eta_s)
         q_ff, Kg = _geometric_force(params, config, fr0, state.eta_f)
     mech = ms.modal_mechanics(system, body, jnp.zeros((0, 3)), prep.rigid, None, jnp.zeros((0, 2)), nu,
                               (state.eta_s, jnp.zeros((0, 0))), (state.eta_s_dot, jnp.zeros((0, 0))), q_app,
                               node_wrench=node_wrench, ffx=prep.fixed_flex, eta_f=state.eta_f,
-                              eta_f_dot=state.eta_f_dot, q_fixed_flex=q_ff)
+                              eta_f_dot=state.eta_f_dot, q_fixed_flex=q_ff, frames=fr0)
     nu_dot = mech["nu_dot"]
     C_si = dcm_from_quat(state.q_is)  # station -> inertial
     state_dot = Phase3State(
