@@ -512,11 +512,16 @@ def _initial_state(params: Phase3Params, config: Phase3Config, prep: Prepared3 |
             return r
 
         def newton_solve(f, x0):
+            def value_twice(v):
+                fv = f(v)
+                return fv, fv
+
             def newton(_, x):
                 # the residual is the primal of the Jacobian's jvp (aux): one copy of the vector field in the loop
                 # body instead of two (a separate f(x)); the same arithmetic, so the same iterates bit for bit.
-                # Phase III programs that hold the start state compile ~15 % smaller (docs/testing.md, session 14)
-                jac, r = jax.jacfwd(lambda v: (lambda fv: (fv, fv))(f(v)), has_aux=True)(x)
+                # The programs that hold the start state are 7-23 % smaller (optimised HLO) and compile 10-20 %
+                # faster (docs/testing.md, "Session 14")
+                jac, r = jax.jacfwd(value_twice, has_aux=True)(x)
                 return x - jnp.linalg.solve(jac, r)
 
             return jax.lax.fori_loop(0, NEWTON_STEPS, newton, x0)
