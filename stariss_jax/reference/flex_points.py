@@ -62,7 +62,8 @@ import math
 import numpy as np
 from scipy.linalg.lapack import dgesv
 
-from stariss_jax.reference.phase1 import MIRROR, Phase1Data, Phase1Reference, cross, data_from_params, tilde
+from stariss_jax.reference.phase1 import (MIRROR, Phase1Data, Phase1Reference, cross, data_from_params, driver_C,
+                                          tilde)
 
 _RIGID_FIELDS = (("R0", 3), ("R0d", 3), ("C0", 9), ("w0", 3), ("theta", 4), ("what", 4), ("acs", 3), ("oe", 4), ("orr", 4), ("ot", 4))
 N_RIGID_STATE = sum(n for _, n in _RIGID_FIELDS)
@@ -109,7 +110,7 @@ def _tl(a):
 
 def _driver_rigid(theta, what, KG, w0):
     """The drivers' rigid kinematics (station components), with Python floats: ``C_J`` (driver J -> station,
-    :func:`phase1.driver_C` written out, ``C_J = (D_J R3(psi_J) R1(phi_J))^T``), ``P_J = C_J C_J*^T G_J``
+    :func:`phase1.driver_C`), ``P_J = C_J C_J*^T G_J``
     (columns ``C_J C_J^T e_x / K_G`` and the vane axis ``v = C_J D_J e_z``), the rate ``Om_J = w0 + P_J w_hat_J``,
     ``alpha_rest_J = phi' psi' (e_x x v) + w0 x (P_J w_hat_J)`` and ``Om_J~``, as nested lists (J first).
 
@@ -117,9 +118,8 @@ def _driver_rigid(theta, what, KG, w0):
     """
     Cs, Ps, Oms, als, TOs = [], [], [], [], []
     for J in range(2):
-        (phi, psi), (wh0, wh1), (mx, _, mz), g = theta[J], what[J], _MIRROR_DIAG[J], KG[J]
-        cf, sf, cp, sp = math.cos(phi), math.sin(phi), math.cos(psi), math.sin(psi)
-        C = [[mx * cp, -sp, 0.0], [mx * sp * cf, cp * cf, -mz * sf], [mx * sp * sf, cp * sf, mz * cf]]
+        (wh0, wh1), mz, g = what[J], _MIRROR_DIAG[J][2], KG[J]
+        C = driver_C(theta[J], J).tolist()
         r1 = C[0]  # C^T e_x (roll axis, driver axes)
         P = [[(c[0] * r1[0] + c[1] * r1[1] + c[2] * r1[2]) * (1.0 / g), mz * c[2]] for c in C]
         w_rel = [p[0] * wh0 + p[1] * wh1 for p in P]
