@@ -66,6 +66,18 @@ def case_phase3_gradients(reduced: bool = False) -> list[Row]:
     of its objective's largest entry; the bound must be below 1e-5 of that scale (a sharp check) and no entry may
     be zero. The objectives are maxima over the saved samples: smooth while the maximising sample does not
     change within +-2h (a change would show as a large ``f'''`` and fail the sharpness row)."""
+    from stariss_jax.verify.gradient_check import gradient_rows, jvp_and_differences
+
+    with_x, config, x0 = gradient_model(reduced)
+    f0, J, F, h = jvp_and_differences(gradient_objective(with_x, config), x0)
+    return gradient_rows("phase3-gradients", GRADIENT_OBJECTIVES, GRADIENT_PARAMETERS, f0, J, F, h, EPS_F, 1e-14)
+
+
+def gradient_model(reduced: bool = False):
+    """The model of ``phase3-gradients``: ``(with_x, config, x0)``. ``with_x(x)`` is ``phase3-free``'s parameters
+    with the wobble damper's ``eps_rate = 1 rad/s`` and :data:`GRADIENT_PARAMETERS` set to ``x`` (3,) [rad/s, -,
+    -]; ``config`` runs 2 s (1 s reduced) with outputs every 0.1 s; ``x0`` the case's values. Also used by
+    ``studies/benchmarks/phase3_start_compile.py``."""
     import equinox as eqx
     import jax.numpy as jnp
 
@@ -77,16 +89,25 @@ def case_phase3_gradients(reduced: bool = False) -> list[Row]:
     get = (lambda p: p.initial.spin_rate, lambda p: p.fixed_flex.stiffness_scale, lambda p: p.wobble.k_lag)
     x0 = jnp.stack([jnp.asarray(g(P), dtype=jnp.float64) for g in get])
 
+    def with_x(x):
+        return eqx.tree_at(lambda q: tuple(g(q) for g in get), P, tuple(x[i] for i in range(3)))
+
+    return with_x, C, x0
+
+
+def gradient_objective(with_x, config):
+    """``x -> (peak root moment [N m], final coning angle [deg])`` (:data:`GRADIENT_OBJECTIVES`) of a run of
+    :func:`gradient_model`'s model."""
+    import jax.numpy as jnp
+
+    from stariss_jax.sim import phase3 as p3
+
     def objective(x):
-        p = eqx.tree_at(lambda q: tuple(g(q) for g in get), P, tuple(x[i] for i in range(3)))
-        ts, _, ch = p3.simulate(p, C)
+        ts, _, ch = p3.simulate(with_x(x), config)
         s = p3.summary(ts, ch)
         return jnp.stack([s[k] for k in GRADIENT_OBJECTIVES])
 
-    from stariss_jax.verify.gradient_check import gradient_rows, jvp_and_differences
-
-    f0, J, F, h = jvp_and_differences(objective, x0)
-    return gradient_rows("phase3-gradients", GRADIENT_OBJECTIVES, GRADIENT_PARAMETERS, f0, J, F, h, EPS_F, 1e-14)
+    return objective
 
 
 @register("phase3-damper-decay", "Phase III rigid spinner with the wobble damper: the nutation mode decays at the "
